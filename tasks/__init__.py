@@ -1,0 +1,3 @@
+"""wbc.tasks: QP objectives (pose, position, orientation, manipulability, posture, base, damping)."""
+
+__all__: list[str] = []

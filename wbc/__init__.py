@@ -1,0 +1,34 @@
+"""wbc: optimization-based whole-body control of mobile manipulators.
+
+The classic pseudo-inverse RMRC (:class:`RMRC`) is kept as the baseline beside the weighted-QP controller; both see
+the robot through :class:`RobotModel` (Pinocchio kinematics of an arm on an optional planar base).
+"""
+
+from .base_model import BASE_MODELS, BaseModel
+from .errors import ConfigError, ConstraintSpecError, ModelError, SolverError, TargetError, WbcError
+from .manipulability import manipulability_gradient_of, manipulability_of
+from .pose_error import pose_error
+from .rmrc import RMRC
+from .robot_model import Kinematics, RobotModel
+from .rotations import orientation_error, quat_from_matrix
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BASE_MODELS",
+    "BaseModel",
+    "ConfigError",
+    "ConstraintSpecError",
+    "Kinematics",
+    "ModelError",
+    "RMRC",
+    "RobotModel",
+    "SolverError",
+    "TargetError",
+    "WbcError",
+    "manipulability_gradient_of",
+    "manipulability_of",
+    "orientation_error",
+    "pose_error",
+    "quat_from_matrix",
+]

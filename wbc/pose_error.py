@@ -1,0 +1,29 @@
+"""The end-effector pose error shared by every controller: [p_d - p; orientation_error(R, R_d)] (world axes)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import TargetError
+from .rotations import orientation_error
+
+
+def check_target(target: np.ndarray) -> np.ndarray:
+    """A (4, 4) finite homogeneous target pose, or :class:`TargetError`."""
+    T = np.asarray(target, dtype=float)
+    if T.shape != (4, 4):
+        raise TargetError(f"target must be a (4, 4) homogeneous pose T_world_ee; got shape {T.shape}")
+    if not np.all(np.isfinite(T)):
+        raise TargetError("target pose is not finite (NaN or inf)")
+    R = T[:3, :3]
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
+        raise TargetError("target rotation is not orthonormal with det +1")
+    return T
+
+
+def pose_error(T: np.ndarray, T_d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """(6,) error [p_d - p; e_o] in world axes [m; sin(angle) about the world axis]; zero when T == T_d."""
+    e = np.empty(6) if out is None else out
+    e[:3] = T_d[:3, 3] - T[:3, 3]
+    e[3:] = orientation_error(T[:3, :3], T_d[:3, :3])
+    return e

@@ -1,0 +1,107 @@
+"""The baseline: resolved-motion rate control with a damped pseudo-inverse and a null-space manipulability climb.
+
+Each tick (SPEC 4)::
+
+    x_dot = K e                       e = [p_d - p; e_o], K = diag(k_lin I3, k_ang I3) [1/s], linear part capped
+    J+    = J^T (J J^T + lambda^2 I)^-1          one Cholesky-free 6x6 solve, no SVD
+    v     = J+ x_dot + k_null (I - J+ J) B^T grad_q M
+
+with J the whole-body Jacobian over the control inputs (base inputs, then arm joints) and B^T grad_q M the
+manipulability gradient in input space. The damping grows only near singularities (Nakamura-Hanafusa):
+lambda^2 = lambda_max^2 (1 - (M / M_0)^2) when M < M_0, else 0. The command is scaled down uniformly (direction
+kept) so that every input respects its velocity limit. ``lock_base=True`` removes the base columns (arm-only fine
+moves): the base inputs are then exactly zero.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ConfigError
+from .manipulability import manipulability_gradient_of
+from .pose_error import check_target, pose_error
+from .robot_model import RobotModel
+
+
+def _positive(name: str, value: float, allow_zero: bool = False) -> float:
+    value = float(value)
+    if not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        raise ConfigError(f"{name} must be a finite {'non-negative' if allow_zero else 'positive'} number; got {value}")
+    return value
+
+
+def scale_to_limits(v: np.ndarray, v_max: np.ndarray) -> np.ndarray:
+    """v scaled down uniformly (direction kept) so that |v_i| <= v_max_i for every i; v itself if already within."""
+    ratio = float(np.max(np.abs(v) / v_max))
+    if ratio > 1.0:
+        v *= 1.0 / ratio
+    return v
+
+
+class RMRC:
+    """Damped pseudo-inverse RMRC with null-space manipulability climbing (see the module docstring).
+
+    Parameters: ``k_lin`` [1/s] and ``k_ang`` [1/s] task gains, ``max_lin_speed`` [m/s] cap on the commanded linear
+    speed, ``k_null`` gain of the manipulability climb, ``damping`` lambda_max, ``m_threshold`` M_0 below which damping
+    starts, ``lock_base`` for arm-only moves.
+    """
+
+    def __init__(self, robot: RobotModel, dt: float = 0.002, k_lin: float = 4.0, k_ang: float = 4.0,
+                 max_lin_speed: float = 0.5, k_null: float = 2.0, damping: float = 0.05, m_threshold: float = 0.02,
+                 lock_base: bool = False) -> None:
+        if not isinstance(robot, RobotModel):
+            raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
+        self.robot = robot
+        self.dt = _positive("dt", dt)
+        self.k_lin = _positive("k_lin", k_lin)
+        self.k_ang = _positive("k_ang", k_ang)
+        self.max_lin_speed = _positive("max_lin_speed", max_lin_speed)
+        self.k_null = _positive("k_null", k_null, allow_zero=True)
+        self.damping = _positive("damping", damping, allow_zero=True)
+        self.m_threshold = _positive("m_threshold", m_threshold)
+        self.lock_base = bool(lock_base)
+        n0 = robot.n_base if self.lock_base else 0
+        self._cols = slice(n0, robot.nv)
+        self._v = np.zeros(robot.nv)
+        self._e = np.zeros(6)
+        self._rhs = np.zeros((6, 2))
+        self.last_manipulability = 0.0
+        self.last_error = np.zeros(6)
+
+    def velocity(self, q: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Command v (nv,) for world target pose ``target`` (4, 4) at configuration q; finite and within limits."""
+        robot = self.robot
+        q = robot.check_q(q)
+        T_d = check_target(target)
+        kin = robot.kinematics(q)
+        e = pose_error(kin.T, T_d, self._e)
+        xdot = np.empty(6)
+        xdot[:3] = self.k_lin * e[:3]
+        speed = float(np.linalg.norm(xdot[:3]))
+        if speed > self.max_lin_speed:
+            xdot[:3] *= self.max_lin_speed / speed
+        xdot[3:] = self.k_ang * e[3:]
+        cols = self._cols
+        J = kin.J[:, cols]
+        if self.k_null > 0.0:
+            if self.lock_base:
+                M, g_q = manipulability_gradient_of(kin.Jq[:, robot.arm_idx])
+                g = g_q
+            else:
+                M, g_q = manipulability_gradient_of(kin.Jq, kin.B, robot._dB(q))
+                g = kin.B.T @ g_q
+        else:
+            M, g = float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0))), np.zeros(J.shape[1])
+        lam2 = self.damping**2 * (1.0 - (M / self.m_threshold) ** 2) if M < self.m_threshold else 0.0
+        A = J @ J.T
+        A[np.diag_indices(6)] += lam2 + 1e-12
+        rhs = self._rhs
+        rhs[:, 0] = xdot
+        rhs[:, 1] = J @ g
+        sol = np.linalg.solve(A, rhs)
+        v = self._v
+        v[:] = 0.0
+        v[cols] = J.T @ sol[:, 0] + self.k_null * (g - J.T @ sol[:, 1])
+        self.last_manipulability = M
+        self.last_error[:] = e
+        return scale_to_limits(v, robot.v_max).copy()
