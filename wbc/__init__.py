@@ -8,6 +8,9 @@ from .base_model import BASE_MODELS, BaseModel
 from .errors import ConfigError, ConstraintSpecError, ModelError, SolverError, TargetError, WbcError
 from .manipulability import manipulability_gradient_of, manipulability_of
 from .pose_error import pose_error
+from .qp import QP
+from .qp_controller import QPController
+from .qp_solvers import available_backends
 from .rmrc import RMRC
 from .robot_model import Kinematics, RobotModel
 from .rotations import orientation_error, quat_from_matrix
@@ -21,11 +24,14 @@ __all__ = [
     "ConstraintSpecError",
     "Kinematics",
     "ModelError",
+    "QP",
+    "QPController",
     "RMRC",
     "RobotModel",
     "SolverError",
     "TargetError",
     "WbcError",
+    "available_backends",
     "manipulability_gradient_of",
     "manipulability_of",
     "orientation_error",

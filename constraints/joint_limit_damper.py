@@ -1,0 +1,53 @@
+"""JointLimitDamper: a velocity damper that keeps every arm joint inside its position limits."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.errors import ConfigError
+from wbc.robot_model import Kinematics, RobotModel
+
+from .constraint import Constraint, ConstraintTerm, TickContext
+
+
+class JointLimitDamper(ConstraintTerm):
+    """Velocity damper (Faverjon and Tournassoud) on each arm joint, as bounds on its rate.
+
+    With d = q - q_min the distance to the lower limit, when d <= rho_i (the influence distance)::
+
+        -qdot <= eta (d - rho_s) / (rho_i - rho_s)
+
+    so the joint may approach the limit at eta [rad/s] at the edge of the influence zone, at zero speed at the
+    safety distance rho_s, and is pushed back out inside it. The same holds at the upper limit with
+    d = q_max - q. Defaults: rho_i = 0.15 rad, rho_s = 0.02 rad, eta = 1.0 rad/s. The largest step towards a limit
+    in one tick is eta dt (d - rho_s) / (rho_i - rho_s) < d - rho_s for any dt < (rho_i - rho_s) / eta, so one tick
+    never crosses a limit (checked against the control period when rows are computed).
+    Joints farther than rho_i from both limits produce no bound (inactive).
+    """
+
+    priority = 2
+
+    def __init__(self, rho_i: float = 0.15, rho_s: float = 0.02, eta: float = 1.0) -> None:
+        if not (np.isfinite(rho_i) and np.isfinite(rho_s) and 0.0 <= rho_s < rho_i):
+            raise ConfigError(f"need 0 <= rho_s < rho_i [rad]; got rho_s={rho_s}, rho_i={rho_i}")
+        if not (np.isfinite(eta) and eta > 0):
+            raise ConfigError(f"eta [rad/s] must be positive and finite; got {eta}")
+        self.rho_i, self.rho_s, self.eta = float(rho_i), float(rho_s), float(eta)
+
+    def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
+        if ctx.dt * self.eta >= self.rho_i - self.rho_s:
+            raise ConfigError(f"dt={ctx.dt} s is too long for the damper: need dt < (rho_i - rho_s) / eta = "
+                              f"{(self.rho_i - self.rho_s) / self.eta} s")
+        q = kin.q[robot.arm_idx]
+        d_lo = q - robot.q_min[robot.arm_idx]
+        d_hi = robot.q_max[robot.arm_idx] - q
+        near_lo, near_hi = d_lo <= self.rho_i, d_hi <= self.rho_i
+        if not (near_lo.any() or near_hi.any()):
+            return Constraint("joint_limit_damper", robot.nv)
+        k = self.eta / (self.rho_i - self.rho_s)
+        lb = np.full(robot.nv, -np.inf)
+        ub = np.full(robot.nv, np.inf)
+        arm = slice(robot.n_base, robot.nv)
+        lb[arm] = np.where(near_lo, -k * (d_lo - self.rho_s), -np.inf)
+        ub[arm] = np.where(near_hi, k * (d_hi - self.rho_s), np.inf)
+        return Constraint("joint_limit_damper", robot.nv, lb=lb, ub=ub)

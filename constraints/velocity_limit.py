@@ -1,0 +1,28 @@
+"""VelocityLimit: every control input within its limit (arm joint rates, base v and omega)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.errors import ConfigError
+from wbc.robot_model import Kinematics, RobotModel
+
+from .constraint import Constraint, ConstraintTerm, TickContext
+
+
+class VelocityLimit(ConstraintTerm):
+    """|v_i| <= scale v_max_i for every input, with v_max from the robot description (SI: m/s, rad/s).
+
+    ``scale`` in (0, 1] runs the robot below its rated speeds. Inputs with an infinite limit get no bound.
+    """
+
+    priority = 3
+
+    def __init__(self, scale: float = 1.0) -> None:
+        if not (np.isfinite(scale) and 0.0 < scale <= 1.0):
+            raise ConfigError(f"scale must lie in (0, 1]; got {scale}")
+        self.scale = float(scale)
+
+    def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
+        ub = self.scale * robot.v_max
+        return Constraint("velocity_limit", robot.nv, lb=-ub, ub=ub.copy())

@@ -1,0 +1,25 @@
+"""DampingTask: penalise every input's speed (keeps the QP strictly convex and the motion smooth)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.robot_model import Kinematics, RobotModel
+
+from .task import Task
+
+
+class DampingTask(Task):
+    """e = 0, J = I over all inputs: cost 1/2 sum_i cost_i v_i^2 (units of v: m/s, rad/s)."""
+
+    def __init__(self, robot: RobotModel, cost: float | np.ndarray = 1e-3) -> None:
+        self.size = robot.nv
+        super().__init__(cost, gain=0.0)
+        self._J = np.eye(robot.nv)
+        self._e = np.zeros(robot.nv)
+
+    def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
+        return self._e
+
+    def jacobian(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
+        return self._J

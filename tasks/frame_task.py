@@ -1,0 +1,60 @@
+"""FrameTask: drive a frame (the end-effector by default) to a target pose."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.errors import ConfigError
+from wbc.pose_error import check_target, fast_pose_error
+from wbc.robot_model import Kinematics, RobotModel
+
+from .task import Task, as_cost, as_nonnegative
+
+
+class FrameTask(Task):
+    """Pose of the end-effector frame: e = [p_d - p; e_o] in world axes, J = the whole-body Jacobian.
+
+    e_o is the quaternion orientation error of SPEC 4 (magnitude sin(angle), see wbc.rotations); the desired rate is
+    gain e with its linear part capped at ``max_lin_speed`` [m/s] so far targets are approached at a bounded speed.
+    Costs: ``position_cost`` [1/m^2] and ``orientation_cost`` [1/rad^2], scalars or 3-vectors (world axes).
+    Rows with zero cost (e.g. PositionTask's orientation) are kept but weigh nothing.
+    """
+
+    size = 6
+    _rows = slice(0, 6)
+
+    def __init__(self, target: np.ndarray | None = None, position_cost: float | np.ndarray = 1.0,
+                 orientation_cost: float | np.ndarray = 1.0, gain: float = 4.0, max_lin_speed: float = 0.5,
+                 lm_damping: float = 0.0) -> None:
+        cost = np.concatenate([as_cost("position_cost", position_cost, 3),
+                               as_cost("orientation_cost", orientation_cost, 3)])[self._rows]
+        super().__init__(cost, gain, lm_damping)
+        self.max_lin_speed = as_nonnegative("max_lin_speed", max_lin_speed)
+        if self.max_lin_speed == 0.0:
+            raise ConfigError("max_lin_speed must be positive")
+        self.target: np.ndarray | None = None if target is None else check_target(target)
+        self._e = np.zeros(6)
+
+    def set_target(self, target: np.ndarray) -> None:
+        """Set the world target pose T_world_ee (4, 4); raises wbc.TargetError if malformed or not finite."""
+        self.target = check_target(target)
+
+    def full_error(self, kin: Kinematics) -> np.ndarray:
+        """(6,) pose error of the frame to the target (position [m], orientation sin(angle) about a world axis)."""
+        if self.target is None:
+            raise ConfigError(f"{type(self).__name__} has no target: call set_target(T_world_ee) first")
+        return fast_pose_error(kin.T, self.target, self._e)
+
+    def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
+        return self.full_error(kin)[self._rows]
+
+    def jacobian(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
+        return kin.J[self._rows]
+
+    def rate(self, e: np.ndarray) -> np.ndarray:
+        r = self.gain * e
+        lin = r[:3] if self._rows.start == 0 else r[:0]
+        speed = float(np.sqrt(lin @ lin))
+        if speed > self.max_lin_speed:
+            lin *= self.max_lin_speed / speed
+        return r

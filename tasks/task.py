@@ -1,0 +1,79 @@
+"""The Task base: subclasses give an error and its Jacobian; the base weighs, damps and returns an Objective.
+
+A task has an error e(q) (desired minus current, shape (m,)) and a Jacobian J (m, nv) of the *current* quantity
+with respect to the control inputs, so that de/dt = -J v. The base class turns them into the weighted least-squares
+objective (template method)::
+
+    minimise 1/2 || W^1/2 (J v - r(e)) ||^2 + 1/2 mu ||v||^2,   r(e) = gain e [1/s],  mu = lm_damping e^T W e
+
+    H = J^T W J + mu I,   c = -J^T W r(e)
+
+W = diag(cost) weighs the task's rows; the Levenberg-Marquardt term mu (zero by default) regularises the task when
+its error is large and vanishes at convergence, so it never biases the fixed point. A satisfied task (e = 0)
+contributes no linear term, hence asks for no motion.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from wbc.errors import ConfigError
+from wbc.robot_model import Kinematics, RobotModel
+
+from .objective import Objective
+
+
+def as_cost(name: str, value: float | np.ndarray, size: int) -> np.ndarray:
+    """A (size,) non-negative finite cost vector from a scalar or a vector, or :class:`ConfigError`."""
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy() if np.ndim(value) == 0 else \
+        np.asarray(value, dtype=float)
+    if arr.shape != (size,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise ConfigError(f"{name} must be a non-negative finite scalar or a vector of length {size}; got {value!r}")
+    return arr
+
+
+def as_nonnegative(name: str, value: float) -> float:
+    value = float(value)
+    if not (np.isfinite(value) and value >= 0.0):
+        raise ConfigError(f"{name} must be a finite non-negative number; got {value}")
+    return value
+
+
+class Task(ABC):
+    """A weighted least-squares objective on the control inputs (see the module docstring)."""
+
+    #: number of error rows; set by subclasses
+    size: int = 0
+
+    def __init__(self, cost: float | np.ndarray = 1.0, gain: float = 1.0, lm_damping: float = 0.0) -> None:
+        self.cost = as_cost(f"{type(self).__name__}.cost", cost, self.size)
+        self.gain = as_nonnegative(f"{type(self).__name__}.gain", gain)
+        self.lm_damping = as_nonnegative(f"{type(self).__name__}.lm_damping", lm_damping)
+
+    @abstractmethod
+    def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
+        """(size,) error, desired minus current."""
+
+    @abstractmethod
+    def jacobian(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
+        """(size, nv) Jacobian of the current quantity with respect to the control inputs (de/dt = -J v)."""
+
+    def rate(self, e: np.ndarray) -> np.ndarray:
+        """Desired rate of the current quantity, r(e) = gain e (subclasses may saturate it)."""
+        return self.gain * e
+
+    def objective(self, robot: RobotModel, kin: Kinematics) -> Objective:
+        """The weighted, damped least-squares objective of this task at the current kinematics."""
+        e = self.error(robot, kin)
+        J = self.jacobian(robot, kin)
+        WJ = self.cost[:, None] * J
+        H = J.T @ WJ
+        if self.lm_damping > 0.0:
+            H[np.diag_indices_from(H)] += self.lm_damping * float(e @ (self.cost * e))
+        c = -(WJ.T @ self.rate(e))
+        return Objective(H, c)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(cost={self.cost.tolist()}, gain={self.gain})"

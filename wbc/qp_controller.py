@@ -1,0 +1,199 @@
+"""The weighted-QP whole-body controller: RMRC's control law recast as a QP with limits.
+
+Each tick, at configuration q, with one kinematics pass shared by every term::
+
+    minimise    sum_i  1/2 v^T H_i v + c_i^T v              (tasks: pose, manipulability, posture, base, damping)
+    subject to  G v <= h,  A v = b,  lb <= v <= ub          (constraints: joint-limit dampers, velocity limits, ...)
+
+over the control inputs v (base inputs first, then the arm joints; see wbc.RobotModel). The pose task alone,
+undamped and unconstrained, gives RMRC's pseudo-inverse; the manipulability task's linear term plays the part of
+the null-space climb; the dampers, limits and the base weight are what RMRC cannot express.
+
+Building (:meth:`QPController.build`, returns an inspectable :class:`wbc.qp.QP`) is separate from solving
+(:meth:`QPController.solve`). The fast path is one proxsuite dense solver per problem shape, updated and warm-started
+every tick; any qpsolvers backend can be chosen by name instead. A failed or infeasible solve never returns NaN: it
+returns a safe command (damped least squares on the pose task, clipped into the box; zero if the box is empty) and
+sets ``status``; with ``strict=True`` it raises :class:`wbc.SolverError` carrying the problem.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from wbc.constraints import Constraint, ConstraintTerm, JointLimitDamper, TickContext, VelocityLimit
+from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, PostureTask, Task
+
+from .errors import ConfigError, SolverError
+from .qp import QP
+from .qp_solvers import make_backend
+from .robot_model import RobotModel
+
+
+def default_tasks(robot: RobotModel) -> list[Task]:
+    """The default objective: pose (gain 4 1/s, 0.5 m/s cap), manipulability climb, posture, base weight, damping."""
+    frame = FrameTask()
+    tasks: list[Task] = [frame, ManipulabilityTask(cost=5e-4), PostureTask(robot, cost=1e-4)]
+    if robot.base is not None:
+        tasks.append(BaseTask(robot, frame, cost_near=1e-2, cost_far=1e-5))
+    tasks.append(DampingTask(robot, cost=1e-5))
+    return tasks
+
+
+def default_constraints(robot: RobotModel) -> list[ConstraintTerm]:
+    """The default rows: joint-limit velocity dampers and velocity limits."""
+    return [JointLimitDamper(), VelocityLimit()]
+
+
+class QPController:
+    """Weighted-QP whole-body controller (see the module docstring).
+
+    Parameters: ``tasks`` and ``constraints`` replace the defaults (:func:`default_tasks`,
+    :func:`default_constraints`); ``solver`` is "proxsuite" (fast path) or a qpsolvers backend name;
+    ``strict`` raises instead of falling back. After each call, ``status`` is "solved" or "fallback: <reason>",
+    ``last_qp`` the problem just solved, ``last_v`` the command returned.
+    """
+
+    def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
+                 constraints: Sequence[ConstraintTerm] | None = None, solver: str = "proxsuite",
+                 strict: bool = False) -> None:
+        if not isinstance(robot, RobotModel):
+            raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
+        dt = float(dt)
+        if not (np.isfinite(dt) and dt > 0):
+            raise ConfigError(f"dt must be a positive number of seconds; got {dt}")
+        self.robot = robot
+        self.dt = dt
+        self.tasks: list[Task] = list(default_tasks(robot) if tasks is None else tasks)
+        self.constraints: list[ConstraintTerm] = list(default_constraints(robot) if constraints is None
+                                                      else constraints)
+        for t in self.tasks:
+            if not isinstance(t, Task):
+                raise ConfigError(f"tasks must be wbc.tasks.Task instances; got {type(t).__name__}")
+        for c in self.constraints:
+            if not isinstance(c, ConstraintTerm):
+                raise ConfigError(f"constraints must be wbc.constraints.ConstraintTerm instances; got "
+                                  f"{type(c).__name__}")
+        # highest priority first: later (lower-priority) boxes are clipped into the box the earlier ones leave
+        self._ordered = sorted(self.constraints, key=lambda c: -c.priority)
+        self.frame_task: FrameTask | None = next((t for t in self.tasks if isinstance(t, FrameTask)), None)
+        self.strict = bool(strict)
+        self.backend = make_backend(solver)
+        self.solver = solver
+        nv = robot.nv
+        self._H = np.zeros((nv, nv))
+        self._c = np.zeros(nv)
+        self._lb = np.zeros(nv)
+        self._ub = np.zeros(nv)
+        self._ctx = TickContext(dt, np.zeros(nv))
+        self._kin = None
+        self.status = "not run"
+        self.last_qp: QP | None = None
+        self.last_v = np.zeros(nv)
+
+    # ------------------------------------------------------------------ build
+    def build(self, q: np.ndarray) -> QP:
+        """The QP of this tick at configuration q (arrays are reused across ticks: copy a QP to keep it)."""
+        robot = self.robot
+        kin = robot.kinematics(robot.check_q(q))
+        self._kin = kin
+        H, c = self._H, self._c
+        H[:] = 0.0
+        c[:] = 0.0
+        for task in self.tasks:
+            obj = task.objective(robot, kin)
+            H += obj.H
+            c += obj.c
+        lb, ub = self._lb, self._ub
+        lb[:] = -np.inf
+        ub[:] = np.inf
+        Gs, hs, As, bs, rows = [], [], [], [], []
+        ctx = self._ctx
+        for term in self._ordered:
+            con: Constraint = term.compute(robot, kin, ctx)
+            if con.inactive:
+                continue
+            if con.lb is not None:
+                np.maximum(lb, np.clip(con.lb, lb, ub), out=lb)
+            if con.ub is not None:
+                np.minimum(ub, np.clip(con.ub, lb, ub), out=ub)
+            if len(con.h):
+                Gs.append(con.G)
+                hs.append(con.h)
+            if len(con.b):
+                As.append(con.A)
+                bs.append(con.b)
+            rows.append((con.name, len(con.h), len(con.b)))
+        nv = robot.nv
+        G = np.vstack(Gs) if Gs else np.zeros((0, nv))
+        h = np.concatenate(hs) if hs else np.zeros(0)
+        A = np.vstack(As) if As else np.zeros((0, nv))
+        b = np.concatenate(bs) if bs else np.zeros(0)
+        # an input no term bounds still needs a finite box for the solver: use a loose multiple of its limit
+        if not np.all(np.isfinite(lb)) or not np.all(np.isfinite(ub)):
+            loose = np.where(np.isfinite(robot.v_max), 10.0 * robot.v_max, 1e3)
+            np.maximum(lb, -loose, out=lb)
+            np.minimum(ub, loose, out=ub)
+        qp = QP(H, c, G, h, A, b, lb, ub, robot.input_names, rows)
+        self.last_qp = qp
+        return qp
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, qp: QP) -> np.ndarray:
+        """Solve a built QP; returns a finite command within the box, falling back to a safe one on failure."""
+        try:
+            v, status = self.backend.solve(qp)
+        except (ValueError, RuntimeError) as e:  # a backend rejecting the problem is a failed solve
+            v, status = np.zeros(qp.n), f"{self.solver}: {e}"
+        if status == "solved":
+            if not np.all(np.isfinite(v)):
+                status = "non-finite solution"
+            elif qp.violation(v) > 1e-5:
+                status = f"solution violates constraints by {qp.violation(v):.2e}"
+        if status != "solved":
+            if self.strict:
+                raise SolverError(f"QP solve failed ({status}); the problem is attached as .problem", qp, status)
+            v = self._safe_command(qp)
+            status = f"fallback: {status}"
+        else:
+            v = np.clip(v, qp.lb, qp.ub)  # remove solver-tolerance overshoot of the box
+        self.status = status
+        self.last_v[:] = v
+        self._ctx.v_prev[:] = v
+        return v
+
+    def _safe_command(self, qp: QP) -> np.ndarray:
+        """Damped least squares on the pose task, clipped into the box; zero when the box or the task is unusable."""
+        nv = qp.n
+        lb, ub = qp.lb, qp.ub
+        if not np.all(lb <= ub + 1e-12):
+            return np.zeros(nv)
+        v = np.zeros(nv)
+        kin = self._kin
+        ft = self.frame_task
+        if kin is not None and ft is not None and ft.target is not None:
+            J = ft.jacobian(self.robot, kin)
+            r = ft.rate(ft.error(self.robot, kin))
+            A = J @ J.T + 1e-2 * np.eye(J.shape[0])
+            v = J.T @ np.linalg.solve(A, r)
+            if not np.all(np.isfinite(v)):
+                v = np.zeros(nv)
+        zero_ok = np.all(lb <= 0.0) and np.all(ub >= 0.0)
+        v = np.clip(v, lb, ub)
+        if len(qp.b) or (len(qp.h) and np.any(qp.G @ v > qp.h)):
+            # rows the clip cannot honour: stand still if that is feasible, else the clipped command
+            return np.zeros(nv) if zero_ok and (not len(qp.h) or np.all(qp.h >= 0)) else v
+        return v
+
+    # ------------------------------------------------------------------ the contract
+    def velocity(self, q: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Command v (nv,) driving the end-effector to the world pose ``target`` (4, 4): finite, within limits."""
+        if self.frame_task is None:
+            raise ConfigError("this controller has no FrameTask to take a target; add one to tasks")
+        self.frame_task.set_target(target)
+        return self.solve(self.build(q)).copy()
+
+    def __repr__(self) -> str:
+        return (f"QPController(solver={self.solver!r}, tasks={[type(t).__name__ for t in self.tasks]}, "
+                f"constraints={[type(c).__name__ for c in self.constraints]})")

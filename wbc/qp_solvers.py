@@ -1,0 +1,105 @@
+"""QP solver backends: the proxsuite dense fast path, and any qpsolvers backend by name.
+
+A backend's ``solve(qp)`` returns (v, status) where status is "solved" or a short reason; it never raises for a
+numerical failure (the controller decides what to do), and never returns a non-finite v as "solved".
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ConfigError
+from .qp import QP
+
+_BIG = 1e20  # proxsuite's one-sided rows need a numeric other side
+
+
+class ProxsuiteDense:
+    """proxsuite's dense ProxQP, one solver object per problem shape, updated and warm-started every tick."""
+
+    name = "proxsuite"
+
+    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 200) -> None:
+        from proxsuite import proxqp
+
+        self._proxqp = proxqp
+        self.eps_abs = eps_abs
+        self.max_iter = max_iter
+        self._solvers: dict[tuple[int, int, int], object] = {}
+        self._initialised: set[tuple[int, int, int]] = set()
+        self._l: dict[int, np.ndarray] = {}
+
+    def _solver(self, n: int, n_eq: int, n_in: int):
+        key = (n, n_eq, n_in)
+        s = self._solvers.get(key)
+        if s is None:
+            s = self._proxqp.dense.QP(n, n_eq, n_in, True)
+            s.settings.eps_abs = self.eps_abs
+            s.settings.eps_rel = 0.0
+            s.settings.max_iter = self.max_iter
+            s.settings.initial_guess = self._proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            s.settings.verbose = False
+            self._solvers[key] = s
+        return s
+
+    def solve(self, qp: QP) -> tuple[np.ndarray, str]:
+        n, n_eq, n_in = qp.n, len(qp.b), len(qp.h)
+        key = (n, n_eq, n_in)
+        s = self._solver(*key)
+        A, b = (qp.A, qp.b) if n_eq else (None, None)
+        if n_in:
+            l = self._l.get(n_in)
+            if l is None:
+                l = self._l[n_in] = np.full(n_in, -_BIG)
+            C, u = qp.G, qp.h
+        else:
+            C = l = u = None
+        if key not in self._initialised:
+            s.init(qp.H, qp.c, A, b, C, l, u, qp.lb, qp.ub)
+            self._initialised.add(key)
+        else:
+            s.update(qp.H, qp.c, A, b, C, l, u, qp.lb, qp.ub, update_preconditioner=False)
+        s.solve()
+        status = s.results.info.status
+        x = s.results.x
+        if status != self._proxqp.QPSolverOutput.PROXQP_SOLVED:
+            return x, f"proxsuite: {status.name}"
+        return x, "solved"
+
+
+class QpsolversBackend:
+    """Any solver qpsolvers knows, by name (no warm start across ticks unless the backend keeps one itself)."""
+
+    def __init__(self, name: str) -> None:
+        import qpsolvers
+
+        if name not in qpsolvers.available_solvers:
+            raise ConfigError(f"unknown QP solver {name!r}; installed: proxsuite (fast path), "
+                              f"{', '.join(qpsolvers.available_solvers)}")
+        self._qpsolvers = qpsolvers
+        self.name = name
+
+    def solve(self, qp: QP) -> tuple[np.ndarray, str]:
+        qs = self._qpsolvers
+        problem = qs.Problem(qp.H, qp.c, qp.G if len(qp.h) else None, qp.h if len(qp.h) else None,
+                             qp.A if len(qp.b) else None, qp.b if len(qp.b) else None, qp.lb, qp.ub)
+        try:
+            sol = qs.solve_problem(problem, solver=self.name)
+        except Exception as e:  # noqa: BLE001 - a backend's own failure becomes a status
+            return np.zeros(qp.n), f"{self.name}: {type(e).__name__}: {e}"
+        if not sol.found or sol.x is None:
+            return np.zeros(qp.n), f"{self.name}: no solution found"
+        return np.asarray(sol.x, dtype=float), "solved"
+
+
+def available_backends() -> list[str]:
+    """Names accepted by QPController's ``solver``: the proxsuite fast path, then every installed qpsolvers backend."""
+    import qpsolvers
+
+    return ["proxsuite"] + list(qpsolvers.available_solvers)
+
+
+def make_backend(name: str):
+    if name == "proxsuite":
+        return ProxsuiteDense()
+    return QpsolversBackend(name)
