@@ -1,0 +1,52 @@
+"""Shared fixtures and helpers: the mobile WAM models (built once per session), its deployed pose, SO(3) log."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import wbc
+
+#: Arm joints wam_j1..wam_j7 [rad] of the deployed pose used as "home" by the tests.
+HOME_ARM = np.array([0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0])
+BASE_JOINTS = ("base_x", "base_y", "base_yaw")
+ARM_JOINTS = tuple(f"wam_j{i}" for i in range(1, 8))
+
+
+def log_so3(R: np.ndarray) -> np.ndarray:
+    """Rotation vector w with exp([w]x) = R (angle below pi), computed independently of the package."""
+    c = max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0))
+    th = math.acos(c)
+    vee = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if th < 1e-8:
+        return 0.5 * vee
+    return th / (2.0 * math.sin(th)) * vee
+
+
+def home(robot: wbc.RobotModel) -> np.ndarray:
+    """The deployed pose: base at the origin, arm at HOME_ARM."""
+    q = robot.neutral()
+    q[robot.arm_idx] = HOME_ARM
+    return q
+
+
+_ROBOTS: dict = {}
+
+
+def mobile_wam(kind: str | None) -> wbc.RobotModel:
+    """One RobotModel per base kind for the whole session (building one parses the MJCF)."""
+    if kind not in _ROBOTS:
+        _ROBOTS[kind] = wbc.RobotModel.mobile_wam(kind)
+    return _ROBOTS[kind]
+
+
+@pytest.fixture(params=["differential", "holonomic", None], ids=["differential", "holonomic", "fixed"])
+def any_robot(request) -> wbc.RobotModel:
+    return mobile_wam(request.param)
+
+
+@pytest.fixture(params=["differential", "holonomic"])
+def mobile_robot(request) -> wbc.RobotModel:
+    return mobile_wam(request.param)
