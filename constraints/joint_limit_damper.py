@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wbc import kernels
 from wbc.errors import ConfigError
 from wbc.robot_model import Kinematics, RobotModel
 
@@ -33,21 +34,22 @@ class JointLimitDamper(ConstraintTerm):
         if not (np.isfinite(eta) and eta > 0):
             raise ConfigError(f"eta [rad/s] must be positive and finite; got {eta}")
         self.rho_i, self.rho_s, self.eta = float(rho_i), float(rho_s), float(eta)
+        self._cache: tuple | None = None
+        self._inactive = Constraint("joint_limit_damper", 0)
 
     def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
         if ctx.dt * self.eta >= self.rho_i - self.rho_s:
             raise ConfigError(f"dt={ctx.dt} s is too long for the damper: need dt < (rho_i - rho_s) / eta = "
                               f"{(self.rho_i - self.rho_s) / self.eta} s")
-        q = kin.q[robot.arm_idx]
-        d_lo = q - robot.q_min[robot.arm_idx]
-        d_hi = robot.q_max[robot.arm_idx] - q
-        near_lo, near_hi = d_lo <= self.rho_i, d_hi <= self.rho_i
-        if not (near_lo.any() or near_hi.any()):
-            return Constraint("joint_limit_damper", robot.nv)
-        k = self.eta / (self.rho_i - self.rho_s)
-        lb = np.full(robot.nv, -np.inf)
-        ub = np.full(robot.nv, np.inf)
-        arm = slice(robot.n_base, robot.nv)
-        lb[arm] = np.where(near_lo, -k * (d_lo - self.rho_s), -np.inf)
-        ub[arm] = np.where(near_hi, k * (d_hi - self.rho_s), np.inf)
-        return Constraint("joint_limit_damper", robot.nv, lb=lb, ub=ub)
+        key = id(robot)
+        if self._cache is None or self._cache[0] != key:
+            lb, ub = np.full(robot.nv, -np.inf), np.full(robot.nv, np.inf)
+            self._cache = (key, np.ascontiguousarray(robot.q_min[robot.arm_idx]),
+                           np.ascontiguousarray(robot.q_max[robot.arm_idx]),
+                           Constraint("joint_limit_damper", robot.nv, lb=lb, ub=ub))
+        _, q_min, q_max, con = self._cache
+        q_arm = kin.q[robot.arm_idx]
+        if not kernels.damper_bounds(q_arm, q_min, q_max, self.rho_i, self.rho_s, self.eta, robot.n_base, con.lb,
+                                     con.ub):
+            return self._inactive
+        return con

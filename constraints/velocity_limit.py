@@ -22,7 +22,10 @@ class VelocityLimit(ConstraintTerm):
         if not (np.isfinite(scale) and 0.0 < scale <= 1.0):
             raise ConfigError(f"scale must lie in (0, 1]; got {scale}")
         self.scale = float(scale)
+        self._cache: tuple[int, Constraint] | None = None
 
     def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
-        ub = self.scale * robot.v_max
-        return Constraint("velocity_limit", robot.nv, lb=-ub, ub=ub.copy())
+        if self._cache is None or self._cache[0] != id(robot):  # the bounds are constant: build them once
+            ub = self.scale * robot.v_max
+            self._cache = (id(robot), Constraint("velocity_limit", robot.nv, lb=-ub, ub=ub.copy()))
+        return self._cache[1]

@@ -44,11 +44,12 @@ class BaseTask(Task):
         d = 0.0
         ft = self.frame_task
         if ft is not None and ft.target is not None:
-            d = float(np.linalg.norm(ft.target[:3, 3] - kin.T[:3, 3]))
+            Td, T = ft.target, kin.T
+            d = math.sqrt((Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2)
         return self.cost_far + (self.cost_near - self.cost_far) * math.exp(-((d / self.distance) ** 2))
 
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
-        self.cost[:] = self.current_cost(kin)
+        self.cost.fill(self.current_cost(kin))
         return self._e
 
     def jacobian(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:

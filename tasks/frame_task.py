@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from wbc import kernels
 from wbc.errors import ConfigError
-from wbc.pose_error import check_target, fast_pose_error
+from wbc.pose_error import check_target
 from wbc.robot_model import Kinematics, RobotModel
 
 from .task import Task, as_cost, as_nonnegative
@@ -43,7 +44,8 @@ class FrameTask(Task):
         """(6,) pose error of the frame to the target (position [m], orientation sin(angle) about a world axis)."""
         if self.target is None:
             raise ConfigError(f"{type(self).__name__} has no target: call set_target(T_world_ee) first")
-        return fast_pose_error(kin.T, self.target, self._e)
+        kernels.pose_error(kin.T, self.target, self._e)
+        return self._e
 
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
         return self.full_error(kin)[self._rows]

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from wbc import kernels
+from wbc.errors import ConfigError
 from wbc.robot_model import Kinematics, RobotModel
 
-from .objective import Objective
 from .task import Task
 
 
@@ -14,22 +15,35 @@ class ManipulabilityTask(Task):
     """Linear cost c = -cost B^T grad_q M: the QP form of RMRC's null-space climb qdot0 = k grad M.
 
     The gradient is taken with respect to q (analytic, wbc.manipulability) and mapped to the control inputs by
-    B(q)^T, so with the whole-body Jacobian the base takes part: the arm relaxes while the base carries the reach.
-    With no quadratic term the climb's step size is set by the other tasks' curvature (posture, damping), exactly
-    as k_null sets it in RMRC. ``arm_only=True`` climbs the arm's own manipulability instead.
+    B(q)^T. The cost acts on the whole body: while the arm climbs, the pose task makes the base carry the reach
+    (as the arm would stretch, the base drives closer).
+
+    ``measure`` chooses which manipulability is climbed. "arm" (default) is that of the arm's own Jacobian, the
+    quantity that says whether the arm is well-conditioned; it does not depend on the base pose. "whole_body" is
+    that of the whole-body Jacobian [J_base J_arm]; its base columns grow with the lever arm from the base to the
+    end-effector, so it peaks with the arm more stretched (on the mobile WAM at 0.76-0.88 m of reach against
+    0.61-0.76 m for the arm's) and stays high at the arm's own singularities, which the base columns fill in.
+    With no quadratic term the climb's step size is set by the other tasks' curvature (posture, damping), as
+    k_null sets it in RMRC.
 
     ``refresh`` > 1 recomputes the gradient every ``refresh`` ticks and reuses it in between (a slow secondary
     objective); the default 1 recomputes it every tick.
 
-    The error/Jacobian of the template are M itself and dM/dv (1 row), used by the finite-difference test; the
-    objective is the linear climb, not a least-squares fit.
+    For the template's error (desired minus current) the desired value is taken as 0, so error = -M and the
+    Jacobian is dM/dv (1 row); the finite-difference test checks that pair. The objective itself is the linear
+    climb, not a least-squares fit.
     """
 
     size = 1
 
-    def __init__(self, cost: float = 0.05, arm_only: bool = False, refresh: int = 1) -> None:
+    MEASURES = ("arm", "whole_body")
+
+    def __init__(self, cost: float = 2e-4, measure: str = "arm", refresh: int = 1) -> None:
         super().__init__(cost, gain=1.0)
-        self.arm_only = bool(arm_only)
+        if measure not in self.MEASURES:
+            raise ConfigError(f"unknown manipulability measure {measure!r}; valid: {', '.join(self.MEASURES)}")
+        self.measure = measure
+        self.arm_only = measure == "arm"
         self.refresh = max(1, int(refresh))
         self._tick = 0
         self._c: np.ndarray | None = None
@@ -43,13 +57,19 @@ class ManipulabilityTask(Task):
 
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
         self.gradient(robot, kin)
-        return np.array([self.value])
+        return np.array([-self.value])
 
     def jacobian(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
         return self.gradient(robot, kin)[None, :]
 
-    def objective(self, robot: RobotModel, kin: Kinematics) -> Objective:
-        if self._c is None or self._tick % self.refresh == 0:
-            self._c = -self.cost[0] * self.gradient(robot, kin)
+    def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
+        """c -= cost B^T grad_q M (no quadratic term), the gradient refreshed every ``refresh`` ticks."""
+        if self._c is None or self._c.shape != c.shape:
+            self._c = np.zeros_like(c)
+            self._tick = 0
+        if self._tick % self.refresh == 0:
+            M, g = robot.manipulability_and_gradient(kin, self.arm_only)
+            self.value = M
+            kernels.accumulate_linear(kin.B, g, -self.cost[0], self._c)
         self._tick += 1
-        return Objective(np.zeros((robot.nv, robot.nv)), self._c)
+        c += self._c

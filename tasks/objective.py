@@ -15,7 +15,7 @@ class Objective:
     c: np.ndarray
 
     @classmethod
-    def zeros(cls, nv: int) -> "Objective":
+    def zeros(cls, nv: int) -> Objective:
         return cls(np.zeros((nv, nv)), np.zeros(nv))
 
     def value(self, v: np.ndarray) -> float:

@@ -19,6 +19,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from wbc import kernels
 from wbc.errors import ConfigError
 from wbc.robot_model import Kinematics, RobotModel
 
@@ -64,16 +65,18 @@ class Task(ABC):
         """Desired rate of the current quantity, r(e) = gain e (subclasses may saturate it)."""
         return self.gain * e
 
-    def objective(self, robot: RobotModel, kin: Kinematics) -> Objective:
-        """The weighted, damped least-squares objective of this task at the current kinematics."""
+    def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
+        """Add this task's objective into the running sums H (nv, nv) and c (nv,) (the controller's hot path)."""
         e = self.error(robot, kin)
         J = self.jacobian(robot, kin)
-        WJ = self.cost[:, None] * J
-        H = J.T @ WJ
-        if self.lm_damping > 0.0:
-            H[np.diag_indices_from(H)] += self.lm_damping * float(e @ (self.cost * e))
-        c = -(WJ.T @ self.rate(e))
-        return Objective(H, c)
+        mu = self.lm_damping * float(e @ (self.cost * e)) if self.lm_damping > 0.0 else 0.0
+        kernels.accumulate_weighted(J, self.cost, self.rate(e), mu, H, c)
+
+    def objective(self, robot: RobotModel, kin: Kinematics) -> Objective:
+        """The weighted, damped least-squares objective of this task at the current kinematics."""
+        obj = Objective.zeros(robot.nv)
+        self.accumulate(robot, kin, obj.H, obj.c)
+        return obj
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(cost={self.cost.tolist()}, gain={self.gain})"

@@ -52,9 +52,10 @@ class BaseModel:
 
     def integrate(self, x: float, y: float, yaw: float, u: np.ndarray, dt: float) -> tuple[float, float, float]:
         """Pose after holding inputs ``u`` for ``dt`` [s]: exact SE(2) exponential of the body twist."""
-        twist = np.zeros(3)
-        twist[list(self.body_axes)] = u
-        vx, vy, w = twist * dt
+        if len(self.body_axes) == 2:     # differential: (v, omega), no sideways component
+            vx, vy, w = float(u[0]) * dt, 0.0, float(u[1]) * dt
+        else:
+            vx, vy, w = float(u[0]) * dt, float(u[1]) * dt, float(u[2]) * dt
         if abs(w) < 1e-9:  # second-order series of sin(w)/w and (1 - cos(w))/w
             a, b = 1.0 - w * w / 6.0, w / 2.0
         else:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
 from .errors import TargetError
 from .rotations import orientation_error
 
@@ -13,10 +14,10 @@ def check_target(target: np.ndarray) -> np.ndarray:
     T = np.asarray(target, dtype=float)
     if T.shape != (4, 4):
         raise TargetError(f"target must be a (4, 4) homogeneous pose T_world_ee; got shape {T.shape}")
-    if not np.all(np.isfinite(T)):
+    problem = kernels.pose_problem(T)
+    if problem == 1:
         raise TargetError("target pose is not finite (NaN or inf)")
-    R = T[:3, :3]
-    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
+    if problem == 2:
         raise TargetError("target rotation is not orthonormal with det +1")
     return T
 

@@ -32,6 +32,11 @@ class QP:
     def n(self) -> int:
         return self.c.shape[0]
 
+    def copy(self) -> QP:
+        """A deep copy (a controller reuses its QP's arrays from tick to tick)."""
+        return QP(self.H.copy(), self.c.copy(), self.G.copy(), self.h.copy(), self.A.copy(), self.b.copy(),
+                  self.lb.copy(), self.ub.copy(), self.input_names, list(self.rows))
+
     def objective(self, v: np.ndarray) -> float:
         return float(0.5 * v @ self.H @ v + self.c @ v)
 
@@ -51,7 +56,7 @@ class QP:
                  input_names=np.array(self.input_names), rows=np.array([f"{n}:{i}:{e}" for n, i, e in self.rows]))
 
     @classmethod
-    def load(cls, path: str | pathlib.Path) -> "QP":
+    def load(cls, path: str | pathlib.Path) -> QP:
         z = np.load(path)
         rows = [(s.split(":")[0], int(s.split(":")[1]), int(s.split(":")[2])) for s in z["rows"].tolist()]
         return cls(z["H"], z["c"], z["G"], z["h"], z["A"], z["b"], z["lb"], z["ub"], tuple(z["input_names"].tolist()),

@@ -25,6 +25,7 @@ import numpy as np
 from wbc.constraints import Constraint, ConstraintTerm, JointLimitDamper, TickContext, VelocityLimit
 from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, PostureTask, Task
 
+from . import kernels
 from .errors import ConfigError, SolverError
 from .qp import QP
 from .qp_solvers import make_backend
@@ -34,9 +35,9 @@ from .robot_model import RobotModel
 def default_tasks(robot: RobotModel) -> list[Task]:
     """The default objective: pose (gain 4 1/s, 0.5 m/s cap), manipulability climb, posture, base weight, damping."""
     frame = FrameTask()
-    tasks: list[Task] = [frame, ManipulabilityTask(cost=5e-4), PostureTask(robot, cost=1e-4)]
+    tasks: list[Task] = [frame, ManipulabilityTask(cost=2e-4), PostureTask(robot, cost=1e-4)]
     if robot.base is not None:
-        tasks.append(BaseTask(robot, frame, cost_near=1e-2, cost_far=1e-5))
+        tasks.append(BaseTask(robot, frame, cost_near=0.5, cost_far=1e-5))
     tasks.append(DampingTask(robot, cost=1e-5))
     return tasks
 
@@ -87,6 +88,11 @@ class QPController:
         self._lb = np.zeros(nv)
         self._ub = np.zeros(nv)
         self._ctx = TickContext(dt, np.zeros(nv))
+        self._loose = np.where(np.isfinite(robot.v_max), 10.0 * robot.v_max, 1e3)
+        self._loose_lo = -self._loose
+        self._no_rows, self._no_vals = np.zeros((0, nv)), np.zeros(0)
+        self._qp = QP(self._H, self._c, self._no_rows, self._no_vals, self._no_rows, self._no_vals, self._lb,
+                      self._ub, robot.input_names, [])
         self._kin = None
         self.status = "not run"
         self.last_qp: QP | None = None
@@ -94,30 +100,32 @@ class QPController:
 
     # ------------------------------------------------------------------ build
     def build(self, q: np.ndarray) -> QP:
-        """The QP of this tick at configuration q (arrays are reused across ticks: copy a QP to keep it)."""
+        """The QP of this tick at configuration q.
+
+        The returned object and its arrays are the controller's own, rewritten by the next build: use
+        ``qp.copy()`` to keep one.
+        """
         robot = self.robot
         kin = robot.kinematics(robot.check_q(q))
         self._kin = kin
         H, c = self._H, self._c
-        H[:] = 0.0
-        c[:] = 0.0
+        H.fill(0.0)
+        c.fill(0.0)
         for task in self.tasks:
-            obj = task.objective(robot, kin)
-            H += obj.H
-            c += obj.c
+            task.accumulate(robot, kin, H, c)
+        # the box starts loose (a multiple of the rated speeds) so that it is always finite for the solver
         lb, ub = self._lb, self._ub
-        lb[:] = -np.inf
-        ub[:] = np.inf
+        lb[:] = -self._loose
+        ub[:] = self._loose
         Gs, hs, As, bs, rows = [], [], [], [], []
         ctx = self._ctx
         for term in self._ordered:
             con: Constraint = term.compute(robot, kin, ctx)
             if con.inactive:
                 continue
-            if con.lb is not None:
-                np.maximum(lb, np.clip(con.lb, lb, ub), out=lb)
-            if con.ub is not None:
-                np.minimum(ub, np.clip(con.ub, lb, ub), out=ub)
+            if con.lb is not None or con.ub is not None:
+                kernels.merge_box(lb, ub, self._loose_lo if con.lb is None else con.lb,
+                                  self._loose if con.ub is None else con.ub)
             if len(con.h):
                 Gs.append(con.G)
                 hs.append(con.h)
@@ -125,17 +133,10 @@ class QPController:
                 As.append(con.A)
                 bs.append(con.b)
             rows.append((con.name, len(con.h), len(con.b)))
-        nv = robot.nv
-        G = np.vstack(Gs) if Gs else np.zeros((0, nv))
-        h = np.concatenate(hs) if hs else np.zeros(0)
-        A = np.vstack(As) if As else np.zeros((0, nv))
-        b = np.concatenate(bs) if bs else np.zeros(0)
-        # an input no term bounds still needs a finite box for the solver: use a loose multiple of its limit
-        if not np.all(np.isfinite(lb)) or not np.all(np.isfinite(ub)):
-            loose = np.where(np.isfinite(robot.v_max), 10.0 * robot.v_max, 1e3)
-            np.maximum(lb, -loose, out=lb)
-            np.minimum(ub, loose, out=ub)
-        qp = QP(H, c, G, h, A, b, lb, ub, robot.input_names, rows)
+        qp = self._qp
+        qp.G, qp.h = (np.vstack(Gs), np.concatenate(hs)) if Gs else (self._no_rows, self._no_vals)
+        qp.A, qp.b = (np.vstack(As), np.concatenate(bs)) if As else (self._no_rows, self._no_vals)
+        qp.rows = rows
         self.last_qp = qp
         return qp
 
@@ -147,17 +148,17 @@ class QPController:
         except (ValueError, RuntimeError) as e:  # a backend rejecting the problem is a failed solve
             v, status = np.zeros(qp.n), f"{self.solver}: {e}"
         if status == "solved":
-            if not np.all(np.isfinite(v)):
-                status = "non-finite solution"
-            elif qp.violation(v) > 1e-5:
-                status = f"solution violates constraints by {qp.violation(v):.2e}"
+            worst = kernels.violation(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v)
+            if worst > 1e-5:
+                status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
         if status != "solved":
             if self.strict:
-                raise SolverError(f"QP solve failed ({status}); the problem is attached as .problem", qp, status)
+                raise SolverError(f"QP solve failed ({status}); the problem is attached as .problem", qp.copy(),
+                                  status)
             v = self._safe_command(qp)
             status = f"fallback: {status}"
         else:
-            v = np.clip(v, qp.lb, qp.ub)  # remove solver-tolerance overshoot of the box
+            v = np.clip(v, qp.lb, qp.ub)  # remove the solver's tolerance-sized overshoot of the box
         self.status = status
         self.last_v[:] = v
         self._ctx.v_prev[:] = v

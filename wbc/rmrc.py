@@ -3,23 +3,28 @@
 Each tick (SPEC 4)::
 
     x_dot = K e                       e = [p_d - p; e_o], K = diag(k_lin I3, k_ang I3) [1/s], linear part capped
-    J+    = J^T (J J^T + lambda^2 I)^-1          one Cholesky-free 6x6 solve, no SVD
+    J+    = J^T (J J^T + lambda^2 I)^-1          one 6x6 Cholesky solve (compiled), no SVD
     v     = J+ x_dot + k_null (I - J+ J) B^T grad_q M
 
 with J the whole-body Jacobian over the control inputs (base inputs, then arm joints) and B^T grad_q M the
-manipulability gradient in input space. The damping grows only near singularities (Nakamura-Hanafusa):
-lambda^2 = lambda_max^2 (1 - (M / M_0)^2) when M < M_0, else 0. The command is scaled down uniformly (direction
-kept) so that every input respects its velocity limit. ``lock_base=True`` removes the base columns (arm-only fine
-moves): the base inputs are then exactly zero.
+manipulability gradient in input space. By default M is the arm's own manipulability (``manipulability="arm"``):
+the base columns of the whole-body Jacobian grow with the lever arm from base to end-effector, so the whole-body
+measure (``"whole_body"``) rewards a more stretched arm; see wbc.tasks.ManipulabilityTask for the figures.
+The damping grows only near singularities of the Jacobian being inverted (Nakamura-Hanafusa):
+lambda^2 = lambda_max^2 (1 - (M_J / M_0)^2) when M_J < M_0, else 0, with M_J = sqrt(det(J J^T)). The command is
+scaled down uniformly (direction kept) so that every input respects its velocity limit. ``lock_base=True`` removes
+the base columns (arm-only fine moves): the base inputs are then exactly zero.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from . import kernels
 from .errors import ConfigError
-from .manipulability import manipulability_gradient_of
-from .pose_error import check_target, pose_error
+from .pose_error import check_target
 from .robot_model import RobotModel
 
 
@@ -48,7 +53,7 @@ class RMRC:
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, k_lin: float = 4.0, k_ang: float = 4.0,
                  max_lin_speed: float = 0.5, k_null: float = 2.0, damping: float = 0.05, m_threshold: float = 0.02,
-                 lock_base: bool = False) -> None:
+                 lock_base: bool = False, manipulability: str = "arm") -> None:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
         self.robot = robot
@@ -60,11 +65,17 @@ class RMRC:
         self.damping = _positive("damping", damping, allow_zero=True)
         self.m_threshold = _positive("m_threshold", m_threshold)
         self.lock_base = bool(lock_base)
+        if manipulability not in ("arm", "whole_body"):
+            raise ConfigError(f"unknown manipulability measure {manipulability!r}; valid: arm, whole_body")
+        self.manipulability = manipulability
         n0 = robot.n_base if self.lock_base else 0
         self._cols = slice(n0, robot.nv)
         self._v = np.zeros(robot.nv)
+        self._v_cols = np.zeros(robot.nv - n0)
         self._e = np.zeros(6)
-        self._rhs = np.zeros((6, 2))
+        self._xdot = np.zeros(6)
+        self._gains = np.array([self.k_lin] * 3 + [self.k_ang] * 3)
+        self._g = np.zeros(robot.nv)
         self.last_manipulability = 0.0
         self.last_error = np.zeros(6)
 
@@ -74,34 +85,22 @@ class RMRC:
         q = robot.check_q(q)
         T_d = check_target(target)
         kin = robot.kinematics(q)
-        e = pose_error(kin.T, T_d, self._e)
-        xdot = np.empty(6)
-        xdot[:3] = self.k_lin * e[:3]
-        speed = float(np.linalg.norm(xdot[:3]))
+        e = self._e
+        kernels.pose_error(kin.T, T_d, e)
+        xdot = self._xdot
+        np.multiply(e, self._gains, out=xdot)
+        speed = math.sqrt(xdot[0] * xdot[0] + xdot[1] * xdot[1] + xdot[2] * xdot[2])
         if speed > self.max_lin_speed:
             xdot[:3] *= self.max_lin_speed / speed
-        xdot[3:] = self.k_ang * e[3:]
-        cols = self._cols
-        J = kin.J[:, cols]
+        g = self._g
         if self.k_null > 0.0:
-            if self.lock_base:
-                M, g_q = manipulability_gradient_of(kin.Jq[:, robot.arm_idx])
-                g = g_q
-            else:
-                M, g_q = manipulability_gradient_of(kin.Jq, kin.B, robot._dB(q))
-                g = kin.B.T @ g_q
-        else:
-            M, g = float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0))), np.zeros(J.shape[1])
-        lam2 = self.damping**2 * (1.0 - (M / self.m_threshold) ** 2) if M < self.m_threshold else 0.0
-        A = J @ J.T
-        A[np.diag_indices(6)] += lam2 + 1e-12
-        rhs = self._rhs
-        rhs[:, 0] = xdot
-        rhs[:, 1] = J @ g
-        sol = np.linalg.solve(A, rhs)
+            M, g_q = robot.manipulability_and_gradient(kin, self.manipulability == "arm")
+            kernels.accumulate_linear(kin.B, g_q, 1.0, g)
+            self.last_manipulability = M
         v = self._v
-        v[:] = 0.0
-        v[cols] = J.T @ sol[:, 0] + self.k_null * (g - J.T @ sol[:, 1])
-        self.last_manipulability = M
+        cols = self._cols
+        kernels.damped_pinv_step(kin.J[:, cols], xdot, g[cols], self.k_null, self.damping**2, self.m_threshold,
+                                 self._v_cols)
+        v[cols] = self._v_cols
         self.last_error[:] = e
         return scale_to_limits(v, robot.v_max).copy()

@@ -14,15 +14,16 @@ from __future__ import annotations
 import math
 import pathlib
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .base_model import BaseModel, base_model
 from .errors import ModelError, TargetError, unknown_name
-from .manipulability import manipulability_gradient_of, manipulability_of
+from .manipulability import manipulability_of
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _PRISMATIC = ("PX", "PY", "PZ", "PrismaticUnaligned")
@@ -133,7 +134,7 @@ class RobotModel:
             v_max = []
         v_max += [vlim[n] for n in self.arm_joints]
         self.v_max = np.array(v_max, dtype=float)
-        bad = [n for n, lim in zip(self.input_names, self.v_max) if not lim > 0.0]
+        bad = [n for n, lim in zip(self.input_names, self.v_max, strict=True) if not lim > 0.0]
         if bad:
             raise ModelError(f"velocity limits must be positive (inf allowed) for inputs {bad}")
         # preallocated work arrays for the hot path
@@ -145,12 +146,19 @@ class RobotModel:
         else:
             self._B[self.arm_idx, np.arange(self.nv)] = 1.0
         self._J = np.zeros((6, self.nv))
+        self._T = np.eye(4)
+        self._kin = Kinematics(np.zeros(self.nq), self._T, self._Jq, self._J, self._B)
+        self._base_rows = tuple(int(i) for i in self.base_idx)
+        self._dB_yaw = np.zeros((self.nq, self.nv))
+        self._grad = np.zeros(self.nq)
+        self._arm_eye = np.eye(len(self.arm_idx))
+        self._arm_grad = np.zeros(len(self.arm_idx))
 
     # ---------------------------------------------------------------- construction
     @classmethod
     def from_urdf(cls, path: str | pathlib.Path, ee_frame: str, base_joints: Sequence[str] | None = None,
                   base: str | None = None, arm_joints: Sequence[str] | None = None,
-                  velocity_limits: dict[str, float] | None = None) -> "RobotModel":
+                  velocity_limits: dict[str, float] | None = None) -> RobotModel:
         """Model from a URDF file; joint limits (position, velocity, effort) come from its <limit> tags."""
         path = str(path)
         if not pathlib.Path(path).is_file():
@@ -164,7 +172,7 @@ class RobotModel:
     @classmethod
     def from_mjcf(cls, path: str | pathlib.Path, ee_frame: str, base_joints: Sequence[str] | None = None,
                   base: str | None = None, arm_joints: Sequence[str] | None = None,
-                  velocity_limits: dict[str, float] | None = None) -> "RobotModel":
+                  velocity_limits: dict[str, float] | None = None) -> RobotModel:
         """Model from an MJCF file; velocity limits from its ``velocity_limit:<joint>`` custom numerics."""
         path = str(path)
         if not pathlib.Path(path).is_file():
@@ -178,7 +186,7 @@ class RobotModel:
         return cls(model, ee_frame, base_joints, base, arm_joints, limits, source=path)
 
     @classmethod
-    def mobile_wam(cls, base: str | None = "differential", ee_frame: str = "ee") -> "RobotModel":
+    def mobile_wam(cls, base: str | None = "differential", ee_frame: str = "ee") -> RobotModel:
         """The mobile WAM of sim/assets/mobile_wam.xml (base=None locks the base joints: a fixed WAM)."""
         from wbc.sim.paths import MOBILE_WAM_XML
         if base is None:
@@ -202,19 +210,38 @@ class RobotModel:
 
     # ---------------------------------------------------------------- kinematics
     def input_map(self, q: np.ndarray) -> np.ndarray:
-        """B(q), (nq, nv): joint rates from control inputs, qdot = B v (the base's S(yaw) block, identity for the arm)."""
+        """B(q), (nq, nv): joint rates from control inputs, qdot = B v (the base's S(yaw) block, identity for the arm).
+
+        The returned array is the model's own buffer, rewritten by the next call: copy it to keep it.
+        """
         if self.base is not None:
-            self._B[self.base_idx, : self.n_base] = self.base.S(q[self._yaw_i])
+            B = self._B
+            c, s = math.cos(q[self._yaw_i]), math.sin(q[self._yaw_i])
+            ix, iy, iyaw = self._base_rows
+            B[ix, 0], B[iy, 0] = c, s               # forward speed (v or vx) along the heading
+            if self.n_base == 2:                    # differential: (v, omega)
+                B[iyaw, 1] = 1.0
+            else:                                   # holonomic: (vx, vy, wz) in the base frame
+                B[ix, 1], B[iy, 1], B[iyaw, 2] = -s, c, 1.0
         return self._B
 
     def kinematics(self, q: np.ndarray, frame_id: int | None = None) -> Kinematics:
-        """One kinematics pass: pose, joint Jacobian and whole-body Jacobian of the end-effector (or ``frame_id``)."""
+        """One kinematics pass: pose, joint Jacobian and whole-body Jacobian of the end-effector (or ``frame_id``).
+
+        For the end-effector the arrays are the model's buffers, reused by the next call (the hot path allocates
+        nothing it can keep); for another frame they are fresh copies.
+        """
         fid = self.ee_frame_id if frame_id is None else frame_id
-        self._Jq[:] = pin.computeFrameJacobian(self.model, self.data, q, fid, _LWA)
-        T = self.data.oMf[fid].homogeneous
+        Jq = pin.computeFrameJacobian(self.model, self.data, q, fid, _LWA)
         B = self.input_map(q)
+        if fid != self.ee_frame_id:
+            return Kinematics(q, np.array(self.data.oMf[fid].homogeneous), Jq, Jq @ B, B.copy())
+        kin = self._kin
+        self._Jq[:] = Jq
+        self._T[:] = self.data.oMf[fid].homogeneous
         np.dot(self._Jq, B, out=self._J)
-        return Kinematics(q, T, self._Jq, self._J, B)
+        kin.q = q
+        return kin
 
     def fk(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
         """(4, 4) world pose T_world_<frame> (the end-effector frame by default)."""
@@ -224,7 +251,7 @@ class RobotModel:
         return np.array(self.data.oMf[fid].homogeneous)
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """(6, nv) whole-body Jacobian [J_base J_arm] over the control inputs, world-aligned axes at the end-effector."""
+        """(6, nv) whole-body Jacobian [J_base J_arm] over the inputs, world-aligned axes at the end-effector."""
         return self.kinematics(self.check_q(q)).J.copy()
 
     def arm_jacobian(self, q: np.ndarray) -> np.ndarray:
@@ -241,12 +268,15 @@ class RobotModel:
         if v.shape != (self.nv,):
             raise TargetError(f"v must have shape ({self.nv},) for inputs {self.input_names}; got {v.shape}")
         if self.base is not None:
-            ix, iy, iyaw = self.base_idx
+            ix, iy, iyaw = self._base_rows
             q[ix], q[iy], q[iyaw] = self.base.integrate(q[ix], q[iy], q[iyaw], v[: self.n_base], dt)
-        q[self.arm_idx] += v[self.n_base:] * dt
+            q[self.arm_idx] += v[self.n_base:] * dt
+        else:
+            q[self.arm_idx] += v * dt
         return q
 
     def _dB(self, q: np.ndarray) -> dict[int, np.ndarray] | None:
+        """{yaw index: dB/dyaw} for the NumPy reference gradient (None for a fixed base)."""
         if self.base is None:
             return None
         dB = np.zeros((self.nq, self.nv))
@@ -263,15 +293,30 @@ class RobotModel:
         return self.manipulability_and_gradient(self.kinematics(self.check_q(q)), arm_only)[1].copy()
 
     def manipulability_and_gradient(self, kin: Kinematics, arm_only: bool = False) -> tuple[float, np.ndarray]:
-        """(M, dM/dq) from an existing kinematics pass (the hot-path form)."""
+        """(M, dM/dq) from an existing kinematics pass (the hot-path form: compiled kernel, reused buffers).
+
+        With ``arm_only`` the arm's columns form a serial chain of their own; a rigid motion of the whole arm by the
+        base leaves its manipulability unchanged, so the base entries of the gradient are zero.
+        """
+        g = self._grad
         if arm_only:
-            # the arm's columns form a serial chain of their own; a rigid motion of the whole arm by the base
-            # leaves its manipulability unchanged, so the base entries of the gradient are zero
-            M, g = manipulability_gradient_of(kin.Jq[:, self.arm_idx])
-            full = np.zeros(self.nq)
-            full[self.arm_idx] = g
-            return M, full
-        return manipulability_gradient_of(kin.Jq, kin.B, self._dB(kin.q))
+            M = kernels.manipulability_gradient(np.ascontiguousarray(kin.Jq[:, self.arm_idx]), self._arm_eye, -1,
+                                                self._arm_eye, self._arm_grad)
+            g[:] = 0.0
+            g[self.arm_idx] = self._arm_grad
+            return M, g
+        if self.base is not None:
+            yaw = kin.q[self._yaw_i]
+            ix, iy, _ = self._base_rows
+            dB = self._dB_yaw
+            c, s = math.cos(yaw), math.sin(yaw)
+            dB[ix, 0], dB[iy, 0] = -s, c
+            if self.n_base == 3:
+                dB[ix, 1], dB[iy, 1] = -c, -s
+        else:
+            dB = self._dB_yaw
+        M = kernels.manipulability_gradient(kin.Jq, kin.B, self._yaw_i, dB, g)
+        return M, g
 
     # ---------------------------------------------------------------- configurations
     def neutral(self) -> np.ndarray:

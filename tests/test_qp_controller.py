@@ -1,0 +1,246 @@
+"""Behavioural tests of wbc.QPController, run for every installed QP backend (DESIGN.md test style)."""
+
+import numpy as np
+import pytest
+from wbc.constraints import (
+    AccelerationLimit,
+    CartesianBound,
+    JointLimitDamper,
+    LockedJoints,
+    NonHolonomicBase,
+    VelocityLimit,
+)
+from wbc.tasks import DampingTask, FrameTask, PostureTask
+
+import wbc
+from wbc.rotations import rotation_angle
+
+BACKENDS = wbc.available_backends()
+HOME = np.array([0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0])
+
+
+def home(robot):
+    q = robot.neutral()
+    q[robot.arm_idx] = HOME
+    return q
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return wbc.RobotModel.mobile_wam("differential")
+
+
+def run(ctrl, q, T, ticks, dt=0.002):
+    robot = ctrl.robot
+    for _ in range(ticks):
+        q = robot.integrate(q, ctrl.velocity(q, T), dt)
+    return q
+
+
+def errors(robot, q, T):
+    Tq = robot.fk(q)
+    return np.linalg.norm(Tq[:3, 3] - T[:3, 3]), np.degrees(rotation_angle(Tq[:3, :3], T[:3, :3]))
+
+
+@pytest.mark.parametrize("solver", BACKENDS)
+def test_satisfied_task_gives_zero_velocity(robot, solver):
+    ctrl = wbc.QPController(robot, tasks=[FrameTask(), DampingTask(robot)], solver=solver)
+    q = home(robot)
+    v = ctrl.velocity(q, robot.fk(q))
+    assert ctrl.status == "solved"
+    assert np.abs(v).max() < 1e-6
+
+
+@pytest.mark.parametrize("solver", BACKENDS)
+def test_unsatisfied_task_gives_motion_that_reduces_the_error(robot, solver):
+    ctrl = wbc.QPController(robot, solver=solver)
+    q = home(robot)
+    T = robot.fk(q)
+    T[:3, 3] += [0.05, -0.03, 0.04]
+    v = ctrl.velocity(q, T)
+    assert np.abs(v).max() > 1e-3
+    e0 = errors(robot, q, T)[0]
+    e1 = errors(robot, robot.integrate(q, v, 0.002), T)[0]
+    assert e0 > 0.05 and e1 < e0
+
+
+@pytest.mark.parametrize("solver", BACKENDS)
+def test_error_converges_within_n_ticks(robot, solver):
+    ctrl = wbc.QPController(robot, solver=solver)
+    q = home(robot)
+    T = robot.fk(q)
+    T[:3, 3] += [0.10, 0.05, -0.05]
+    T[:3, :3] = wbc.rotations.exp_so3(np.array([0.0, 0.3, 0.2])) @ T[:3, :3]
+    start = errors(robot, q, T)
+    assert start[0] > 0.1 and start[1] > 15
+    q = run(ctrl, q, T, 2000)
+    ep, ea = errors(robot, q, T)
+    assert ep < 1e-3 and ea < 0.5, (ep, ea, ctrl.status)
+
+
+@pytest.mark.parametrize("solver", BACKENDS)
+def test_joint_limits_are_never_crossed(robot, solver):
+    """A target that pulls joint 4 through its lower limit: RMRC crosses it, the QP stops at the damper."""
+    q = home(robot)
+    q_bad = q.copy()
+    q_bad[robot.arm_idx[3]] = robot.q_min[robot.arm_idx[3]] - 0.4   # 0.4 rad beyond the limit
+    T = robot.fk(q_bad)
+    ctrl = wbc.QPController(robot, solver=solver)
+    rmrc = wbc.RMRC(robot, lock_base=True)
+    qa, qb = q.copy(), q.copy()
+    worst_qp, worst_rmrc = np.inf, np.inf
+    for _ in range(1500):
+        qa = robot.integrate(qa, ctrl.velocity(qa, T), 0.002)
+        qb = robot.integrate(qb, rmrc.velocity(qb, T), 0.002)
+        margin = lambda qq: min(np.min(qq[robot.arm_idx] - robot.q_min[robot.arm_idx]),  # noqa: E731
+                                np.min(robot.q_max[robot.arm_idx] - qq[robot.arm_idx]))
+        worst_qp, worst_rmrc = min(worst_qp, margin(qa)), min(worst_rmrc, margin(qb))
+    assert worst_rmrc < 0, "the scenario must really drive RMRC past a limit"
+    assert worst_qp >= 0.0
+
+
+@pytest.mark.parametrize("solver", BACKENDS)
+def test_velocity_limits_hold_on_a_far_target(robot, solver):
+    ctrl = wbc.QPController(robot, solver=solver)
+    q = home(robot)
+    T = robot.fk(q)
+    T[:3, 3] += [2.0, 1.0, 0.0]
+    for _ in range(200):
+        v = ctrl.velocity(q, T)
+        assert np.all(np.abs(v) <= robot.v_max + 1e-9)
+        q = robot.integrate(q, v, 0.002)
+
+
+def test_the_base_carries_a_far_reach_and_the_arm_a_small_correction(robot):
+    ctrl = wbc.QPController(robot)
+    q = home(robot)
+    far = robot.fk(q)
+    far[:3, 3] += [1.5, 0.0, 0.0]
+    v_far = ctrl.velocity(q, far)
+    near = robot.fk(q)
+    near[:3, 3] += [0.005, 0.0, 0.0]
+    ctrl2 = wbc.QPController(robot)
+    v_near = ctrl2.velocity(q, near)
+    share = lambda v: abs(v[0]) / (np.abs(ctrl.robot.fk(q)[:3, 3]).max() * 0 + np.abs(v).sum())  # noqa: E731
+    assert share(v_far) > 5 * share(v_near)
+    assert abs(v_near[0]) < 1e-3
+
+
+def test_locked_joints_hold_the_base(robot):
+    ctrl = wbc.QPController(robot, constraints=[JointLimitDamper(), VelocityLimit(), LockedJoints(["base"])])
+    q = home(robot)
+    T = robot.fk(q)
+    T[:3, 3] += [0.1, 0.1, 0.0]
+    for _ in range(50):
+        v = ctrl.velocity(q, T)
+        assert np.all(v[:2] == 0.0)
+        q = robot.integrate(q, v, 0.002)
+
+
+def test_non_holonomic_row_makes_a_holonomic_model_drive_like_a_differential():
+    robot = wbc.RobotModel.mobile_wam("holonomic")
+    T = None
+    q = home(robot)
+    T = robot.fk(q)
+    T[:3, 3] += [0.0, 1.0, 0.0]   # sideways: a holonomic base would slide
+    free = wbc.QPController(robot)
+    nh = wbc.QPController(robot, constraints=[JointLimitDamper(), VelocityLimit(), NonHolonomicBase()])
+    assert abs(free.velocity(q, T)[1]) > 1e-2
+    assert abs(nh.velocity(q, T)[1]) < 1e-7
+
+
+def test_cartesian_bound_keeps_the_end_effector_in_its_box(robot):
+    q = home(robot)
+    p = robot.fk(q)[:3, 3]
+    box = CartesianBound(p - [1, 1, 0.02], p + [1, 1, 1])
+    ctrl = wbc.QPController(robot, constraints=[JointLimitDamper(), VelocityLimit(), box])
+    T = robot.fk(q)
+    T[2, 3] -= 0.2
+    lowest = np.inf
+    for _ in range(1000):
+        q = robot.integrate(q, ctrl.velocity(q, T), 0.002)
+        lowest = min(lowest, robot.fk(q)[2, 3])
+    assert lowest >= p[2] - 0.02 - 1e-4
+    assert lowest < p[2] - 0.019   # it did go down to the face
+
+
+def test_acceleration_limit_bounds_the_change_per_tick(robot):
+    ctrl = wbc.QPController(robot, constraints=[JointLimitDamper(), VelocityLimit(), AccelerationLimit(5.0)])
+    q = home(robot)
+    T = robot.fk(q)
+    T[:3, 3] += [0.2, 0.0, 0.1]
+    prev = np.zeros(robot.nv)
+    for _ in range(100):
+        v = ctrl.velocity(q, T)
+        assert np.all(np.abs(v - prev) <= 5.0 * 0.002 + 1e-9)
+        prev = v
+        q = robot.integrate(q, v, 0.002)
+
+
+def test_build_is_inspectable_and_separate_from_solve(robot, tmp_path):
+    ctrl = wbc.QPController(robot)
+    q = home(robot)
+    T = robot.fk(q)
+    T[:3, 3] += 0.05
+    ctrl.frame_task.set_target(T)
+    qp = ctrl.build(q).copy()
+    assert qp.n == robot.nv and "velocity_limit" in str(qp)
+    qp.save(tmp_path / "qp.npz")
+    again = wbc.QP.load(tmp_path / "qp.npz")
+    assert np.allclose(again.H, qp.H) and again.rows == qp.rows
+    v = ctrl.solve(qp)
+    assert qp.violation(v) < 1e-6
+
+
+def test_infeasible_problem_falls_back_safely_and_strict_raises(robot):
+    q = home(robot)
+    T = robot.fk(q)
+    T[:3, 3] += 0.05
+
+    class Impossible(wbc.constraints.ConstraintTerm):
+        def compute(self, robot, kin, ctx):
+            G = np.zeros((2, robot.nv))
+            G[0, 2], G[1, 2] = 1.0, -1.0
+            return wbc.constraints.Constraint("impossible", robot.nv, G=G, h=np.array([-1.0, -1.0]))
+
+    ctrl = wbc.QPController(robot, constraints=[VelocityLimit(), Impossible()])
+    v = ctrl.velocity(q, T)
+    assert ctrl.status.startswith("fallback")
+    assert np.all(np.isfinite(v)) and np.all(np.abs(v) <= robot.v_max + 1e-12)
+    strict = wbc.QPController(robot, constraints=[VelocityLimit(), Impossible()], strict=True)
+    with pytest.raises(wbc.SolverError) as info:
+        strict.velocity(q, T)
+    assert info.value.problem is not None and info.value.problem.rows[-1][0] == "impossible"
+
+
+def test_bad_configuration_raises_clear_errors(robot):
+    with pytest.raises(wbc.ConfigError, match="installed"):
+        wbc.QPController(robot, solver="nope")
+    with pytest.raises(wbc.ConfigError):
+        wbc.QPController(robot, dt=-1)
+    with pytest.raises(wbc.ConfigError):
+        FrameTask(position_cost=-1)
+    with pytest.raises(wbc.ConfigError):
+        JointLimitDamper(rho_i=0.01, rho_s=0.02)
+    with pytest.raises(wbc.ModelError, match="valid inputs"):
+        wbc.QPController(robot, constraints=[LockedJoints(["elbow"])]).velocity(home(robot), robot.fk(home(robot)))
+    with pytest.raises(wbc.TargetError):
+        wbc.QPController(robot).velocity(home(robot), np.full((4, 4), np.nan))
+    with pytest.raises(wbc.ConfigError):
+        PostureTask(robot, q_ref=np.zeros(3))
+
+
+def test_refresh_keeps_the_manipulability_climb_but_computes_it_less_often(robot):
+    from wbc.tasks import ManipulabilityTask
+    m = ManipulabilityTask(refresh=5)
+    calls = []
+    orig = robot.manipulability_and_gradient
+    robot.manipulability_and_gradient = lambda kin, arm_only=False: (calls.append(1), orig(kin, arm_only))[1]
+    try:
+        ctrl = wbc.QPController(robot, tasks=[FrameTask(), m, DampingTask(robot)])
+        q = home(robot)
+        for _ in range(10):
+            ctrl.velocity(q, robot.fk(q))
+    finally:
+        del robot.manipulability_and_gradient
+    assert len(calls) == 2

@@ -1,0 +1,278 @@
+"""Compiled (numba) kernels of the control tick's hot spots, with the same math as their NumPy references.
+
+Only small dense loops live here; each kernel has a NumPy reference elsewhere in the package and a test that the
+two agree. Compiled on first use and cached on disk (``cache=True``), so a new process pays the compile once.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _cholesky(A: np.ndarray, L: np.ndarray) -> bool:
+    """L L^T = A for a small symmetric positive-definite A; False when A is not (numerically) positive definite."""
+    r = A.shape[0]
+    scale = 0.0
+    for i in range(r):
+        scale = max(scale, A[i, i])
+    tiny = 1e-13 * max(scale, 1e-300)
+    for j in range(r):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if s <= tiny:
+            return False
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, r):
+            t = A[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@njit(cache=True)
+def _cho_solve(L: np.ndarray, Bm: np.ndarray, X: np.ndarray) -> None:
+    """X = (L L^T)^-1 Bm, column by column (forward then back substitution)."""
+    r, m = Bm.shape
+    for c in range(m):
+        for i in range(r):
+            t = Bm[i, c]
+            for k in range(i):
+                t -= L[i, k] * X[k, c]
+            X[i, c] = t / L[i, i]
+        for i in range(r - 1, -1, -1):
+            t = X[i, c]
+            for k in range(i + 1, r):
+                t -= L[k, i] * X[k, c]
+            X[i, c] = t / L[i, i]
+
+
+@njit(cache=True)
+def manipulability_gradient(Jq: np.ndarray, B: np.ndarray, yaw_i: int, dB: np.ndarray, g: np.ndarray) -> float:
+    """M = sqrt(det(J J^T)) of J = Jq B and g = dM/dq (written into g); see wbc.manipulability for the algebra.
+
+    Jq (6, n) chain-ordered geometric Jacobian, B (n, m) input map, dB (n, m) derivative of B with respect to q[yaw_i]
+    (ignored when yaw_i < 0). Returns 0 with g = 0 when J J^T is not positive definite (at a singularity).
+    """
+    n = Jq.shape[1]
+    J = Jq @ B
+    A = J @ J.T
+    L = np.zeros((6, 6))
+    if not _cholesky(A, L):
+        g[:] = 0.0
+        return 0.0
+    M = 1.0
+    for i in range(6):
+        M *= L[i, i]
+    P = np.empty_like(J)
+    _cho_solve(L, J, P)
+    Q = P @ B.T
+    # c_i = v_i x Qv_i + w_i x Qw_i (k <= i terms), d_i = Qv_i x w_i (k > i terms)
+    c = np.empty((n, 3))
+    d = np.empty((n, 3))
+    for i in range(n):
+        v0, v1, v2 = Jq[0, i], Jq[1, i], Jq[2, i]
+        w0, w1, w2 = Jq[3, i], Jq[4, i], Jq[5, i]
+        a0, a1, a2 = Q[0, i], Q[1, i], Q[2, i]
+        b0, b1, b2 = Q[3, i], Q[4, i], Q[5, i]
+        c[i, 0] = v1 * a2 - v2 * a1 + w1 * b2 - w2 * b1
+        c[i, 1] = v2 * a0 - v0 * a2 + w2 * b0 - w0 * b2
+        c[i, 2] = v0 * a1 - v1 * a0 + w0 * b1 - w1 * b0
+        d[i, 0] = a1 * w2 - a2 * w1
+        d[i, 1] = a2 * w0 - a0 * w2
+        d[i, 2] = a0 * w1 - a1 * w0
+    s0 = s1 = s2 = 0.0
+    for k in range(n - 1, -1, -1):  # suffix sums over i >= k
+        s0 += c[k, 0]
+        s1 += c[k, 1]
+        s2 += c[k, 2]
+        g[k] = Jq[3, k] * s0 + Jq[4, k] * s1 + Jq[5, k] * s2
+    p0 = p1 = p2 = 0.0
+    for k in range(n):  # prefix sums over i < k
+        g[k] += Jq[0, k] * p0 + Jq[1, k] * p1 + Jq[2, k] * p2
+        p0 += d[k, 0]
+        p1 += d[k, 1]
+        p2 += d[k, 2]
+    if yaw_i >= 0:
+        JtP = Jq.T @ P
+        acc = 0.0
+        for i in range(n):
+            for j in range(B.shape[1]):
+                acc += JtP[i, j] * dB[i, j]
+        g[yaw_i] += acc
+    for k in range(n):
+        g[k] *= M
+    return M
+
+
+@njit(cache=True)
+def pose_error(T: np.ndarray, Td: np.ndarray, out: np.ndarray) -> None:
+    """out = [p_d - p; vee(skew(R_d R^T))]: the compiled twin of wbc.pose_error.fast_pose_error."""
+    for i in range(3):
+        out[i] = Td[i, 3] - T[i, 3]
+    # Re = Rd R^T, only the off-diagonal entries the vee needs
+    re21 = Td[2, 0] * T[1, 0] + Td[2, 1] * T[1, 1] + Td[2, 2] * T[1, 2]
+    re12 = Td[1, 0] * T[2, 0] + Td[1, 1] * T[2, 1] + Td[1, 2] * T[2, 2]
+    re02 = Td[0, 0] * T[2, 0] + Td[0, 1] * T[2, 1] + Td[0, 2] * T[2, 2]
+    re20 = Td[2, 0] * T[0, 0] + Td[2, 1] * T[0, 1] + Td[2, 2] * T[0, 2]
+    re10 = Td[1, 0] * T[0, 0] + Td[1, 1] * T[0, 1] + Td[1, 2] * T[0, 2]
+    re01 = Td[0, 0] * T[1, 0] + Td[0, 1] * T[1, 1] + Td[0, 2] * T[1, 2]
+    out[3] = 0.5 * (re21 - re12)
+    out[4] = 0.5 * (re02 - re20)
+    out[5] = 0.5 * (re10 - re01)
+
+
+@njit(cache=True)
+def pose_problem(T: np.ndarray) -> int:
+    """0 if T is a finite (4, 4) pose with an orthonormal, right-handed rotation; 1 if not finite; 2 otherwise."""
+    for i in range(4):
+        for j in range(4):
+            if not math.isfinite(T[i, j]):
+                return 1
+    for i in range(3):
+        for j in range(3):
+            s = T[0, i] * T[0, j] + T[1, i] * T[1, j] + T[2, i] * T[2, j]
+            if abs(s - (1.0 if i == j else 0.0)) > 1e-6:
+                return 2
+    det = (T[0, 0] * (T[1, 1] * T[2, 2] - T[1, 2] * T[2, 1]) - T[0, 1] * (T[1, 0] * T[2, 2] - T[1, 2] * T[2, 0])
+           + T[0, 2] * (T[1, 0] * T[2, 1] - T[1, 1] * T[2, 0]))
+    return 0 if det > 0.0 else 2
+
+
+@njit(cache=True)
+def accumulate_weighted(J: np.ndarray, cost: np.ndarray, r: np.ndarray, mu: float, H: np.ndarray,
+                        c: np.ndarray) -> None:
+    """H += J^T W J + mu I and c -= J^T W r, with W = diag(cost): a least-squares task added into the sums."""
+    m, n = J.shape
+    for a in range(n):
+        for b in range(a, n):
+            s = 0.0
+            for k in range(m):
+                s += J[k, a] * cost[k] * J[k, b]
+            H[a, b] += s
+            if b != a:
+                H[b, a] += s
+        H[a, a] += mu
+        s = 0.0
+        for k in range(m):
+            s += J[k, a] * cost[k] * r[k]
+        c[a] -= s
+
+
+@njit(cache=True)
+def merge_box(lb: np.ndarray, ub: np.ndarray, clb: np.ndarray, cub: np.ndarray) -> None:
+    """Intersect [lb, ub] with [clb, cub], each new bound first clipped into the current box (priority order)."""
+    for i in range(lb.shape[0]):
+        lo, hi = clb[i], cub[i]
+        if lo < lb[i]:
+            lo = lb[i]
+        if lo > ub[i]:
+            lo = ub[i]
+        if hi > ub[i]:
+            hi = ub[i]
+        if hi < lb[i]:
+            hi = lb[i]
+        lb[i] = lo
+        ub[i] = hi
+
+
+@njit(cache=True)
+def violation(G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+              v: np.ndarray) -> float:
+    """Largest violation of G v <= h, A v = b, lb <= v <= ub (0 when feasible; inf when v is not finite)."""
+    worst = 0.0
+    n = v.shape[0]
+    for i in range(n):
+        if not math.isfinite(v[i]):
+            return math.inf
+        worst = max(worst, lb[i] - v[i], v[i] - ub[i])
+    for r in range(h.shape[0]):
+        s = -h[r]
+        for i in range(n):
+            s += G[r, i] * v[i]
+        worst = max(worst, s)
+    for r in range(b.shape[0]):
+        s = -b[r]
+        for i in range(n):
+            s += A[r, i] * v[i]
+        worst = max(worst, abs(s))
+    return worst
+
+
+@njit(cache=True)
+def damped_pinv_step(J: np.ndarray, xdot: np.ndarray, g: np.ndarray, k_null: float, lam_max2: float, m0: float,
+                     out: np.ndarray) -> float:
+    """RMRC's damped solve; returns M_J = sqrt(det(J J^T)) of the Jacobian being inverted.
+
+    out = J^T A^-1 xdot + k_null (g - J^T A^-1 J g),  A = J J^T + lam2 I,
+    lam2 = lam_max2 (1 - (M_J / m0)^2) when M_J < m0, else 0 (damping only near singularities).
+    """
+    r, n = J.shape
+    A = J @ J.T
+    L = np.zeros((r, r))
+    M = 0.0
+    if _cholesky(A, L):
+        M = 1.0
+        for i in range(r):
+            M *= L[i, i]
+    lam2 = lam_max2 * (1.0 - (M / m0) ** 2) if M < m0 else 0.0
+    for i in range(r):
+        A[i, i] += lam2 + 1e-12
+    rhs = np.empty((r, 2))
+    Jg = J @ g
+    for i in range(r):
+        rhs[i, 0] = xdot[i]
+        rhs[i, 1] = Jg[i]
+    X = np.empty((r, 2))
+    if not _cholesky(A, L):
+        out[:] = 0.0
+        return M
+    _cho_solve(L, rhs, X)
+    for i in range(n):
+        s0 = 0.0
+        s1 = 0.0
+        for k in range(r):
+            s0 += J[k, i] * X[k, 0]
+            s1 += J[k, i] * X[k, 1]
+        out[i] = s0 + k_null * (g[i] - s1)
+    return M
+
+
+@njit(cache=True)
+def damper_bounds(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, rho_i: float, rho_s: float, eta: float,
+                  offset: int, lb: np.ndarray, ub: np.ndarray) -> bool:
+    """Velocity-damper bounds of the joints q (see constraints.JointLimitDamper) written into lb/ub from ``offset``;
+    returns whether any joint is inside its influence distance."""
+    k = eta / (rho_i - rho_s)
+    active = False
+    for i in range(q.shape[0]):
+        d_lo = q[i] - q_min[i]
+        d_hi = q_max[i] - q[i]
+        lb[offset + i] = -math.inf
+        ub[offset + i] = math.inf
+        if d_lo <= rho_i:
+            lb[offset + i] = -k * (d_lo - rho_s)
+            active = True
+        if d_hi <= rho_i:
+            ub[offset + i] = k * (d_hi - rho_s)
+            active = True
+    return active
+
+
+@njit(cache=True)
+def accumulate_linear(B: np.ndarray, g: np.ndarray, scale: float, out: np.ndarray) -> None:
+    """out = scale B^T g (the gradient of a scalar mapped from joint space to the control inputs)."""
+    n, m = B.shape
+    for j in range(m):
+        s = 0.0
+        for i in range(n):
+            s += B[i, j] * g[i]
+        out[j] = scale * s
