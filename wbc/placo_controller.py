@@ -6,7 +6,7 @@ joint of the URDF), minimising sum_i w_i |A_i dq - b_i|^2 of its soft tasks subj
 closed-loop behaviour as RMRC, each tick hands it an intermediate target a rate-limited step away from the current
 pose, so that its frame task asks for exactly the end-effector twist RMRC commands::
 
-    e      = [p_d - p; e_o]                                  (wbc.pose_error: quaternion error, world axes)
+    e      = [p_d - p; e_o]                                  (wbc.pose_error.fast_pose_error; world axes)
     dp     = k_lin dt (p_d - p), capped at max_lin_speed dt  [m]
     p_sub  = p + dp,   R_sub = exp(k_ang dt e_o) R           (placo's error is log(R_sub R^T) = k_ang dt e_o)
 
@@ -53,7 +53,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ConfigError, ModelError, SolverError
-from .pose_error import check_target, pose_error
+from .pose_error import check_target, fast_pose_error
 from .rmrc import _positive, scale_to_limits
 from .robot_model import RobotModel
 
@@ -208,7 +208,7 @@ class PlacoController:
         pr.state.q = qf
         pr.update_kinematics()
         T = pr.get_T_world_frame(robot.ee_frame)
-        e = pose_error(T, T_d, self._e)
+        e = fast_pose_error(T, T_d, self._e)
         dt = self.dt
         dp = self.k_lin * dt * e[:3]
         step = float(np.linalg.norm(dp))
