@@ -102,16 +102,16 @@ def test_lock_base_gives_exactly_zero_base_inputs():
 
 def test_unlocked_base_keeps_the_arm_better_conditioned_at_the_edge_of_reach():
     """SPEC 4: as the arm stretches the base helps; arm-only manipulability stays higher than with the base locked."""
-    for seed in (0, 1):
-        free = reach_demo(seed=seed, base="differential", duration=3.0)
+    for seed, kind in ((0, "differential"), (1, "differential"), (0, "holonomic")):
+        free = reach_demo(seed=seed, base=kind, duration=3.0)
         locked = reach_demo(seed=seed, base="locked", duration=3.0)
         assert free["target_position_m"] == locked["target_position_m"]
         assert free["time_to_converge_s"] is not None and locked["time_to_converge_s"] is not None  # same job done
         assert locked["base_travel_m"] == 0.0 and free["base_travel_m"] > 0.05
         # the target is at the edge of the reach: locked, the arm ends worse conditioned than it started
         assert locked["final_arm_manipulability"] < 0.8 * locked["initial_arm_manipulability"]
-        assert free["min_arm_manipulability"] > locked["min_arm_manipulability"]
-        assert free["final_arm_manipulability"] > 1.3 * locked["final_arm_manipulability"]
+        assert free["min_arm_manipulability"] > 1.15 * locked["min_arm_manipulability"]
+        assert free["final_arm_manipulability"] > 1.5 * locked["final_arm_manipulability"]
 
 
 # ---------------------------------------------------------------- robustness and errors

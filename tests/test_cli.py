@@ -1,0 +1,105 @@
+"""The ``wbc`` command: help, the demo's table and JSON line, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from wbc.cli import main
+
+
+def _last_json(text: str) -> dict:
+    lines = [line for line in text.splitlines() if line.strip()]
+    return json.loads(lines[-1])
+
+
+def test_help_names_the_demo(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--help"])
+    assert info.value.code == 0
+    assert "demo" in capsys.readouterr().out
+
+
+def test_demo_help_names_its_flags(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["demo", "--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    for flag in ("--seed", "--base", "--json", "differential", "holonomic", "locked"):
+        assert flag in out
+
+
+def test_no_command_prints_help(capsys):
+    assert main([]) == 0
+    assert "usage: wbc" in capsys.readouterr().out
+
+
+def test_demo_json_in_process(capsys):
+    assert main(["demo", "--seed", "3", "--json"]) == 0
+    out = capsys.readouterr().out
+    assert "pos err [mm]" in out and "M arm" in out          # the table came first
+    fig = _last_json(out)
+    assert fig["seed"] == 3 and fig["base"] == "differential"
+    assert "samples" not in fig
+    for key in ("final_position_error_mm", "final_orientation_error_deg", "min_arm_manipulability"):
+        assert math.isfinite(fig[key])
+    assert fig["final_position_error_mm"] < 1.0 and fig["final_orientation_error_deg"] < 0.5
+    locked = fig["locked_base"]
+    assert locked["base"] == "locked" and locked["seed"] == 3 and "samples" not in locked
+    assert fig["final_arm_manipulability"] > locked["final_arm_manipulability"]
+
+
+def test_demo_table_rows_every_half_second(capsys):
+    assert main(["demo", "--base", "holonomic", "--duration", "2", "--no-compare"]) == 0
+    out = capsys.readouterr().out
+    times = [float(line.split()[0]) for line in out.splitlines() if line[:6].strip().replace(".", "").isdigit()]
+    assert times == [0.0, 0.5, 1.0, 1.5, 2.0]
+    assert "locked" not in out
+
+
+def test_locked_base_json_has_no_comparison(capsys):
+    assert main(["demo", "--base", "locked", "--duration", "1", "--json"]) == 0
+    fig = _last_json(capsys.readouterr().out)
+    assert fig["base"] == "locked" and "locked_base" not in fig
+    assert fig["base_travel_m"] == 0.0
+
+
+def test_package_error_is_one_line_and_exit_2(capsys):
+    assert main(["demo", "--duration", "-1"]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("wbc: error: ") and "duration" in err[0]
+    assert "Traceback" not in captured.err + captured.out
+
+
+def test_bad_choice_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["demo", "--base", "tracked"])
+    assert info.value.code == 2
+    assert "differential" in capsys.readouterr().err
+
+
+def test_console_script_in_a_subprocess(tmp_path):
+    script = pathlib.Path(sys.executable).with_name("wbc")
+    if not script.exists():
+        script = shutil.which("wbc")
+    cmd = [str(script)] if script else [sys.executable, "-m", "wbc.cli"]
+    proc = subprocess.run([*cmd, "demo", "--seed", "3", "--json"], capture_output=True, text=True, cwd=tmp_path,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    fig = _last_json(proc.stdout)
+    assert fig["seed"] == 3
+    assert math.isfinite(fig["final_position_error_mm"]) and math.isfinite(fig["final_orientation_error_deg"])
+
+
+def test_module_entry_point(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "wbc.cli", "demo", "--duration", "0.5", "--no-compare", "--json"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert _last_json(proc.stdout)["duration_s"] == pytest.approx(0.5)
