@@ -1,0 +1,30 @@
+"""Each example script runs (a short variant), so none rots silently."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import subprocess
+import sys
+
+EXAMPLES = pathlib.Path(__file__).resolve().parent.parent / "examples"
+
+
+def _run(script: str, *args: str, cwd: pathlib.Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, str(EXAMPLES / script), *args], capture_output=True, text=True, cwd=cwd,
+                          env=env, timeout=300)
+
+
+def test_orientation_laws_quick(tmp_path):
+    out = tmp_path / "laws.png"
+    proc = _run("orientation_laws.py", "--quick", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert out.is_file() and out.stat().st_size > 10_000
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = [line for line in proc.stdout.splitlines() if "converge" in line and "deg pitch target" in line]
+    assert len(rows) == 6
+    verdict = {(row[:36].strip(), "quaternion" if "quaternion" in row else "euler"): "NOT" not in row for row in rows}
+    assert all(ok for (_, law), ok in verdict.items() if law == "quaternion")
+    assert not verdict[("90 deg pitch target, 87 deg away", "euler")]
+    assert verdict[("30 deg pitch target (control)", "euler")]

@@ -1,0 +1,59 @@
+"""The README's quick start and .ci/run say the same thing: same install, same test command."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import re
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+README = ROOT / "README.md"
+CI = ROOT / ".ci" / "run"
+
+
+def _quick_start_commands() -> list[str]:
+    text = README.read_text()
+    match = re.search(r"^## Quick start\s*$(.*?)(?=^## |\Z)", text, re.M | re.S)
+    assert match, "README has no '## Quick start' section"
+    block = re.search(r"^```[^\n]*\n(.*?)^```", match.group(1), re.M | re.S)
+    assert block, "the Quick start section has no fenced code block"
+    return [line.strip() for line in block.group(1).splitlines() if line.strip() and not line.strip().startswith("#")]
+
+
+def _ci_lines() -> list[str]:
+    return [line.strip() for line in CI.read_text().splitlines()]
+
+
+def test_quick_start_has_exactly_two_commands():
+    commands = _quick_start_commands()
+    assert len(commands) == 2, commands
+    install, test = commands
+    assert install.startswith("pip install ") and "wbc demo" in install
+    assert test.startswith("pytest")
+
+
+def test_ci_runs_the_readme_test_command_verbatim():
+    test = _quick_start_commands()[1]
+    assert test in _ci_lines()
+
+
+def test_ci_installs_as_the_readme_does():
+    install = _quick_start_commands()[0]
+    pip_part, _, job = (part.strip() for part in install.partition("&&"))
+    assert pip_part in _ci_lines()
+    assert any(line.startswith(job) for line in _ci_lines()), f"{job!r} is not run by .ci/run"
+
+
+def test_ci_script_is_strict_and_uses_a_fresh_venv():
+    text = CI.read_text()
+    assert text.startswith("#!/usr/bin/env bash") or text.startswith("#!/bin/bash")
+    assert "set -euo pipefail" in text
+    assert re.search(r"-m venv ", text)
+    assert os.access(CI, os.X_OK), ".ci/run is not executable"
+
+
+def test_no_machine_specific_paths():
+    for path in (README, CI):
+        text = path.read_text()
+        for marker in ("/work/", "/root/", "/home/", "/Users/", "C:\\"):
+            assert marker not in text, f"{path.name} mentions {marker}"
