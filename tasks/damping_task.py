@@ -12,6 +12,8 @@ from .task import Task
 class DampingTask(Task):
     """e = 0, J = I over all inputs: cost 1/2 sum_i cost_i v_i^2 (units of v: m/s, rad/s)."""
 
+    role = "regularizer"
+
     def __init__(self, robot: RobotModel, cost: float | np.ndarray = 1e-3) -> None:
         self.size = robot.nv
         super().__init__(cost, gain=0.0)

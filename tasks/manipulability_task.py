@@ -34,6 +34,8 @@ class ManipulabilityTask(Task):
     climb, not a least-squares fit.
     """
 
+    role = "secondary"
+
     size = 1
 
     MEASURES = ("arm", "whole_body")

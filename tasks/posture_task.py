@@ -17,6 +17,8 @@ class PostureTask(Task):
     configuration (its base entries are ignored) or an arm-only vector; None takes the first q it sees.
     """
 
+    role = "secondary"
+
     def __init__(self, robot: RobotModel, q_ref: np.ndarray | None = None, cost: float | np.ndarray = 1e-2,
                  gain: float = 1.0) -> None:
         self.size = len(robot.arm_idx)

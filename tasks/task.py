@@ -47,6 +47,10 @@ class Task(ABC):
 
     #: number of error rows; set by subclasses
     size: int = 0
+    #: how a controller with a hierarchy combines the task: "primary" (pose tasks), "secondary" (posture,
+    #: manipulability: projected into the primary's null space) or "regularizer" (damping, base weight: the
+    #: metric of that projection). See QPController(hierarchy=...).
+    role: str = "primary"
 
     def __init__(self, cost: float | np.ndarray = 1.0, gain: float = 1.0, lm_damping: float = 0.0) -> None:
         self.cost = as_cost(f"{type(self).__name__}.cost", cost, self.size)

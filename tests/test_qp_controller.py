@@ -244,3 +244,27 @@ def test_refresh_keeps_the_manipulability_climb_but_computes_it_less_often(robot
     finally:
         del robot.manipulability_and_gradient
     assert len(calls) == 2
+
+
+def test_projected_hierarchy_leaves_no_pose_bias_where_the_weighted_sum_does(robot):
+    """At the edge of the reach the manipulability climb keeps the robot moving in the null space: summed with plain
+    weights it pulls the pose off target; projected with the regularisation metric it cannot."""
+    q = home(robot)
+    shoulder = robot.fk(q, frame="wam_link1")[:3, 3]
+    d = np.array([0.9, 0.3, -0.3])
+    T = np.eye(4)
+    T[:3, :3] = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+    T[:3, 3] = shoulder + 0.98 * d / np.linalg.norm(d)
+    final = {}
+    for hierarchy in ("projected", "weighted"):
+        ctrl = wbc.QPController(robot, hierarchy=hierarchy)
+        qq = run(ctrl, q.copy(), T, 2000)
+        final[hierarchy] = errors(robot, qq, T)[0]
+        assert np.linalg.norm(ctrl.last_v) > 1e-3, "the null-space motion must still be going on"
+    assert final["weighted"] > 1e-4
+    assert final["projected"] < 1e-5
+
+
+def test_unknown_hierarchy_is_rejected(robot):
+    with pytest.raises(wbc.ConfigError, match="projected, weighted"):
+        wbc.QPController(robot, hierarchy="strict")

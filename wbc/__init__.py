@@ -7,6 +7,7 @@ the robot through :class:`RobotModel` (Pinocchio kinematics of an arm on an opti
 from .base_model import BASE_MODELS, BaseModel
 from .errors import ConfigError, ConstraintSpecError, ModelError, SolverError, TargetError, WbcError
 from .manipulability import manipulability_gradient_of, manipulability_of
+from .placo_controller import PlacoController
 from .pose_error import pose_error
 from .qp import QP
 from .qp_controller import QPController
@@ -24,6 +25,7 @@ __all__ = [
     "ConstraintSpecError",
     "Kinematics",
     "ModelError",
+    "PlacoController",
     "QP",
     "QPController",
     "RMRC",

@@ -276,3 +276,34 @@ def accumulate_linear(B: np.ndarray, g: np.ndarray, scale: float, out: np.ndarra
         for i in range(n):
             s += B[i, j] * g[i]
         out[j] = scale * s
+
+
+@njit(cache=True)
+def add_projected(J: np.ndarray, W: np.ndarray, H2: np.ndarray, c2: np.ndarray, H: np.ndarray,
+                  c: np.ndarray) -> bool:
+    """H += N^T H2 N and c += N^T c2, with N = I - W^-1 J^T (J W^-1 J^T)^-1 J the W-weighted null-space projector.
+
+    W (n, n) is the regularisation metric (the damping and base weights, positive definite). With secondary
+    objectives projected by this N, the QP's stationarity condition premultiplied by the weighted pseudo-inverse
+    gives J v = (I + (J W^-1 J^T)^-1)^-1 r for the primary rate r: the primary task cannot be biased at
+    convergence, whatever the secondary tasks ask for. Returns False (and adds nothing) if W or J W^-1 J^T is not
+    positive definite.
+    """
+    r, n = J.shape
+    Lw = np.zeros((n, n))
+    if not _cholesky(W, Lw):
+        return False
+    X = np.empty((n, r))
+    _cho_solve(Lw, np.ascontiguousarray(J.T), X)          # X = W^-1 J^T
+    A = J @ X
+    L = np.zeros((r, r))
+    if not _cholesky(A, L):
+        return False
+    Y = np.empty((r, n))
+    _cho_solve(L, np.ascontiguousarray(J), Y)             # Y = (J W^-1 J^T)^-1 J
+    N = -(X @ Y)
+    for i in range(n):
+        N[i, i] += 1.0
+    H += N.T @ (H2 @ N)
+    c += N.T @ c2
+    return True

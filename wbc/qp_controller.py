@@ -35,9 +35,10 @@ from .robot_model import RobotModel
 def default_tasks(robot: RobotModel) -> list[Task]:
     """The default objective: pose (gain 4 1/s, 0.5 m/s cap), manipulability climb, posture, base weight, damping."""
     frame = FrameTask()
-    tasks: list[Task] = [frame, ManipulabilityTask(cost=2e-4), PostureTask(robot, cost=1e-4)]
+    manip = ManipulabilityTask(cost=2e-4)
+    tasks: list[Task] = [frame, manip, PostureTask(robot, cost=1e-4)]
     if robot.base is not None:
-        tasks.append(BaseTask(robot, frame, cost_near=0.5, cost_far=1e-5))
+        tasks.append(BaseTask(robot, frame, cost_near=0.5, cost_far=1e-5, manipulability_task=manip))
     tasks.append(DampingTask(robot, cost=1e-5))
     return tasks
 
@@ -52,13 +53,21 @@ class QPController:
 
     Parameters: ``tasks`` and ``constraints`` replace the defaults (:func:`default_tasks`,
     :func:`default_constraints`); ``solver`` is "proxsuite" (fast path) or a qpsolvers backend name;
-    ``strict`` raises instead of falling back. After each call, ``status`` is "solved" or "fallback: <reason>",
+    ``strict`` raises instead of falling back. ``hierarchy``: "projected" (default) adds the secondary tasks
+    (posture, manipulability; ``Task.role == "secondary"``) through the null-space projector
+    N = I - W^-1 J^T (J W^-1 J^T)^-1 J of the pose task's Jacobian J, weighted by the regularisation metric W (the
+    damping and base-weight tasks), as RMRC adds its null-space climb; then no secondary task can bias the pose at
+    convergence (see wbc.kernels.add_projected for the argument). "weighted" sums every task as it is: a soft
+    hierarchy set by the weights alone, which leaves a steady pose error wherever a secondary task keeps the
+    robot moving in the null space (measured 0.2-0.6 mm on the mobile WAM at the edge of its reach). After each call, ``status`` is "solved" or "fallback: <reason>",
     ``last_qp`` the problem just solved, ``last_v`` the command returned.
     """
 
+    HIERARCHIES = ("projected", "weighted")
+
     def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
                  constraints: Sequence[ConstraintTerm] | None = None, solver: str = "proxsuite",
-                 strict: bool = False) -> None:
+                 strict: bool = False, hierarchy: str = "projected") -> None:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
         dt = float(dt)
@@ -80,11 +89,19 @@ class QPController:
         self._ordered = sorted(self.constraints, key=lambda c: -c.priority)
         self.frame_task: FrameTask | None = next((t for t in self.tasks if isinstance(t, FrameTask)), None)
         self.strict = bool(strict)
+        if hierarchy not in self.HIERARCHIES:
+            raise ConfigError(f"unknown hierarchy {hierarchy!r}; valid: {', '.join(self.HIERARCHIES)}")
+        self.hierarchy = hierarchy
+        self._project = hierarchy == "projected" and self.frame_task is not None
         self.backend = make_backend(solver)
         self.solver = solver
         nv = robot.nv
         self._H = np.zeros((nv, nv))
         self._c = np.zeros(nv)
+        self._H2 = np.zeros((nv, nv))
+        self._c2 = np.zeros(nv)
+        self._W = np.zeros((nv, nv))
+        self._diag = np.diag_indices(nv)
         self._lb = np.zeros(nv)
         self._ub = np.zeros(nv)
         self._ctx = TickContext(dt, np.zeros(nv))
@@ -111,8 +128,27 @@ class QPController:
         H, c = self._H, self._c
         H.fill(0.0)
         c.fill(0.0)
-        for task in self.tasks:
-            task.accumulate(robot, kin, H, c)
+        if self._project:
+            H2, c2, W = self._H2, self._c2, self._W
+            H2.fill(0.0)
+            c2.fill(0.0)
+            W.fill(0.0)
+            W[self._diag] = 1e-9     # keeps the metric positive definite without regularisation tasks
+            for task in self.tasks:
+                role = task.role
+                if role == "secondary":
+                    task.accumulate(robot, kin, H2, c2)
+                elif role == "regularizer":
+                    task.accumulate(robot, kin, W, c)
+                else:
+                    task.accumulate(robot, kin, H, c)
+            H += W
+            if not kernels.add_projected(self.frame_task.jacobian(robot, kin), W, H2, c2, H, c):
+                H += H2     # the pose task is singular to the metric: fall back to the plain sum this tick
+                c += c2
+        else:
+            for task in self.tasks:
+                task.accumulate(robot, kin, H, c)
         # the box starts loose (a multiple of the rated speeds) so that it is always finite for the solver
         lb, ub = self._lb, self._ub
         lb[:] = -self._loose

@@ -1,0 +1,212 @@
+"""RMRC, the weighted-QP controller and placo side by side on the mobile WAM, in six scenarios.
+
+Scenarios (base at the origin facing +x, arm deployed; shoulder 0.846 m above the floor, 0.2 m ahead of the base):
+
+* ``edge_reach``: a pose 0.98 m from the shoulder, at the edge of the arm's reach;
+* ``near_singularity``: the target passes within 1.5 cm of the arm's full vertical stretch and comes back;
+* ``joint_limits``: an arm-only move (base locked, as fine moves are) to a target whose nearest solution has the
+  elbow 0.4 rad past its lower limit;
+* ``pitch_90``: the plug pointing straight down (90 deg pitch: gimbal lock of roll-pitch-yaw);
+* ``far_target``: a pose 2 m ahead, out of the arm's reach: the base must drive;
+* ``figure_eight``: a 0.5 m x 0.3 m figure-eight in front of the robot, one loop per 8 s.
+
+Per controller: tracking error over time, final error, minimum arm manipulability, joint-limit violations (ticks
+outside the limits and the worst excess), base travel and time to converge (1 mm and 0.5 deg). Writes a markdown
+table, a JSON file and one PNG of error curves into --out (examples/results by default).
+
+Run: python examples/compare_rmrc_qp.py [--quick] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import time
+
+import numpy as np
+
+import wbc
+from wbc.rotations import exp_so3, rotation_angle
+
+DT = 0.002
+HOME_ARM = np.array([0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0])
+FORWARD = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])   # plug axis (ee z) along world +x
+
+
+def pose(R: np.ndarray, p) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def scenarios(robot: wbc.RobotModel, quick: bool) -> dict:
+    q0 = robot.neutral()
+    q0[robot.arm_idx] = HOME_ARM
+    shoulder = robot.fk(q0, frame="wam_link1")[:3, 3]
+    s = 0.5 if quick else 1.0
+    d = np.array([0.9, 0.3, -0.3])
+    edge = pose(FORWARD, shoulder + 0.98 * d / np.linalg.norm(d))
+    up = exp_so3(np.array([0.0, -math.pi / 2, 0.0])) @ FORWARD        # plug pointing up
+
+    def near_singular(t: float) -> np.ndarray:
+        # from 0.3 m ahead of the top to the top, 1.5 cm short of full stretch, and back
+        a = 0.5 - 0.5 * math.cos(2 * math.pi * t / (4.0 * s))
+        p = shoulder + np.array([0.3 * (1 - a), 0.0, 0.75 + 0.235 * a])
+        return pose(up, p)
+
+    q_bad = q0.copy()
+    j4 = robot.arm_idx[3]
+    q_bad[j4] = robot.q_min[j4] - 0.4
+    limits = robot.fk(q_bad)
+    pitch90 = pose(exp_so3(np.array([0.0, math.pi / 2, 0.0])), shoulder + np.array([0.55, 0.1, -0.25]))
+    far = pose(FORWARD, np.array([2.0 + shoulder[0], 0.3, shoulder[2] - 0.1]))
+    centre = shoulder + np.array([0.65, 0.0, -0.1])
+
+    def eight(t: float) -> np.ndarray:
+        w = 2 * math.pi / 8.0
+        return pose(FORWARD, centre + np.array([0.0, 0.25 * math.sin(w * t), 0.15 * math.sin(2 * w * t)]))
+
+    return {
+        "edge_reach": (q0, lambda t: edge, 4.0 * s, True, False),
+        "near_singularity": (q0, near_singular, 8.0 * s, False, False),
+        "joint_limits": (q0, lambda t: limits, 4.0 * s, True, True),
+        "pitch_90": (q0, lambda t: pitch90, 4.0 * s, True, False),
+        "far_target": (q0, lambda t: far, 12.0 * s, True, False),
+        "figure_eight": (q0, eight, 16.0 * s, False, False),
+    }
+
+
+def controllers(robot: wbc.RobotModel) -> dict:
+    """Factories taking ``arm_only``: the base locked (RMRC and placo drop its columns, the QP adds a row)."""
+    from wbc.constraints import LockedJoints
+    from wbc.qp_controller import default_constraints
+
+    return {
+        "RMRC": lambda arm_only: wbc.RMRC(robot, dt=DT, lock_base=arm_only),
+        "QP": lambda arm_only: wbc.QPController(
+            robot, dt=DT, constraints=default_constraints(robot) + ([LockedJoints(["base"])] if arm_only else [])),
+        "placo": lambda arm_only: wbc.PlacoController(robot, dt=DT, lock_base=arm_only),
+    }
+
+
+def run(robot, make, q0, target_at, duration, static, arm_only):
+    ctrl = make(arm_only)
+    q = q0.copy()
+    n = int(round(duration / DT))
+    arm = robot.arm_idx
+    t_conv = None
+    rows = {"t": [], "pos_mm": [], "ang_deg": [], "m_arm": []}
+    violations, worst, travel = 0, 0.0, 0.0
+    min_m = math.inf
+    wall = time.perf_counter()
+    for k in range(n + 1):
+        t = k * DT
+        T = target_at(t)
+        Tq = robot.fk(q)
+        ep = float(np.linalg.norm(Tq[:3, 3] - T[:3, 3])) * 1e3
+        ea = math.degrees(rotation_angle(Tq[:3, :3], T[:3, :3]))
+        m = robot.manipulability(q, arm_only=True)
+        min_m = min(min_m, m)
+        excess = max(float(np.max(robot.q_min[arm] - q[arm])), float(np.max(q[arm] - robot.q_max[arm])), 0.0)
+        if excess > 0:
+            violations += 1
+            worst = max(worst, excess)
+        if static and t_conv is None and ep < 1.0 and ea < 0.5:
+            t_conv = t
+        if k % 10 == 0:
+            rows["t"].append(t)
+            rows["pos_mm"].append(ep)
+            rows["ang_deg"].append(ea)
+            rows["m_arm"].append(m)
+        if k == n:
+            break
+        q_next = robot.integrate(q, ctrl.velocity(q, T), DT)
+        if robot.base is not None:
+            travel += float(np.linalg.norm(q_next[robot.base_idx[:2]] - q[robot.base_idx[:2]]))
+        q = q_next
+    pos = np.array(rows["pos_mm"])
+    return {
+        "final_pos_mm": float(pos[-1]),
+        "final_ang_deg": float(rows["ang_deg"][-1]),
+        "mean_pos_mm": float(np.mean(pos[len(pos) // 4:])),   # after the first quarter (tracking, not approach)
+        "min_arm_manipulability": float(min_m),
+        "limit_violation_ticks": violations,
+        "worst_violation_rad": float(worst),
+        "base_travel_m": float(travel),
+        "converge_s": t_conv,
+        "wall_s": time.perf_counter() - wall,
+        "series": rows,
+    }
+
+
+def table(results: dict) -> str:
+    head = ("| scenario | controller | final error [mm / deg] | mean error, last 3/4 [mm] | min arm M | "
+            "limit violations [ticks / worst rad] | base travel [m] | converged [s] |")
+    lines = [head, "|" + "---|" * 8]
+    for scen, per in results.items():
+        for name, r in per.items():
+            conv = "-" if r["converge_s"] is None else f"{r['converge_s']:.2f}"
+            lines.append(f"| {scen} | {name} | {r['final_pos_mm']:.2f} / {r['final_ang_deg']:.2f} | "
+                         f"{r['mean_pos_mm']:.2f} | {r['min_arm_manipulability']:.4f} | "
+                         f"{r['limit_violation_ticks']} / {r['worst_violation_rad']:.3f} | {r['base_travel_m']:.2f} | "
+                         f"{conv} |")
+    return "\n".join(lines)
+
+
+def plot(results: dict, path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8), sharex=False)
+    for ax, (scen, per) in zip(axes.flat, results.items(), strict=True):
+        for name, r in per.items():
+            s = r["series"]
+            ax.semilogy(s["t"], np.maximum(s["pos_mm"], 1e-3), label=name)
+        ax.axhline(1.0, color="grey", lw=0.6, ls="--")
+        ax.set_title(scen)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("position error [mm]")
+        ax.legend()
+    fig.suptitle("RMRC vs QP vs placo on the mobile WAM: end-effector position error")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="half-length scenarios (for tests)")
+    ap.add_argument("--out", default=str(pathlib.Path(__file__).parent / "results"), help="output folder")
+    ap.add_argument("--only", nargs="*", help="run only these scenarios")
+    args = ap.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    robot = wbc.RobotModel.mobile_wam("differential")
+    results: dict = {}
+    from tqdm import tqdm
+
+    todo = [(s, c) for s in scenarios(robot, args.quick) for c in controllers(robot)
+            if not args.only or s in args.only]
+    scen = scenarios(robot, args.quick)
+    makers = controllers(robot)
+    for s, c in tqdm(todo, desc="scenarios x controllers"):
+        q0, target_at, duration, static, arm_only = scen[s]
+        results.setdefault(s, {})[c] = run(robot, makers[c], q0, target_at, duration, static, arm_only)
+    md = table(results)
+    print(md)
+    (out / "compare_rmrc_qp.md").write_text(md + "\n")
+    slim = {s: {c: {k: v for k, v in r.items() if k != "series"} for c, r in per.items()}
+            for s, per in results.items()}
+    (out / "compare_rmrc_qp.json").write_text(json.dumps({"quick": args.quick, "results": slim}, indent=1))
+    plot(results, out / "compare_rmrc_qp.png")
+    print(f"wrote {out / 'compare_rmrc_qp.md'}, .json and .png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
