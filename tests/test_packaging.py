@@ -38,12 +38,8 @@ print(json.dumps({
 
 
 def _borrowed_paths() -> list[str]:
-    """The running interpreter's site-packages directories, except any that holds a wbc package itself."""
-    out = []
-    for p in sys.path:
-        if "site-packages" in p and pathlib.Path(p).is_dir() and not (pathlib.Path(p) / "wbc").exists():
-            out.append(p)
-    return out
+    """The running interpreter's site-packages directories (a wbc installed there comes after the wheel's)."""
+    return [p for p in sys.path if "site-packages" in p and pathlib.Path(p).is_dir()]
 
 
 @pytest.fixture(scope="module")
