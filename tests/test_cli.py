@@ -78,6 +78,12 @@ def test_package_error_is_one_line_and_exit_2(capsys):
     assert "Traceback" not in captured.err + captured.out
 
 
+def test_negative_seed_is_a_package_error(capsys):
+    assert main(["demo", "--seed", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("wbc: error: ") and "seed" in err and "Traceback" not in err
+
+
 def test_bad_choice_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as info:
         main(["demo", "--base", "tracked"])
@@ -103,3 +109,32 @@ def test_module_entry_point(tmp_path):
                           capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert _last_json(proc.stdout)["duration_s"] == pytest.approx(0.5)
+
+
+def test_reach_demo_rejects_bad_arguments_naming_the_choices():
+    import wbc
+    from wbc.demo import reach_demo
+
+    with pytest.raises(wbc.ConfigError) as info:
+        reach_demo(base="tracked")
+    assert all(kind in str(info.value) for kind in ("differential", "holonomic", "locked"))
+    for kw in ({"dt": 0.0}, {"duration": float("nan")}, {"seed": 1.5}):
+        with pytest.raises(wbc.ConfigError):
+            reach_demo(**kw)
+
+
+def test_reach_demo_is_reproducible_from_its_seed():
+    from wbc.demo import reach_demo
+
+    a, b, c = (reach_demo(seed=s, duration=0.2) for s in (4, 4, 5))
+    assert a["target_position_m"] == b["target_position_m"] and a["samples"] == b["samples"]
+    assert a["target_position_m"] != c["target_position_m"]
+    import numpy as np
+
+    import wbc
+    from wbc.demo import deployed_configuration
+
+    robot = wbc.RobotModel.mobile_wam("differential")
+    shoulder = robot.fk(deployed_configuration(robot), frame="wam_link1")[:3, 3]
+    assert np.linalg.norm(np.array(a["target_position_m"]) - shoulder) == pytest.approx(1.0, abs=1e-12)
+    assert a["target_position_m"][0] > shoulder[0] + 0.8   # ahead of the base

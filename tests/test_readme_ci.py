@@ -57,3 +57,17 @@ def test_no_machine_specific_paths():
         text = path.read_text()
         for marker in ("/work/", "/root/", "/home/", "/Users/", "C:\\"):
             assert marker not in text, f"{path.name} mentions {marker}"
+
+
+def test_readme_shows_the_demo_as_it_runs_now():
+    """The pasted `wbc demo` output is real: its closing comparison line matches a fresh run (seed 0)."""
+    from wbc.demo import reach_demo
+
+    text = README.read_text()
+    match = re.search(r"arm-alone manipulability, base unlocked vs locked: min ([\d.]+) vs ([\d.]+), "
+                      r"final ([\d.]+) vs ([\d.]+)", text)
+    assert match, "README lacks the demo's closing line"
+    free, locked = reach_demo(seed=0, base="differential"), reach_demo(seed=0, base="locked")
+    now = (free["min_arm_manipulability"], locked["min_arm_manipulability"], free["final_arm_manipulability"],
+           locked["final_arm_manipulability"])
+    assert [float(x) for x in match.groups()] == [round(x, 4) for x in now], "re-paste `wbc demo` into the README"

@@ -97,8 +97,8 @@ def reach_demo(seed: int = 0, base: str = "differential", duration: float = 6.0,
     """
     if base not in BASES:
         raise ConfigError(f"unknown base {base!r}; valid choices: {', '.join(BASES)}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise ConfigError(f"seed must be an integer; got {seed!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be a non-negative integer; got {seed!r}")
     duration = _check_positive("duration", duration)
     dt = _check_positive("dt", dt)
     locked = base == "locked"
