@@ -67,6 +67,13 @@ class BaseTask(Task):
             near *= min(1.0, mt.value / self.m_good) ** self.sharpness
         return self.cost_far + (self.cost_near - self.cost_far) * near
 
+    def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
+        """H[base, base] += cost (J is the base inputs' selection; the error is zero, so c is unchanged)."""
+        w = self.current_cost(kin)
+        self.cost.fill(w)
+        for i in range(self.size):
+            H[i, i] += w
+
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
         self.cost.fill(self.current_cost(kin))
         return self._e

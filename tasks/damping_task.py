@@ -20,6 +20,10 @@ class DampingTask(Task):
         self._J = np.eye(robot.nv)
         self._e = np.zeros(robot.nv)
 
+    def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
+        """H += diag(cost): the template's J^T W J with J = I, without the product (the tick's hot path)."""
+        H.flat[:: robot.nv + 1] += self.cost
+
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
         return self._e
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from wbc import kernels
@@ -35,6 +37,7 @@ class FrameTask(Task):
             raise ConfigError("max_lin_speed must be positive")
         self.target: np.ndarray | None = None if target is None else check_target(target)
         self._e = np.zeros(6)
+        self._r = np.zeros(6)
 
     def set_target(self, target: np.ndarray) -> None:
         """Set the world target pose T_world_ee (4, 4); raises wbc.TargetError if malformed or not finite."""
@@ -54,9 +57,9 @@ class FrameTask(Task):
         return kin.J[self._rows]
 
     def rate(self, e: np.ndarray) -> np.ndarray:
-        r = self.gain * e
-        lin = r[:3] if self._rows.start == 0 else r[:0]
-        speed = float(np.sqrt(lin @ lin))
-        if speed > self.max_lin_speed:
-            lin *= self.max_lin_speed / speed
+        r = np.multiply(e, self.gain, out=self._r[: len(e)])
+        if self._rows.start == 0:   # the linear part is capped at max_lin_speed
+            speed = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+            if speed > self.max_lin_speed:
+                r[:3] *= self.max_lin_speed / speed
         return r

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wbc import kernels
 from wbc.errors import ConfigError
 from wbc.robot_model import Kinematics, RobotModel
 
@@ -36,6 +37,11 @@ class PostureTask(Task):
         if q_ref.shape != (self.size,) or not np.all(np.isfinite(q_ref)):
             raise ConfigError(f"q_ref must be finite, of shape ({robot.nq},) or ({self.size},); got {q_ref.shape}")
         self.q_ref = q_ref.copy()
+
+    def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
+        """H[arm, arm] += diag(cost), c[arm] -= cost gain e: the template's sums for a selection Jacobian."""
+        e = self.error(robot, kin)
+        kernels.accumulate_selection(robot.n_base, self.cost, self.gain, e, H, c)
 
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
         if self.q_ref is None:

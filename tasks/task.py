@@ -74,7 +74,7 @@ class Task(ABC):
         e = self.error(robot, kin)
         J = self.jacobian(robot, kin)
         mu = self.lm_damping * float(e @ (self.cost * e)) if self.lm_damping > 0.0 else 0.0
-        kernels.accumulate_weighted(J, self.cost, self.rate(e), mu, H, c)
+        kernels.accumulate_weighted(J, self.cost, self.rate(e) if self.gain > 0.0 else e, mu, H, c)
 
     def objective(self, robot: RobotModel, kin: Kinematics) -> Objective:
         """The weighted, damped least-squares objective of this task at the current kinematics."""

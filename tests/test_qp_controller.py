@@ -268,3 +268,16 @@ def test_projected_hierarchy_leaves_no_pose_bias_where_the_weighted_sum_does(rob
 def test_unknown_hierarchy_is_rejected(robot):
     with pytest.raises(wbc.ConfigError, match="projected, weighted"):
         wbc.QPController(robot, hierarchy="strict")
+
+
+@pytest.mark.parametrize("solver", BACKENDS)
+def test_returned_commands_are_not_overwritten_by_later_ticks(robot, solver):
+    ctrl = wbc.QPController(robot, solver=solver)
+    q = home(robot)
+    T = robot.fk(q)
+    T[:3, 3] += 0.05
+    v1 = ctrl.velocity(q, T)
+    kept = v1.copy()
+    T[:3, 3] -= 0.1
+    v2 = ctrl.velocity(q, T)
+    assert np.array_equal(v1, kept) and not np.allclose(v1, v2)

@@ -287,23 +287,107 @@ def add_projected(J: np.ndarray, W: np.ndarray, H2: np.ndarray, c2: np.ndarray, 
     objectives projected by this N, the QP's stationarity condition premultiplied by the weighted pseudo-inverse
     gives J v = (I + (J W^-1 J^T)^-1)^-1 r for the primary rate r: the primary task cannot be biased at
     convergence, whatever the secondary tasks ask for. Returns False (and adds nothing) if W or J W^-1 J^T is not
-    positive definite.
+    positive definite. Explicit loops: the matrices are tiny, so BLAS calls would cost more than the arithmetic.
     """
     r, n = J.shape
-    Lw = np.zeros((n, n))
-    if not _cholesky(W, Lw):
-        return False
-    X = np.empty((n, r))
-    _cho_solve(Lw, np.ascontiguousarray(J.T), X)          # X = W^-1 J^T
-    A = J @ X
+    X = np.empty((n, r))                                   # X = W^-1 J^T
+    diagonal = True
+    for i in range(n):
+        for j in range(n):
+            if i != j and W[i, j] != 0.0:
+                diagonal = False
+    if diagonal:
+        for i in range(n):
+            if W[i, i] <= 0.0:
+                return False
+            for k in range(r):
+                X[i, k] = J[k, i] / W[i, i]
+    else:
+        Lw = np.zeros((n, n))
+        if not _cholesky(W, Lw):
+            return False
+        _cho_solve(Lw, np.ascontiguousarray(J.T), X)
+    A = np.empty((r, r))
+    for i in range(r):
+        for j in range(r):
+            s = 0.0
+            for k in range(n):
+                s += J[i, k] * X[k, j]
+            A[i, j] = s
     L = np.zeros((r, r))
     if not _cholesky(A, L):
         return False
     Y = np.empty((r, n))
     _cho_solve(L, np.ascontiguousarray(J), Y)             # Y = (J W^-1 J^T)^-1 J
-    N = -(X @ Y)
+    N = np.empty((n, n))
     for i in range(n):
-        N[i, i] += 1.0
-    H += N.T @ (H2 @ N)
-    c += N.T @ c2
+        for j in range(n):
+            s = 0.0
+            for k in range(r):
+                s += X[i, k] * Y[k, j]
+            N[i, j] = (1.0 if i == j else 0.0) - s
+    T = np.empty((n, n))                                   # T = H2 N
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += H2[i, k] * N[k, j]
+            T[i, j] = s
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += N[k, i] * T[k, j]
+            H[i, j] += s
+        s = 0.0
+        for k in range(n):
+            s += N[k, i] * c2[k]
+        c[i] += s
     return True
+
+
+@njit(cache=True)
+def all_finite(x: np.ndarray) -> bool:
+    """Whether every entry of a 1-D array is finite."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def integrate(q: np.ndarray, v: np.ndarray, dt: float, base_rows: np.ndarray, n_base: int, arm_idx: np.ndarray,
+              out: np.ndarray) -> None:
+    """out = q after holding inputs v for dt: exact SE(2) arc for the base (n_base 2: (v, omega), 3: (vx, vy, wz) in
+    the base frame; 0: none), Euler step for the arm joints. The compiled twin of wbc.base_model.BaseModel.integrate.
+    """
+    for i in range(q.shape[0]):
+        out[i] = q[i]
+    if n_base > 0:
+        ix, iy, iyaw = base_rows[0], base_rows[1], base_rows[2]
+        if n_base == 2:
+            vx, vy, w = v[0] * dt, 0.0, v[1] * dt
+        else:
+            vx, vy, w = v[0] * dt, v[1] * dt, v[2] * dt
+        if abs(w) < 1e-9:
+            a, b = 1.0 - w * w / 6.0, w / 2.0
+        else:
+            a, b = math.sin(w) / w, (1.0 - math.cos(w)) / w
+        dxb, dyb = a * vx - b * vy, b * vx + a * vy
+        yaw = q[iyaw]
+        c, s = math.cos(yaw), math.sin(yaw)
+        out[ix] = q[ix] + c * dxb - s * dyb
+        out[iy] = q[iy] + s * dxb + c * dyb
+        out[iyaw] = yaw + w
+    for j in range(arm_idx.shape[0]):
+        out[arm_idx[j]] += v[n_base + j] * dt
+
+
+@njit(cache=True)
+def accumulate_selection(offset: int, cost: np.ndarray, gain: float, e: np.ndarray, H: np.ndarray,
+                         c: np.ndarray) -> None:
+    """accumulate_weighted for J = [0 I] (inputs offset..offset+m-1): H[i, i] += cost, c[i] -= cost gain e."""
+    for k in range(e.shape[0]):
+        i = offset + k
+        H[i, i] += cost[k]
+        c[i] -= cost[k] * gain * e[k]

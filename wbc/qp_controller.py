@@ -101,7 +101,10 @@ class QPController:
         self._H2 = np.zeros((nv, nv))
         self._c2 = np.zeros(nv)
         self._W = np.zeros((nv, nv))
-        self._diag = np.diag_indices(nv)
+        self._W0 = 1e-9 * np.eye(nv)
+        self._primary = [t for t in self.tasks if t.role not in ("secondary", "regularizer")]
+        self._secondary = [t for t in self.tasks if t.role == "secondary"]
+        self._regularizers = [t for t in self.tasks if t.role == "regularizer"]
         self._lb = np.zeros(nv)
         self._ub = np.zeros(nv)
         self._ctx = TickContext(dt, np.zeros(nv))
@@ -132,16 +135,13 @@ class QPController:
             H2, c2, W = self._H2, self._c2, self._W
             H2.fill(0.0)
             c2.fill(0.0)
-            W.fill(0.0)
-            W[self._diag] = 1e-9     # keeps the metric positive definite without regularisation tasks
-            for task in self.tasks:
-                role = task.role
-                if role == "secondary":
-                    task.accumulate(robot, kin, H2, c2)
-                elif role == "regularizer":
-                    task.accumulate(robot, kin, W, c)
-                else:
-                    task.accumulate(robot, kin, H, c)
+            W[:] = self._W0      # 1e-9 I keeps the metric positive definite without regularisation tasks
+            for task in self._primary:
+                task.accumulate(robot, kin, H, c)
+            for task in self._regularizers:
+                task.accumulate(robot, kin, W, c)
+            for task in self._secondary:
+                task.accumulate(robot, kin, H2, c2)
             H += W
             if not kernels.add_projected(self.frame_task.jacobian(robot, kin), W, H2, c2, H, c):
                 H += H2     # the pose task is singular to the metric: fall back to the plain sum this tick
@@ -151,9 +151,10 @@ class QPController:
                 task.accumulate(robot, kin, H, c)
         # the box starts loose (a multiple of the rated speeds) so that it is always finite for the solver
         lb, ub = self._lb, self._ub
-        lb[:] = -self._loose
+        lb[:] = self._loose_lo
         ub[:] = self._loose
-        Gs, hs, As, bs, rows = [], [], [], [], []
+        rows = []
+        Gs = As = None
         ctx = self._ctx
         for term in self._ordered:
             con: Constraint = term.compute(robot, kin, ctx)
@@ -162,16 +163,23 @@ class QPController:
             if con.lb is not None or con.ub is not None:
                 kernels.merge_box(lb, ub, self._loose_lo if con.lb is None else con.lb,
                                   self._loose if con.ub is None else con.ub)
-            if len(con.h):
-                Gs.append(con.G)
-                hs.append(con.h)
-            if len(con.b):
-                As.append(con.A)
-                bs.append(con.b)
-            rows.append((con.name, len(con.h), len(con.b)))
+            ni, ne = len(con.h), len(con.b)
+            if ni:
+                Gs = [] if Gs is None else Gs
+                Gs.append(con)
+            if ne:
+                As = [] if As is None else As
+                As.append(con)
+            rows.append((con.name, ni, ne))
         qp = self._qp
-        qp.G, qp.h = (np.vstack(Gs), np.concatenate(hs)) if Gs else (self._no_rows, self._no_vals)
-        qp.A, qp.b = (np.vstack(As), np.concatenate(bs)) if As else (self._no_rows, self._no_vals)
+        if Gs is None:
+            qp.G, qp.h = self._no_rows, self._no_vals
+        else:
+            qp.G, qp.h = np.vstack([k.G for k in Gs]), np.concatenate([k.h for k in Gs])
+        if As is None:
+            qp.A, qp.b = self._no_rows, self._no_vals
+        else:
+            qp.A, qp.b = np.vstack([k.A for k in As]), np.concatenate([k.b for k in As])
         qp.rows = rows
         self.last_qp = qp
         return qp
@@ -194,7 +202,7 @@ class QPController:
             v = self._safe_command(qp)
             status = f"fallback: {status}"
         else:
-            v = np.clip(v, qp.lb, qp.ub)  # remove the solver's tolerance-sized overshoot of the box
+            np.clip(v, qp.lb, qp.ub, out=v)  # remove the solver's tolerance-sized overshoot of the box
         self.status = status
         self.last_v[:] = v
         self._ctx.v_prev[:] = v
@@ -229,7 +237,7 @@ class QPController:
         if self.frame_task is None:
             raise ConfigError("this controller has no FrameTask to take a target; add one to tasks")
         self.frame_task.set_target(target)
-        return self.solve(self.build(q)).copy()
+        return self.solve(self.build(q))
 
     def __repr__(self) -> str:
         return (f"QPController(solver={self.solver!r}, tasks={[type(t).__name__ for t in self.tasks]}, "

@@ -23,6 +23,7 @@ class ProxsuiteDense:
         from proxsuite import proxqp
 
         self._proxqp = proxqp
+        self._solved = proxqp.QPSolverOutput.PROXQP_SOLVED
         self.eps_abs = eps_abs
         self.max_iter = max_iter
         self._solvers: dict[tuple[int, int, int], object] = {}
@@ -43,9 +44,11 @@ class ProxsuiteDense:
         return s
 
     def solve(self, qp: QP) -> tuple[np.ndarray, str]:
-        n, n_eq, n_in = qp.n, len(qp.b), len(qp.h)
-        key = (n, n_eq, n_in)
-        s = self._solver(*key)
+        n_eq, n_in = len(qp.b), len(qp.h)
+        key = (qp.n, n_eq, n_in)
+        s = self._solvers.get(key)
+        if s is None:
+            s = self._solver(*key)
         A, b = (qp.A, qp.b) if n_eq else (None, None)
         if n_in:
             l = self._l.get(n_in)
@@ -54,17 +57,17 @@ class ProxsuiteDense:
             C, u = qp.G, qp.h
         else:
             C = l = u = None
-        if key not in self._initialised:
+        if key in self._initialised:
+            s.update(qp.H, qp.c, A, b, C, l, u, qp.lb, qp.ub, update_preconditioner=False)
+        else:
             s.init(qp.H, qp.c, A, b, C, l, u, qp.lb, qp.ub)
             self._initialised.add(key)
-        else:
-            s.update(qp.H, qp.c, A, b, C, l, u, qp.lb, qp.ub, update_preconditioner=False)
         s.solve()
-        status = s.results.info.status
-        x = s.results.x
-        if status != self._proxqp.QPSolverOutput.PROXQP_SOLVED:
-            return x, f"proxsuite: {status.name}"
-        return x, "solved"
+        res = s.results
+        status = res.info.status
+        if status != self._solved:
+            return np.array(res.x), f"proxsuite: {status.name}"
+        return np.array(res.x), "solved"   # res.x is a view of the solver's memory: the next solve overwrites it
 
 
 class QpsolversBackend:

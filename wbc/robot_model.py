@@ -149,10 +149,14 @@ class RobotModel:
         self._T = np.eye(4)
         self._kin = Kinematics(np.zeros(self.nq), self._T, self._Jq, self._J, self._B)
         self._base_rows = tuple(int(i) for i in self.base_idx)
+        self._base_rows_arr = np.array(self.base_idx if self.base is not None else [0, 0, 0], dtype=np.int64)
         self._dB_yaw = np.zeros((self.nq, self.nv))
         self._grad = np.zeros(self.nq)
         self._arm_eye = np.eye(len(self.arm_idx))
         self._arm_grad = np.zeros(len(self.arm_idx))
+        ai = self.arm_idx
+        contiguous = len(ai) > 0 and np.array_equal(ai, np.arange(ai[0], ai[0] + len(ai)))
+        self._arm_slice = slice(int(ai[0]), int(ai[0]) + len(ai)) if contiguous else None
 
     # ---------------------------------------------------------------- construction
     @classmethod
@@ -199,7 +203,7 @@ class RobotModel:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nq,):
             raise TargetError(f"q must have shape ({self.nq},) for joints {self.joint_names}; got {q.shape}")
-        if not np.all(np.isfinite(q)):
+        if not kernels.all_finite(q):
             raise TargetError(f"q is not finite: {q}")
         return q
 
@@ -263,17 +267,14 @@ class RobotModel:
 
         Pure kinematics: joint limits are not clipped here (a plant or a controller enforces them).
         """
-        q = np.array(q, dtype=float)
+        q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
-        if v.shape != (self.nv,):
-            raise TargetError(f"v must have shape ({self.nv},) for inputs {self.input_names}; got {v.shape}")
-        if self.base is not None:
-            ix, iy, iyaw = self._base_rows
-            q[ix], q[iy], q[iyaw] = self.base.integrate(q[ix], q[iy], q[iyaw], v[: self.n_base], dt)
-            q[self.arm_idx] += v[self.n_base:] * dt
-        else:
-            q[self.arm_idx] += v * dt
-        return q
+        if v.shape != (self.nv,) or q.shape != (self.nq,):
+            raise TargetError(f"q and v must have shapes ({self.nq},) and ({self.nv},) for joints {self.joint_names} "
+                              f"and inputs {self.input_names}; got {q.shape} and {v.shape}")
+        out = np.empty(self.nq)
+        kernels.integrate(q, v, float(dt), self._base_rows_arr, self.n_base, self.arm_idx, out)
+        return out
 
     def _dB(self, q: np.ndarray) -> dict[int, np.ndarray] | None:
         """{yaw index: dB/dyaw} for the NumPy reference gradient (None for a fixed base)."""
@@ -300,10 +301,15 @@ class RobotModel:
         """
         g = self._grad
         if arm_only:
-            M = kernels.manipulability_gradient(np.ascontiguousarray(kin.Jq[:, self.arm_idx]), self._arm_eye, -1,
-                                                self._arm_eye, self._arm_grad)
-            g[:] = 0.0
-            g[self.arm_idx] = self._arm_grad
+            a = self._arm_slice
+            if a is None:    # arm joints not contiguous in q: gather them
+                M = kernels.manipulability_gradient(np.ascontiguousarray(kin.Jq[:, self.arm_idx]), self._arm_eye, -1,
+                                                    self._arm_eye, self._arm_grad)
+                g[:] = 0.0
+                g[self.arm_idx] = self._arm_grad
+                return M, g
+            M = kernels.manipulability_gradient(kin.Jq[:, a], self._arm_eye, -1, self._arm_eye, self._arm_grad)
+            g[a] = self._arm_grad
             return M, g
         if self.base is not None:
             yaw = kin.q[self._yaw_i]
