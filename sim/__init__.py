@@ -1,8 +1,38 @@
 """wbc.sim: the MuJoCo plant standing in for the mobile WAM and its world (robot description in ``assets/``).
 
-Only this subpackage touches MuJoCo state; the controller sees the robot through the robot interface.
+Only this subpackage touches MuJoCo state; the controller sees the robot through the robot interface
+(:class:`wbc.robot_interface.RobotInterface`), which :class:`Plant` implements.
+
+The plant and scene names load lazily (``wbc.sim.Plant`` imports mujoco on first use), so that importing the paths
+(as ``wbc.RobotModel.mobile_wam`` does) stays free of MuJoCo.
 """
+
+from __future__ import annotations
+
+import importlib
 
 from .paths import ASSETS_DIR, MOBILE_WAM_XML
 
-__all__ = ["ASSETS_DIR", "MOBILE_WAM_XML"]
+_LAZY = {
+    "Plant": "plant", "PlantConfig": "plant", "Faults": "plant", "PlugState": "plant", "GroundTruth": "plant",
+    "SENSORS": "plant",
+    "Scene": "scene", "SceneConfig": "scene", "ContactParams": "scene", "build_scene": "scene", "build_spec": "scene",
+    "default_board_pose": "scene", "HOLES": "scene", "SCENE_XML": "scene",
+    "approach_pose": "poses", "solve_arm": "poses",
+    "TagSpec": "tags", "BOARD_TAG": "tags", "WRIST_TAG": "tags", "tag_corners": "tags", "tag_image": "tags",
+}
+
+__all__ = ["ASSETS_DIR", "MOBILE_WAM_XML", *_LAZY]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'wbc.sim' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
