@@ -82,6 +82,7 @@ def scenarios(robot: wbc.RobotModel, quick: bool) -> dict:
 def controllers(robot: wbc.RobotModel) -> dict:
     """Factories taking ``arm_only``: the base locked (RMRC and placo drop its columns, the QP adds a row)."""
     from wbc.constraints import LockedJoints
+
     from wbc.qp_controller import default_constraints
 
     return {

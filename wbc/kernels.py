@@ -391,3 +391,128 @@ def accumulate_selection(offset: int, cost: np.ndarray, gain: float, e: np.ndarr
         i = offset + k
         H[i, i] += cost[k]
         c[i] -= cost[k] * gain * e[k]
+
+
+@njit(cache=True)
+def rmrc_command(T: np.ndarray, Td: np.ndarray, J: np.ndarray, g: np.ndarray, gains: np.ndarray, max_lin: float,
+                 k_null: float, lam_max2: float, m0: float, v_max: np.ndarray, e: np.ndarray,
+                 out: np.ndarray) -> float:
+    """One RMRC command over the columns of J: pose error, capped rate K e, damped pseudo-inverse with the null-space
+    climb k_null g, then a uniform scale into the velocity limits v_max. Writes the error into e and the command
+    into out; returns M_J. The compiled twin of wbc.RMRC's documented law."""
+    pose_error(T, Td, e)
+    xdot = np.empty(6)
+    for i in range(6):
+        xdot[i] = gains[i] * e[i]
+    speed = math.sqrt(xdot[0] * xdot[0] + xdot[1] * xdot[1] + xdot[2] * xdot[2])
+    if speed > max_lin:
+        for i in range(3):
+            xdot[i] *= max_lin / speed
+    M = damped_pinv_step(J, xdot, g, k_null, lam_max2, m0, out)
+    ratio = 0.0
+    for i in range(out.shape[0]):
+        ratio = max(ratio, abs(out[i]) / v_max[i])
+    if ratio > 1.0:
+        for i in range(out.shape[0]):
+            out[i] /= ratio
+    return M
+
+
+# layout of the scalar parameter vector of default_qp (filled by wbc.fast_path each tick)
+P_GAIN, P_MAX_LIN, P_MANIP_COST, P_RECOMPUTE, P_ARM_ONLY, P_ARM0, P_NARM, P_YAW, P_POSTURE_GAIN, P_NBASE, \
+    P_COST_NEAR, P_COST_FAR, P_DISTANCE, P_M_GOOD, P_SHARPNESS, P_RHO_I, P_RHO_S, P_ETA, P_HAS_BASE, \
+    P_DAMPER = range(20)
+N_PARAMS = 20
+# layout of the auxiliary output vector: pose error (6), manipulability, base cost, damper active, spare
+A_E, A_M, A_BASE_COST, A_DAMPER = 0, 6, 7, 8
+N_AUX = 10
+
+
+@njit(cache=True)
+def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: np.ndarray, Td: np.ndarray,
+               q: np.ndarray, frame_cost: np.ndarray, posture_cost: np.ndarray, q_ref: np.ndarray,
+               damping_cost: np.ndarray, lim: np.ndarray, p: np.ndarray, c_manip: np.ndarray, g: np.ndarray,
+               H: np.ndarray, cbox: np.ndarray, aux: np.ndarray) -> None:
+    """The QP of QPController's default terms in one compiled pass, from the same kernels the terms use.
+
+    Terms: FrameTask (primary), ManipulabilityTask and PostureTask (secondary, projected), BaseTask and DampingTask
+    (the projection's metric), VelocityLimit then JointLimitDamper (box, in priority order). Writes H, and c, lb, ub
+    as the rows of cbox; aux receives the pose error, the manipulability, the base cost and the damper flag.
+    wbc.fast_path packs the arguments from the task objects; a test checks the result equals the modular build.
+    """
+    nv = J.shape[1]
+    nb = int(p[P_NBASE])
+    H[:, :] = 0.0
+    c = cbox[0]
+    c[:] = 0.0
+    H2 = np.zeros((nv, nv))
+    c2 = np.zeros(nv)
+    W = np.zeros((nv, nv))
+    for i in range(nv):
+        W[i, i] = 1e-9
+    # primary: the pose task, rate gain e with the linear part capped
+    e = aux[A_E:A_E + 6]
+    pose_error(T, Td, e)
+    r = np.empty(6)
+    for i in range(6):
+        r[i] = p[P_GAIN] * e[i]
+    speed = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    if speed > p[P_MAX_LIN]:
+        for i in range(3):
+            r[i] *= p[P_MAX_LIN] / speed
+    accumulate_weighted(J, frame_cost, r, 0.0, H, c)
+    # secondary: manipulability climb (linear) and posture (selection)
+    if p[P_RECOMPUTE] > 0.0:
+        if p[P_ARM_ONLY] > 0.0:
+            a0, na = int(p[P_ARM0]), int(p[P_NARM])
+            eye = np.eye(na)
+            ga = np.zeros(na)
+            M = manipulability_gradient(Jq[:, a0:a0 + na], eye, -1, eye, ga)
+            g[:] = 0.0
+            for i in range(na):
+                g[a0 + i] = ga[i]
+        else:
+            M = manipulability_gradient(Jq, B, int(p[P_YAW]), dB, g)
+        accumulate_linear(B, g, -p[P_MANIP_COST], c_manip)
+        aux[A_M] = M
+    for i in range(nv):
+        c2[i] += c_manip[i]
+    na = q_ref.shape[0]
+    a0 = int(p[P_ARM0])
+    ep = np.empty(na)
+    for k in range(na):
+        ep[k] = q_ref[k] - q[a0 + k]
+    accumulate_selection(nb, posture_cost, p[P_POSTURE_GAIN], ep, H2, c2)
+    # regularisers: base weight and damping
+    if p[P_HAS_BASE] > 0.0:
+        d = math.sqrt((Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2)
+        near = math.exp(-((d / p[P_DISTANCE]) ** 2))
+        if aux[A_M] > 0.0:
+            near *= min(1.0, aux[A_M] / p[P_M_GOOD]) ** p[P_SHARPNESS]
+        w = p[P_COST_FAR] + (p[P_COST_NEAR] - p[P_COST_FAR]) * near
+        aux[A_BASE_COST] = w
+        for i in range(nb):
+            W[i, i] += w
+    for i in range(nv):
+        W[i, i] += damping_cost[i]
+    for i in range(nv):
+        for j in range(nv):
+            H[i, j] += W[i, j]
+    if not add_projected(J, W, H2, c2, H, c):
+        for i in range(nv):
+            c[i] += c2[i]
+            for j in range(nv):
+                H[i, j] += H2[i, j]
+    # box: loose, then velocity limits (priority 3), then the joint-limit damper (priority 2)
+    lb, ub = cbox[1], cbox[2]
+    for i in range(nv):
+        lb[i] = -lim[3, i]
+        ub[i] = lim[3, i]
+    merge_box(lb, ub, -lim[2], lim[2])
+    aux[A_DAMPER] = 0.0
+    if p[P_DAMPER] > 0.0:
+        dlb = np.full(nv, -math.inf)
+        dub = np.full(nv, math.inf)
+        if damper_bounds(q[a0:a0 + na], lim[0, nb:], lim[1, nb:], p[P_RHO_I], p[P_RHO_S], p[P_ETA], nb, dlb, dub):
+            aux[A_DAMPER] = 1.0
+            merge_box(lb, ub, dlb, dub)

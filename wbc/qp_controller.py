@@ -27,6 +27,7 @@ from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, Post
 
 from . import kernels
 from .errors import ConfigError, SolverError
+from .fast_path import DefaultFastPath, default_terms
 from .qp import QP
 from .qp_solvers import make_backend
 from .robot_model import RobotModel
@@ -51,23 +52,30 @@ def default_constraints(robot: RobotModel) -> list[ConstraintTerm]:
 class QPController:
     """Weighted-QP whole-body controller (see the module docstring).
 
-    Parameters: ``tasks`` and ``constraints`` replace the defaults (:func:`default_tasks`,
-    :func:`default_constraints`); ``solver`` is "proxsuite" (fast path) or a qpsolvers backend name;
-    ``strict`` raises instead of falling back. ``hierarchy``: "projected" (default) adds the secondary tasks
-    (posture, manipulability; ``Task.role == "secondary"``) through the null-space projector
-    N = I - W^-1 J^T (J W^-1 J^T)^-1 J of the pose task's Jacobian J, weighted by the regularisation metric W (the
-    damping and base-weight tasks), as RMRC adds its null-space climb; then no secondary task can bias the pose at
-    convergence (see wbc.kernels.add_projected for the argument). "weighted" sums every task as it is: a soft
-    hierarchy set by the weights alone, which leaves a steady pose error wherever a secondary task keeps the
-    robot moving in the null space (measured 0.2-0.6 mm on the mobile WAM at the edge of its reach). After each call, ``status`` is "solved" or "fallback: <reason>",
-    ``last_qp`` the problem just solved, ``last_v`` the command returned.
+    Parameters:
+
+    * ``tasks`` and ``constraints`` replace the defaults (:func:`default_tasks`, :func:`default_constraints`);
+    * ``solver``: "proxsuite" (the warm-started fast path) or a qpsolvers backend name (wbc.available_backends());
+    * ``strict``: raise :class:`wbc.SolverError` instead of falling back to a safe command;
+    * ``hierarchy``: "projected" (default) adds the secondary tasks (posture, manipulability;
+      ``Task.role == "secondary"``) through the null-space projector N = I - W^-1 J^T (J W^-1 J^T)^-1 J of the
+      pose task's Jacobian J, weighted by the regularisation metric W (the damping and base-weight tasks), as RMRC
+      adds its null-space climb; then no secondary task can bias the pose at convergence (the argument is in
+      wbc.kernels.add_projected). "weighted" sums every task as it is: a soft hierarchy set by the weights alone,
+      which leaves a steady pose error wherever a secondary task keeps the robot moving in the null space
+      (measured 0.2-0.6 mm on the mobile WAM at the edge of its reach);
+    * ``fast_path`` (default True): build the QP of the default terms in one compiled pass (wbc.fast_path; the same
+      QP, about 15 us less per tick); False forces the modular build.
+
+    After each call, ``status`` is "solved" or "fallback: <reason>", ``last_qp`` the problem just solved and
+    ``last_v`` the command returned.
     """
 
     HIERARCHIES = ("projected", "weighted")
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
                  constraints: Sequence[ConstraintTerm] | None = None, solver: str = "proxsuite",
-                 strict: bool = False, hierarchy: str = "projected") -> None:
+                 strict: bool = False, hierarchy: str = "projected", fast_path: bool = True) -> None:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
         dt = float(dt)
@@ -111,8 +119,16 @@ class QPController:
         self._loose = np.where(np.isfinite(robot.v_max), 10.0 * robot.v_max, 1e3)
         self._loose_lo = -self._loose
         self._no_rows, self._no_vals = np.zeros((0, nv)), np.zeros(0)
+        terms = default_terms(self) if fast_path else None
+        self._fast = DefaultFastPath(self, terms) if terms is not None else None
         self._qp = QP(self._H, self._c, self._no_rows, self._no_vals, self._no_rows, self._no_vals, self._lb,
                       self._ub, robot.input_names, [])
+        if self._fast is not None:
+            cb = self._fast.cbox
+            self._qp_fast = QP(self._H, cb[0], self._no_rows, self._no_vals, self._no_rows, self._no_vals, cb[1],
+                               cb[2], robot.input_names, [])
+            self._fast_rows = [("velocity_limit", 0, 0)]
+            self._fast_rows_damper = [("velocity_limit", 0, 0), ("joint_limit_damper", 0, 0)]
         self._kin = None
         self.status = "not run"
         self.last_qp: QP | None = None
@@ -128,6 +144,12 @@ class QPController:
         robot = self.robot
         kin = robot.kinematics(robot.check_q(q))
         self._kin = kin
+        if self._fast is not None and self.frame_task.target is not None:
+            self._fast.build(kin, self._H)
+            qp = self._qp_fast
+            qp.rows = self._fast_rows_damper if self._fast.aux[kernels.A_DAMPER] > 0 else self._fast_rows
+            self.last_qp = qp
+            return qp
         H, c = self._H, self._c
         H.fill(0.0)
         c.fill(0.0)
@@ -138,10 +160,10 @@ class QPController:
             W[:] = self._W0      # 1e-9 I keeps the metric positive definite without regularisation tasks
             for task in self._primary:
                 task.accumulate(robot, kin, H, c)
+            for task in self._secondary:        # before the regularisers: the base weight reads this tick's M
+                task.accumulate(robot, kin, H2, c2)
             for task in self._regularizers:
                 task.accumulate(robot, kin, W, c)
-            for task in self._secondary:
-                task.accumulate(robot, kin, H2, c2)
             H += W
             if not kernels.add_projected(self.frame_task.jacobian(robot, kin), W, H2, c2, H, c):
                 H += H2     # the pose task is singular to the metric: fall back to the plain sum this tick

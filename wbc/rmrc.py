@@ -18,8 +18,6 @@ the base columns (arm-only fine moves): the base inputs are then exactly zero.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from . import kernels
@@ -70,12 +68,10 @@ class RMRC:
         self.manipulability = manipulability
         n0 = robot.n_base if self.lock_base else 0
         self._cols = slice(n0, robot.nv)
-        self._v = np.zeros(robot.nv)
         self._v_cols = np.zeros(robot.nv - n0)
-        self._e = np.zeros(6)
-        self._xdot = np.zeros(6)
         self._gains = np.array([self.k_lin] * 3 + [self.k_ang] * 3)
         self._g = np.zeros(robot.nv)
+        self._v_max_cols = np.ascontiguousarray(robot.v_max[self._cols])
         self.last_manipulability = 0.0
         self.last_error = np.zeros(6)
 
@@ -85,22 +81,14 @@ class RMRC:
         q = robot.check_q(q)
         T_d = check_target(target)
         kin = robot.kinematics(q)
-        e = self._e
-        kernels.pose_error(kin.T, T_d, e)
-        xdot = self._xdot
-        np.multiply(e, self._gains, out=xdot)
-        speed = math.sqrt(xdot[0] * xdot[0] + xdot[1] * xdot[1] + xdot[2] * xdot[2])
-        if speed > self.max_lin_speed:
-            xdot[:3] *= self.max_lin_speed / speed
         g = self._g
         if self.k_null > 0.0:
             M, g_q = robot.manipulability_and_gradient(kin, self.manipulability == "arm")
             kernels.accumulate_linear(kin.B, g_q, 1.0, g)
             self.last_manipulability = M
-        v = self._v
         cols = self._cols
-        kernels.damped_pinv_step(kin.J[:, cols], xdot, g[cols], self.k_null, self.damping**2, self.m_threshold,
-                                 self._v_cols)
+        kernels.rmrc_command(kin.T, T_d, kin.J[:, cols], g[cols], self._gains, self.max_lin_speed, self.k_null,
+                             self.damping**2, self.m_threshold, self._v_max_cols, self.last_error, self._v_cols)
+        v = np.zeros(robot.nv)
         v[cols] = self._v_cols
-        self.last_error[:] = e
-        return scale_to_limits(v, robot.v_max).copy()
+        return v

@@ -311,18 +311,21 @@ class RobotModel:
             M = kernels.manipulability_gradient(kin.Jq[:, a], self._arm_eye, -1, self._arm_eye, self._arm_grad)
             g[a] = self._arm_grad
             return M, g
+        dB = self.manipulability_dB(kin.q) if self.base is not None else self._dB_yaw
+        M = kernels.manipulability_gradient(kin.Jq, kin.B, self._yaw_i, dB, g)
+        return M, g
+
+    def manipulability_dB(self, q: np.ndarray) -> np.ndarray:
+        """dB/dyaw, (nq, nv), written into the model's buffer (zero for a fixed base)."""
+        dB = self._dB_yaw
         if self.base is not None:
-            yaw = kin.q[self._yaw_i]
+            yaw = q[self._yaw_i]
             ix, iy, _ = self._base_rows
-            dB = self._dB_yaw
             c, s = math.cos(yaw), math.sin(yaw)
             dB[ix, 0], dB[iy, 0] = -s, c
             if self.n_base == 3:
                 dB[ix, 1], dB[iy, 1] = -c, -s
-        else:
-            dB = self._dB_yaw
-        M = kernels.manipulability_gradient(kin.Jq, kin.B, self._yaw_i, dB, g)
-        return M, g
+        return dB
 
     # ---------------------------------------------------------------- configurations
     def neutral(self) -> np.ndarray:

@@ -1,0 +1,62 @@
+"""The compiled fast path builds exactly the QP of the modular build, and steps aside when it does not apply."""
+
+import numpy as np
+import pytest
+from wbc.constraints import LockedJoints
+
+import wbc
+from wbc.qp_controller import default_constraints
+from wbc.rotations import exp_so3
+
+
+@pytest.mark.parametrize("kind", ["differential", "holonomic", None])
+def test_fast_and_modular_builds_agree(kind):
+    robot = wbc.RobotModel.mobile_wam(kind)
+    fast = wbc.QPController(robot)
+    slow = wbc.QPController(robot, fast_path=False)
+    assert fast._fast is not None and slow._fast is None
+    rng = np.random.default_rng(4)
+    q = robot.neutral()
+    q[robot.arm_idx] = [0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0]
+    damper_seen = False
+    for k in range(200):
+        T = robot.fk(q)
+        T[:3, 3] += rng.uniform(-0.3, 0.3, 3)
+        T[:3, :3] = exp_so3(rng.uniform(-0.5, 0.5, 3)) @ T[:3, :3]
+        if k % 7 == 0:      # drive a joint into its damper zone now and then
+            j = robot.arm_idx[k % 7]
+            q[j] = robot.q_min[j] + rng.uniform(0.0, 0.1)
+        fast.frame_task.set_target(T)
+        slow.frame_task.set_target(T)
+        a = fast.build(q).copy()
+        b = slow.build(q).copy()
+        assert np.abs(b.c).max() > 0
+        assert np.allclose(a.H, b.H, atol=1e-12, rtol=1e-10)
+        assert np.allclose(a.c, b.c, atol=1e-12, rtol=1e-10)
+        assert np.allclose(a.lb, b.lb) and np.allclose(a.ub, b.ub)
+        assert a.rows == b.rows
+        damper_seen |= any(r[0] == "joint_limit_damper" for r in a.rows)
+        v_fast, v_slow = fast.solve(a), slow.solve(b)
+        assert np.allclose(v_fast, v_slow, atol=1e-6)
+        q = robot.integrate(q, v_fast, 0.002)
+    assert damper_seen
+
+
+def test_parameters_changed_on_the_tasks_take_effect_on_the_fast_path():
+    robot = wbc.RobotModel.mobile_wam("differential")
+    ctrl = wbc.QPController(robot)
+    q = robot.neutral()
+    q[robot.arm_idx] = [0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0]
+    T = robot.fk(q)
+    T[:3, 3] += 0.01
+    v1 = ctrl.velocity(q, T)
+    ctrl.frame_task.gain *= 2
+    v2 = ctrl.velocity(q, T)
+    assert np.linalg.norm(v2) > 1.5 * np.linalg.norm(v1)
+
+
+def test_other_terms_use_the_modular_build():
+    robot = wbc.RobotModel.mobile_wam("differential")
+    ctrl = wbc.QPController(robot, constraints=default_constraints(robot) + [LockedJoints(["base"])])
+    assert ctrl._fast is None
+    assert wbc.QPController(robot, hierarchy="weighted")._fast is None

@@ -1,0 +1,101 @@
+"""The compiled fast path of QPController for its default terms.
+
+Profiling the modular tick (Python orchestration of one kernel per term) put about 15 us of its 45 us in the
+orchestration itself: method calls, attribute look-ups and some thirteen compiled-function dispatches. When a
+controller holds exactly the default terms (FrameTask, ManipulabilityTask, PostureTask, BaseTask when there is a
+base, DampingTask; VelocityLimit, JointLimitDamper; projected hierarchy) this module builds the same QP with one
+call of :func:`wbc.kernels.default_qp`, which composes the very kernels the terms use. The task objects stay the
+source of every parameter: they are read each tick, so changing a cost or a gain on them takes effect at once.
+A test checks that both paths build the same QP; ``QPController(fast_path=False)`` forces the modular build.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.constraints import JointLimitDamper, VelocityLimit
+from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, PostureTask
+
+from . import kernels as K
+
+
+def default_terms(controller) -> tuple | None:
+    """The controller's default term objects (frame, manip, posture, base or None, damping, velocity, damper), or
+    None if its terms are not exactly the default kinds (subclasses and extra terms use the modular build)."""
+    tasks = controller.tasks
+    kinds = [type(t) for t in tasks]
+    robot = controller.robot
+    want = [FrameTask, ManipulabilityTask, PostureTask] + ([BaseTask] if robot.base is not None else []) + \
+        [DampingTask]
+    if kinds != want or [type(c) for c in controller.constraints] != [JointLimitDamper, VelocityLimit]:
+        return None
+    if controller.hierarchy != "projected" or robot._arm_slice is None:
+        return None
+    frame, manip, posture = tasks[0], tasks[1], tasks[2]
+    base = tasks[3] if robot.base is not None else None
+    if base is not None and (base.frame_task is not frame or base.manipulability_task is not manip):
+        return None
+    return frame, manip, posture, base, tasks[-1], controller.constraints[1], controller.constraints[0]
+
+
+class DefaultFastPath:
+    """Packs the default terms' parameters and runs :func:`wbc.kernels.default_qp` (see the module docstring)."""
+
+    def __init__(self, controller, terms: tuple) -> None:
+        self.ctrl = controller
+        self.terms = terms
+        robot = controller.robot
+        nv = robot.nv
+        self.p = np.zeros(K.N_PARAMS)
+        self.aux = np.zeros(K.N_AUX)
+        self.c_manip = np.zeros(nv)
+        self.g = np.zeros(robot.nq)
+        self.cbox = np.zeros((3, nv))
+        self.lim = np.zeros((4, nv))
+        nb = robot.n_base
+        self.lim[0, nb:] = robot.q_min[robot.arm_idx]
+        self.lim[1, nb:] = robot.q_max[robot.arm_idx]
+        self.lim[3] = controller._loose
+        self._scale = None
+        self.tick = 0
+        p = self.p
+        p[K.P_ARM0] = robot._arm_slice.start
+        p[K.P_NARM] = len(robot.arm_idx)
+        p[K.P_YAW] = robot._yaw_i
+        p[K.P_NBASE] = nb
+        p[K.P_HAS_BASE] = 1.0 if robot.base is not None else 0.0
+
+    def build(self, kin, H: np.ndarray) -> np.ndarray:
+        """Fill H and return cbox (rows c, lb, ub) for this tick."""
+        frame, manip, posture, base, damping, vlim, damper = self.terms
+        robot = self.ctrl.robot
+        p = self.p
+        if vlim.scale != self._scale:
+            self._scale = vlim.scale
+            self.lim[2] = vlim.scale * robot.v_max
+        p[K.P_GAIN] = frame.gain
+        p[K.P_MAX_LIN] = frame.max_lin_speed
+        p[K.P_MANIP_COST] = manip.cost[0]
+        p[K.P_RECOMPUTE] = 1.0 if self.tick % manip.refresh == 0 else 0.0
+        p[K.P_ARM_ONLY] = 1.0 if manip.arm_only else 0.0
+        p[K.P_POSTURE_GAIN] = posture.gain
+        if base is not None:
+            p[K.P_COST_NEAR] = base.cost_near
+            p[K.P_COST_FAR] = base.cost_far
+            p[K.P_DISTANCE] = base.distance
+            p[K.P_M_GOOD] = base.m_good
+            p[K.P_SHARPNESS] = base.sharpness
+        p[K.P_RHO_I] = damper.rho_i
+        p[K.P_RHO_S] = damper.rho_s
+        p[K.P_ETA] = damper.eta
+        p[K.P_DAMPER] = 1.0
+        if posture.q_ref is None:
+            posture.q_ref = kin.q[robot.arm_idx].copy()
+        dB = robot._dB_yaw
+        if robot.base is not None:     # dB/dyaw of the input map, as RobotModel.manipulability_and_gradient
+            robot.manipulability_dB(kin.q)
+        K.default_qp(kin.Jq, kin.J, kin.T, kin.B, dB, frame.target, kin.q, frame.cost, posture.cost, posture.q_ref,
+                     damping.cost, self.lim, p, self.c_manip, self.g, H, self.cbox, self.aux)
+        self.tick += 1
+        manip.value = self.aux[K.A_M]
+        return self.cbox
