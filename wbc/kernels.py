@@ -56,26 +56,39 @@ def _cho_solve(L: np.ndarray, Bm: np.ndarray, X: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def manipulability_gradient(Jq: np.ndarray, B: np.ndarray, yaw_i: int, dB: np.ndarray, g: np.ndarray) -> float:
-    """M = sqrt(det(J J^T)) of J = Jq B and g = dM/dq (written into g); see wbc.manipulability for the algebra.
+def _matmul(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """X @ Y by explicit loops (tiny matrices, any memory layout)."""
+    n, k = X.shape
+    m = Y.shape[1]
+    out = np.zeros((n, m))
+    for i in range(n):
+        for j in range(m):
+            s = 0.0
+            for t in range(k):
+                s += X[i, t] * Y[t, j]
+            out[i, j] = s
+    return out
 
-    Jq (6, n) chain-ordered geometric Jacobian, B (n, m) input map, dB (n, m) derivative of B with respect to q[yaw_i]
-    (ignored when yaw_i < 0). Returns 0 with g = 0 when J J^T is not positive definite (at a singularity).
-    """
+
+@njit(cache=True)
+def _gram(J: np.ndarray) -> np.ndarray:
+    """J J^T by explicit loops."""
+    r, n = J.shape
+    A = np.empty((r, r))
+    for i in range(r):
+        for j in range(i, r):
+            s = 0.0
+            for t in range(n):
+                s += J[i, t] * J[j, t]
+            A[i, j] = s
+            A[j, i] = s
+    return A
+
+
+@njit(cache=True)
+def _chain_gradient(Jq: np.ndarray, Q: np.ndarray, g: np.ndarray) -> None:
+    """g_k = <Q, dJq/dq_k> for a chain-ordered geometric Jacobian, by prefix and suffix sums (wbc.manipulability)."""
     n = Jq.shape[1]
-    J = Jq @ B
-    A = J @ J.T
-    L = np.zeros((6, 6))
-    if not _cholesky(A, L):
-        g[:] = 0.0
-        return 0.0
-    M = 1.0
-    for i in range(6):
-        M *= L[i, i]
-    P = np.empty_like(J)
-    _cho_solve(L, J, P)
-    Q = P @ B.T
-    # c_i = v_i x Qv_i + w_i x Qw_i (k <= i terms), d_i = Qv_i x w_i (k > i terms)
     c = np.empty((n, 3))
     d = np.empty((n, 3))
     for i in range(n):
@@ -83,10 +96,10 @@ def manipulability_gradient(Jq: np.ndarray, B: np.ndarray, yaw_i: int, dB: np.nd
         w0, w1, w2 = Jq[3, i], Jq[4, i], Jq[5, i]
         a0, a1, a2 = Q[0, i], Q[1, i], Q[2, i]
         b0, b1, b2 = Q[3, i], Q[4, i], Q[5, i]
-        c[i, 0] = v1 * a2 - v2 * a1 + w1 * b2 - w2 * b1
+        c[i, 0] = v1 * a2 - v2 * a1 + w1 * b2 - w2 * b1     # v_i x Qv_i + w_i x Qw_i  (k <= i)
         c[i, 1] = v2 * a0 - v0 * a2 + w2 * b0 - w0 * b2
         c[i, 2] = v0 * a1 - v1 * a0 + w0 * b1 - w1 * b0
-        d[i, 0] = a1 * w2 - a2 * w1
+        d[i, 0] = a1 * w2 - a2 * w1                         # Qv_i x w_i  (k > i)
         d[i, 1] = a2 * w0 - a0 * w2
         d[i, 2] = a0 * w1 - a1 * w0
     s0 = s1 = s2 = 0.0
@@ -101,8 +114,49 @@ def manipulability_gradient(Jq: np.ndarray, B: np.ndarray, yaw_i: int, dB: np.nd
         p0 += d[k, 0]
         p1 += d[k, 1]
         p2 += d[k, 2]
+
+
+@njit(cache=True)
+def manipulability_gradient_chain(Jq: np.ndarray, g: np.ndarray) -> float:
+    """M = sqrt(det(Jq Jq^T)) and g = dM/dq of a chain's own Jacobian (no input map); 0 and g = 0 when singular."""
+    A = _gram(Jq)
+    L = np.zeros((6, 6))
+    if not _cholesky(A, L):
+        g[:] = 0.0
+        return 0.0
+    M = 1.0
+    for i in range(6):
+        M *= L[i, i]
+    P = np.empty((6, Jq.shape[1]))
+    _cho_solve(L, Jq, P)
+    _chain_gradient(Jq, P, g)
+    for k in range(g.shape[0]):
+        g[k] *= M
+    return M
+
+
+@njit(cache=True)
+def manipulability_gradient(Jq: np.ndarray, B: np.ndarray, yaw_i: int, dB: np.ndarray, g: np.ndarray) -> float:
+    """M = sqrt(det(J J^T)) of J = Jq B and g = dM/dq (written into g); see wbc.manipulability for the algebra.
+
+    Jq (6, n) chain-ordered geometric Jacobian, B (n, m) input map, dB (n, m) derivative of B with respect to q[yaw_i]
+    (ignored when yaw_i < 0). Returns 0 with g = 0 when J J^T is not positive definite (at a singularity).
+    """
+    n = Jq.shape[1]
+    J = _matmul(Jq, B)
+    A = _gram(J)
+    L = np.zeros((6, 6))
+    if not _cholesky(A, L):
+        g[:] = 0.0
+        return 0.0
+    M = 1.0
+    for i in range(6):
+        M *= L[i, i]
+    P = np.empty_like(J)
+    _cho_solve(L, J, P)
+    _chain_gradient(Jq, _matmul(P, B.T), g)
     if yaw_i >= 0:
-        JtP = Jq.T @ P
+        JtP = _matmul(Jq.T, P)
         acc = 0.0
         for i in range(n):
             for j in range(B.shape[1]):
@@ -465,9 +519,8 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
     if p[P_RECOMPUTE] > 0.0:
         if p[P_ARM_ONLY] > 0.0:
             a0, na = int(p[P_ARM0]), int(p[P_NARM])
-            eye = np.eye(na)
             ga = np.zeros(na)
-            M = manipulability_gradient(Jq[:, a0:a0 + na], eye, -1, eye, ga)
+            M = manipulability_gradient_chain(Jq[:, a0:a0 + na], ga)
             g[:] = 0.0
             for i in range(na):
                 g[a0 + i] = ga[i]
@@ -516,3 +569,49 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
         if damper_bounds(q[a0:a0 + na], lim[0, nb:], lim[1, nb:], p[P_RHO_I], p[P_RHO_S], p[P_ETA], nb, dlb, dub):
             aux[A_DAMPER] = 1.0
             merge_box(lb, ub, dlb, dub)
+
+
+@njit(cache=True)
+def finalize(G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+             v: np.ndarray, last: np.ndarray) -> float:
+    """The largest violation of v (inf if not finite); if it is within 1e-5, clip v into the box and copy it into
+    ``last``. One pass for the checks QPController makes after every solve."""
+    worst = violation(G, h, A, b, lb, ub, v)
+    if worst <= 1e-5:
+        for i in range(v.shape[0]):
+            if v[i] < lb[i]:
+                v[i] = lb[i]
+            elif v[i] > ub[i]:
+                v[i] = ub[i]
+            last[i] = v[i]
+    return worst
+
+
+@njit(cache=True)
+def whole_body(Jpin: np.ndarray, yaw: float, base_rows: np.ndarray, n_base: int, B: np.ndarray, Jq: np.ndarray,
+               J: np.ndarray) -> None:
+    """Jq = Jpin (copied), the base block of the input map B at heading yaw, and J = Jq B, in one pass.
+
+    B's arm block is the identity and its base block S(yaw): (v, omega) for n_base 2, (vx, vy, wz) for 3."""
+    r, nq = Jpin.shape
+    for i in range(r):
+        for j in range(nq):
+            Jq[i, j] = Jpin[i, j]
+    if n_base > 0:
+        c, s = math.cos(yaw), math.sin(yaw)
+        ix, iy, iyaw = base_rows[0], base_rows[1], base_rows[2]
+        B[ix, 0] = c
+        B[iy, 0] = s
+        if n_base == 2:
+            B[iyaw, 1] = 1.0
+        else:
+            B[ix, 1] = -s
+            B[iy, 1] = c
+            B[iyaw, 2] = 1.0
+    nv = B.shape[1]
+    for i in range(r):
+        for j in range(nv):
+            acc = 0.0
+            for k in range(nq):
+                acc += Jq[i, k] * B[k, j]
+            J[i, j] = acc

@@ -214,7 +214,7 @@ class QPController:
         except (ValueError, RuntimeError) as e:  # a backend rejecting the problem is a failed solve
             v, status = np.zeros(qp.n), f"{self.solver}: {e}"
         if status == "solved":
-            worst = kernels.violation(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v)
+            worst = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v)   # clips v when fine
             if worst > 1e-5:
                 status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
         if status != "solved":
@@ -223,10 +223,8 @@ class QPController:
                                   status)
             v = self._safe_command(qp)
             status = f"fallback: {status}"
-        else:
-            np.clip(v, qp.lb, qp.ub, out=v)  # remove the solver's tolerance-sized overshoot of the box
+            self.last_v[:] = v
         self.status = status
-        self.last_v[:] = v
         self._ctx.v_prev[:] = v
         return v
 

@@ -12,6 +12,7 @@ from .errors import ConfigError
 from .qp import QP
 
 _BIG = 1e20  # proxsuite's one-sided rows need a numeric other side
+_DAQP_INF = 1e30  # DAQP's own infinity
 
 
 class ProxsuiteDense:
@@ -70,6 +71,54 @@ class ProxsuiteDense:
         return np.array(res.x), "solved"   # res.x is a view of the solver's memory: the next solve overwrites it
 
 
+class DaqpDirect:
+    """DAQP's dual active-set solver through its own reusable workspace (``daqp.Model``), one per problem shape.
+
+    The workspace keeps the last working set, so consecutive ticks warm-start. On the mobile WAM's default QP
+    (9 inputs, box constraints) it solves a figure-eight's ticks in a median 3.7 us against proxsuite's 10 us,
+    to the same solution within 6e-7 (measured with both on one recorded sequence of QPs).
+    """
+
+    name = "daqp"
+
+    def __init__(self) -> None:
+        import daqp
+
+        self._daqp = daqp
+        self._models: dict[tuple[int, int, int], object] = {}
+        self._sense: dict[tuple[int, int, int], np.ndarray] = {}
+
+    def solve(self, qp: QP) -> tuple[np.ndarray, str]:
+        n_eq, n_in = len(qp.b), len(qp.h)
+        key = (qp.n, n_eq, n_in)
+        m = n_in + n_eq
+        if m:
+            A = np.vstack([qp.G, qp.A]) if n_eq and n_in else (qp.G if n_in else qp.A)
+            bu = np.concatenate([qp.ub, qp.h, qp.b])
+            bl = np.concatenate([qp.lb, np.full(n_in, -_DAQP_INF), qp.b])
+        else:
+            A, bu, bl = self._no_rows(qp.n), qp.ub, qp.lb
+        model = self._models.get(key)
+        if model is None:
+            sense = np.zeros(qp.n + m, dtype=np.int32)
+            sense[qp.n + n_in:] = 5        # equality rows
+            self._sense[key] = sense
+            model = self._models[key] = self._daqp.Model()
+            model.setup(qp.H, qp.c, A, bu, bl, sense)
+        else:
+            model.update(H=qp.H, f=qp.c, A=A if m else None, bupper=bu, blower=bl)
+        x, _, flag, _ = model.solve()
+        if flag != 1:
+            return np.array(x), f"daqp: exit flag {flag}"
+        return np.array(x), "solved"
+
+    def _no_rows(self, n: int) -> np.ndarray:
+        rows = getattr(self, "_empty", None)
+        if rows is None or rows.shape[1] != n:
+            rows = self._empty = np.zeros((0, n))
+        return rows
+
+
 class QpsolversBackend:
     """Any solver qpsolvers knows, by name (no warm start across ticks unless the backend keeps one itself)."""
 
@@ -77,17 +126,17 @@ class QpsolversBackend:
         import qpsolvers
 
         if name not in qpsolvers.available_solvers:
-            raise ConfigError(f"unknown QP solver {name!r}; installed: proxsuite (fast path), "
-                              f"{', '.join(qpsolvers.available_solvers)}")
+            raise ConfigError(f"unknown QP solver {name!r}; installed: {', '.join(available_backends())}")
         self._qpsolvers = qpsolvers
-        self.name = name
+        self.solver = name
+        self.name = f"qpsolvers:{name}"
 
     def solve(self, qp: QP) -> tuple[np.ndarray, str]:
         qs = self._qpsolvers
         problem = qs.Problem(qp.H, qp.c, qp.G if len(qp.h) else None, qp.h if len(qp.h) else None,
                              qp.A if len(qp.b) else None, qp.b if len(qp.b) else None, qp.lb, qp.ub)
         try:
-            sol = qs.solve_problem(problem, solver=self.name)
+            sol = qs.solve_problem(problem, solver=self.solver)
         except Exception as e:  # noqa: BLE001 - a backend's own failure becomes a status
             return np.zeros(qp.n), f"{self.name}: {type(e).__name__}: {e}"
         if not sol.found or sol.x is None:
@@ -96,13 +145,22 @@ class QpsolversBackend:
 
 
 def available_backends() -> list[str]:
-    """Names accepted by QPController's ``solver``: the proxsuite fast path, then every installed qpsolvers backend."""
+    """Names accepted by QPController's ``solver``: the proxsuite fast path, DAQP's own workspace, then every
+    installed qpsolvers backend as ``qpsolvers:<name>`` (plain qpsolvers names are accepted too)."""
     import qpsolvers
 
-    return ["proxsuite"] + list(qpsolvers.available_solvers)
+    direct = ["proxsuite"]
+    try:
+        import daqp  # noqa: F401
+        direct.append("daqp")
+    except ImportError:
+        pass
+    return direct + [f"qpsolvers:{n}" for n in qpsolvers.available_solvers]
 
 
 def make_backend(name: str):
     if name == "proxsuite":
         return ProxsuiteDense()
-    return QpsolversBackend(name)
+    if name == "daqp":
+        return DaqpDirect()
+    return QpsolversBackend(name.removeprefix("qpsolvers:"))

@@ -152,7 +152,6 @@ class RobotModel:
         self._base_rows_arr = np.array(self.base_idx if self.base is not None else [0, 0, 0], dtype=np.int64)
         self._dB_yaw = np.zeros((self.nq, self.nv))
         self._grad = np.zeros(self.nq)
-        self._arm_eye = np.eye(len(self.arm_idx))
         self._arm_grad = np.zeros(len(self.arm_idx))
         ai = self.arm_idx
         contiguous = len(ai) > 0 and np.array_equal(ai, np.arange(ai[0], ai[0] + len(ai)))
@@ -237,13 +236,13 @@ class RobotModel:
         """
         fid = self.ee_frame_id if frame_id is None else frame_id
         Jq = pin.computeFrameJacobian(self.model, self.data, q, fid, _LWA)
-        B = self.input_map(q)
         if fid != self.ee_frame_id:
-            return Kinematics(q, np.array(self.data.oMf[fid].homogeneous), Jq, Jq @ B, B.copy())
+            B = self.input_map(q).copy()
+            return Kinematics(q, np.array(self.data.oMf[fid].homogeneous), Jq, Jq @ B, B)
         kin = self._kin
-        self._Jq[:] = Jq
+        kernels.whole_body(Jq, q[self._yaw_i] if self.base is not None else 0.0, self._base_rows_arr, self.n_base,
+                           self._B, self._Jq, self._J)
         self._T[:] = self.data.oMf[fid].homogeneous
-        np.dot(self._Jq, B, out=self._J)
         kin.q = q
         return kin
 
@@ -303,12 +302,12 @@ class RobotModel:
         if arm_only:
             a = self._arm_slice
             if a is None:    # arm joints not contiguous in q: gather them
-                M = kernels.manipulability_gradient(np.ascontiguousarray(kin.Jq[:, self.arm_idx]), self._arm_eye, -1,
-                                                    self._arm_eye, self._arm_grad)
+                M = kernels.manipulability_gradient_chain(np.ascontiguousarray(kin.Jq[:, self.arm_idx]),
+                                                          self._arm_grad)
                 g[:] = 0.0
                 g[self.arm_idx] = self._arm_grad
                 return M, g
-            M = kernels.manipulability_gradient(kin.Jq[:, a], self._arm_eye, -1, self._arm_eye, self._arm_grad)
+            M = kernels.manipulability_gradient_chain(kin.Jq[:, a], self._arm_grad)
             g[a] = self._arm_grad
             return M, g
         dB = self.manipulability_dB(kin.q) if self.base is not None else self._dB_yaw
