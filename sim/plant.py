@@ -249,6 +249,7 @@ class Plant(RobotInterface):
         self._eq_hold = int(m.equality("gripper_hold").id)
         self._eq_ret = int(m.equality("retention").id)
         self._head_geom = int(m.geom("plug_head").id)
+        self._floor_geom = int(m.geom("floor").id)
         self._plug_geoms = np.array([int(m.geom(g).id) for g in PLUG_COLLISION_GEOMS])
         board_body = int(m.body("board").id)
         self._board_geoms = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] == board_body])
@@ -324,6 +325,7 @@ class Plant(RobotInterface):
         self._inserted_hole: str | None = None
         self.events: list[tuple[float, str, str]] = []
         self._max_penetration = 0.0
+        self._max_floor_penetration = 0.0
         self._max_plug_speed = 0.0
         self._fin_active = False
         # sensors
@@ -560,9 +562,17 @@ class Plant(RobotInterface):
         d = self.data
         ncon = d.ncon
         if ncon:
-            pen = -float(np.min(d.contact.dist[:ncon]))
-            if pen > self._max_penetration:
-                self._max_penetration = pen
+            con = d.contact
+            dist = con.dist[:ncon]
+            on_floor = (con.geom[:ncon] == self._floor_geom).any(axis=1)
+            if not on_floor.all():
+                pen = -float(dist[~on_floor].min())
+                if pen > self._max_penetration:
+                    self._max_penetration = pen
+            if on_floor.any():
+                pen = -float(dist[on_floor].min())
+                if pen > self._max_floor_penetration:
+                    self._max_floor_penetration = pen
         v = d.qvel[self._plug_dof:self._plug_dof + 3]
         speed = math.sqrt(float(v @ v))
         if speed > self._max_plug_speed:
@@ -700,7 +710,11 @@ class Plant(RobotInterface):
         if self._renderer is None:
             m = self.model
             W, H = (int(v) for v in m.cam_resolution[m.camera(camera).id])
-            self._renderer = mujoco.Renderer(m, H, W)
+            try:
+                self._renderer = mujoco.Renderer(m, H, W)
+            except Exception as e:  # no GL context: mujoco was imported before MUJOCO_GL was set, or no EGL
+                raise ConfigError(f"cannot render the cameras ({e}); rendering needs OpenGL: set MUJOCO_GL=egl "
+                                  "(or osmesa) before mujoco is first imported") from e
         self._renderer.update_scene(self.data, camera)
         img = self._renderer.render()
         deg = self.config.camera_degradation
@@ -825,8 +839,14 @@ class GroundTruth:
 
     @property
     def max_penetration(self) -> float:
-        """Deepest contact penetration [m] seen at the end of any control period since the reset."""
+        """Deepest penetration [m] of any contact other than with the floor (the plug on the board, the base on the
+        board) seen at the end of any control period since the reset."""
         return self._p._max_penetration
+
+    @property
+    def max_floor_penetration(self) -> float:
+        """Deepest penetration [m] of a contact with the floor (a dropped plug landing) since the reset."""
+        return self._p._max_floor_penetration
 
     @property
     def max_plug_speed(self) -> float:

@@ -18,7 +18,10 @@
   :mod:`wbc.sim.plant`), not geoms.
 * **Contact** (NOTES' measured settings): plug-vs-board and plug-vs-floor only through explicit ``<pair>`` elements,
   ``solref`` 0.002 1, ``solimp`` 0.95 0.99 0.0005 0.5 2, friction 0.3, ``condim`` 3, ``solreffriction`` 0.02 1,
-  margin 0; physics at 1 ms, implicitfast, elliptic cone, Newton, 100 iterations.
+  margin 0; physics at 1 ms, implicitfast, elliptic cone, Newton, 100 iterations. The floor only catches a dropped
+  plug: a 1 m fall meets it at about 4 m/s, which no contact stops within a millimetre at 1 ms steps, and NOTES'
+  stiff setting bounces the light plug away (2.5 m/s sideways); ``floor_contact`` is softer (``solref`` 0.005 1,
+  ``solimp`` 0.9 0.95 0.001: about 9 mm of transient penetration, the plug settles within 0.1 m of where it fell).
 * **Welds**: ``gripper_hold`` (gripper -> plug, tip on the ee site, active at start: the spring gripper) and
   ``retention`` (board -> plug, inactive; the plant writes the current relative pose into its ``eq_data`` and switches
   it on at bottom-out). Both stiff (``weld_solref`` 0.002 1, ``weld_solimp`` 0.99 0.999 0.001).
@@ -112,6 +115,8 @@ class SceneConfig:
     board_tag_offset: tuple[float, float] = (0.0, 0.13)  # tag centre in board (x, y) [m]
     plug_mass: float = 0.05
     contact: ContactParams = field(default_factory=ContactParams)
+    floor_contact: ContactParams = field(default_factory=lambda: ContactParams(solref=(0.005, 1.0),
+                                                                                solimp=(0.9, 0.95, 0.001, 0.5, 2.0)))
     weld_solref: tuple[float, float] = (0.002, 1.0)
     weld_solimp: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
     arm_kp: tuple[float, ...] = DEFAULT_ARM_KP
@@ -317,7 +322,7 @@ def build_spec(config: SceneConfig | None = None) -> mujoco.MjSpec:
     for g in PLUG_COLLISION_GEOMS:
         for b in board_geoms:
             _add_pair(spec, g, b, cfg.contact)
-        _add_pair(spec, g, "floor", cfg.contact)
+        _add_pair(spec, g, "floor", cfg.floor_contact)
 
     # ---- welds
     hold = spec.add_equality()

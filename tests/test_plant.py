@@ -71,7 +71,7 @@ def test_arm_tracks_a_velocity_command_within_torque_limits():
     qdot[0] = 0.3
     q0 = p.truth.arm_positions()
     servo_max = np.zeros(7)
-    for k in range(500):
+    for _ in range(500):
         p.command_arm_velocity(qdot)
         p.step()
         servo_max = np.maximum(servo_max, np.abs(p.truth.servo_torques()))

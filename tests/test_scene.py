@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-
-import wbc
 from wbc.sim import scene as S
 from wbc.sim.tags import BOARD_TAG, WRIST_TAG, tag_corners, tag_image
+
+import wbc
 
 mujoco = pytest.importorskip("mujoco")
 
