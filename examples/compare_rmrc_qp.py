@@ -46,7 +46,7 @@ def scenarios(robot: wbc.RobotModel, quick: bool) -> dict:
     q0 = robot.neutral()
     q0[robot.arm_idx] = HOME_ARM
     shoulder = robot.fk(q0, frame="wam_link1")[:3, 3]
-    s = 0.5 if quick else 1.0
+    s = 0.75 if quick else 1.0
     d = np.array([0.9, 0.3, -0.3])
     edge = pose(FORWARD, shoulder + 0.98 * d / np.linalg.norm(d))
     up = exp_so3(np.array([0.0, -math.pi / 2, 0.0])) @ FORWARD        # plug pointing up
@@ -163,8 +163,13 @@ def plot(results: dict, path: pathlib.Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8), sharex=False)
-    for ax, (scen, per) in zip(axes.flat, results.items(), strict=True):
+    n = len(results)
+    cols = min(3, n)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 4 * rows), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    for ax, (scen, per) in zip(axes.flat, results.items(), strict=False):
         for name, r in per.items():
             s = r["series"]
             ax.semilogy(s["t"], np.maximum(s["pos_mm"], 1e-3), label=name)
@@ -181,7 +186,7 @@ def plot(results: dict, path: pathlib.Path) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="half-length scenarios (for tests)")
+    ap.add_argument("--quick", action="store_true", help="three-quarter-length scenarios (for tests)")
     ap.add_argument("--out", default=str(pathlib.Path(__file__).parent / "results"), help="output folder")
     ap.add_argument("--only", nargs="*", help="run only these scenarios")
     args = ap.parse_args(argv)

@@ -28,3 +28,18 @@ def test_orientation_laws_quick(tmp_path):
     assert all(ok for (_, law), ok in verdict.items() if law == "quaternion")
     assert not verdict[("90 deg pitch target, 87 deg away", "euler")]
     assert verdict[("30 deg pitch target (control)", "euler")]
+
+
+def test_compare_rmrc_qp_quick(tmp_path):
+    import json
+
+    proc = _run("compare_rmrc_qp.py", "--quick", "--only", "joint_limits", "edge_reach", "--out", str(tmp_path),
+                cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads((tmp_path / "compare_rmrc_qp.json").read_text())["results"]
+    limits = res["joint_limits"]
+    assert limits["RMRC"]["limit_violation_ticks"] > 0, "the scenario must drive RMRC past a limit"
+    assert limits["QP"]["limit_violation_ticks"] == 0
+    assert res["edge_reach"]["QP"]["final_pos_mm"] < 1.0
+    assert (tmp_path / "compare_rmrc_qp.png").read_bytes()[:4] == b"\x89PNG"
+    assert "| joint_limits | QP |" in (tmp_path / "compare_rmrc_qp.md").read_text()

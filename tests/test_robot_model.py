@@ -218,3 +218,11 @@ def test_bad_v_shape_raises_target_error():
     with pytest.raises(wbc.TargetError) as info:
         robot.integrate(home(robot), np.zeros(10), 0.01)
     assert "omega" in str(info.value)
+
+
+def test_integrate_rejects_non_finite_inputs():
+    robot = wbc.RobotModel.mobile_wam("differential")
+    v = np.zeros(robot.nv)
+    v[3] = np.nan
+    with pytest.raises(wbc.TargetError, match="not finite"):
+        robot.integrate(robot.neutral(), v, 0.002)

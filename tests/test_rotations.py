@@ -143,3 +143,10 @@ def test_euler_difference_works_far_from_gimbal_lock():
     R_d = matrix_from_rpy(-0.2, math.pi / 6, 0.4)
     euler = _run_law(euler_difference_error, matrix_from_rpy(0.3, -0.4, 0.5), R_d)
     assert euler[0] > 30.0 and euler[-1] < 0.5
+
+
+def test_rotation_angle_is_exact_for_tiny_and_large_angles():
+    from wbc.rotations import exp_so3, rotation_angle
+    for angle in (1e-10, 1e-8, 1e-7, 1e-3, 1.0, 3.0, np.pi - 1e-9):
+        R = exp_so3(np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81]) * angle)
+        assert rotation_angle(np.eye(3), R) == pytest.approx(angle, rel=1e-6)

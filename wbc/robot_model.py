@@ -271,6 +271,8 @@ class RobotModel:
         if v.shape != (self.nv,) or q.shape != (self.nq,):
             raise TargetError(f"q and v must have shapes ({self.nq},) and ({self.nv},) for joints {self.joint_names} "
                               f"and inputs {self.input_names}; got {q.shape} and {v.shape}")
+        if not kernels.all_finite(v):
+            raise TargetError(f"v is not finite: {v}")
         out = np.empty(self.nq)
         kernels.integrate(q, v, float(dt), self._base_rows_arr, self.n_base, self.arm_idx, out)
         return out

@@ -83,9 +83,15 @@ def orientation_error(R_c: np.ndarray, R_d: np.ndarray) -> np.ndarray:
 
 
 def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
-    """Angle [rad] of the rotation between two orientations, in [0, pi]."""
-    c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0
-    return float(math.acos(min(1.0, max(-1.0, c))))
+    """Angle [rad] of the rotation between two orientations, in [0, pi].
+
+    atan2(|vee(R)|, (tr R - 1) / 2) of R = R_a^T R_b: exact at every angle (acos of the trace alone loses all
+    precision below about 1e-8 rad).
+    """
+    R = R_a.T @ R_b
+    s = 0.5 * math.sqrt((R[2, 1] - R[1, 2]) ** 2 + (R[0, 2] - R[2, 0]) ** 2 + (R[1, 0] - R[0, 1]) ** 2)
+    c = (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0
+    return float(math.atan2(s, c))
 
 
 def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
