@@ -168,17 +168,29 @@ def verdict(rows: list[dict]) -> tuple[str, dict]:
         vals = [r["median_us"] for r in rows if r["controller"] == name and "median_us" in r and "error" not in r]
         return min(vals) if vals else None
 
-    qp, rmrc = best("wbc.QPController"), best("wbc.RMRC")
+    import inspect
+
+    default = inspect.signature(wbc.QPController).parameters["solver"].default
+
+    def qp_row(backend):
+        vals = [r["median_us"] for r in rows if r["controller"] == "wbc.QPController" and r.get("backend") == backend
+                and "median_us" in r and "error" not in r]
+        return vals[0] if vals else None
+
+    qp, rmrc = qp_row(default), best("wbc.RMRC")
+    others = [(r["backend"], r["median_us"]) for r in rows if r["controller"] == "wbc.QPController"
+              and r.get("backend") != default and "median_us" in r and "error" not in r]
     peers = [v for v in (best("pink"), best("mink")) if v is not None]
     fastest_peer = min(peers) if peers else None
-    out = {"qp_median_us": qp, "rmrc_median_us": rmrc, "fastest_peer_median_us": fastest_peer,
+    out = {"qp_default_solver": default, "qp_median_us": qp, "rmrc_median_us": rmrc, "fastest_peer_median_us": fastest_peer,
            "qp_speedup_vs_fastest_peer": (fastest_peer / qp) if (qp and fastest_peer) else None}
     parts = []
     if qp is None:
         parts.append("wbc.QPController: missing")
     else:
-        parts.append(f"QP median {qp:.1f} us (target <= {TARGETS['qp_median_us']:g}: "
-                     f"{'met' if qp <= TARGETS['qp_median_us'] else 'NOT met'})")
+        parts.append(f"QP median {qp:.1f} us with its default solver {default} (target <= "
+                     f"{TARGETS['qp_median_us']:g}: {'met' if qp <= TARGETS['qp_median_us'] else 'NOT met'}; other "
+                     f"backends: " + ", ".join(f"{b} {m:.1f} us" for b, m in others) + ")")
         if out["qp_speedup_vs_fastest_peer"] is not None:
             s = out["qp_speedup_vs_fastest_peer"]
             parts.append(f"{s:.1f}x faster than the fastest of pink and mink ({fastest_peer:.1f} us; target >= "

@@ -10,6 +10,7 @@ Scenarios (base at the origin facing +x, arm deployed; shoulder 0.846 m above th
 * ``far_target``: a pose 2 m ahead, out of the arm's reach: the base must drive;
 * ``figure_eight``: a 0.5 m x 0.3 m figure-eight in front of the robot, one loop per 8 s.
 
+The moving targets (near_singularity, figure_eight) come with their twist, which every controller feeds forward.
 Per controller: tracking error over time, final error, minimum arm manipulability, joint-limit violations (ticks
 outside the limits and the worst excess), base travel and time to converge (1 mm and 0.5 deg). Writes a markdown
 table, a JSON file and one PNG of error curves into --out (examples/results by default).
@@ -93,6 +94,15 @@ def controllers(robot: wbc.RobotModel) -> dict:
     }
 
 
+def target_twist(target_at, t: float, h: float = 1e-4) -> np.ndarray:
+    """The target's world twist [v; w] by central differences (feed-forward for the moving scenarios)."""
+    import pinocchio as pin
+
+    a, b = target_at(max(0.0, t - h)), target_at(t + h)
+    span = t + h - max(0.0, t - h)
+    return np.concatenate([(b[:3, 3] - a[:3, 3]) / span, pin.log3(b[:3, :3] @ a[:3, :3].T) / span])
+
+
 def run(robot, make, q0, target_at, duration, static, arm_only):
     ctrl = make(arm_only)
     q = q0.copy()
@@ -124,7 +134,8 @@ def run(robot, make, q0, target_at, duration, static, arm_only):
             rows["m_arm"].append(m)
         if k == n:
             break
-        q_next = robot.integrate(q, ctrl.velocity(q, T), DT)
+        ff = None if static else target_twist(target_at, t)
+        q_next = robot.integrate(q, ctrl.velocity(q, T, ff), DT)
         if robot.base is not None:
             travel += float(np.linalg.norm(q_next[robot.base_idx[:2]] - q[robot.base_idx[:2]]))
         q = q_next

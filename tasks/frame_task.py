@@ -8,7 +8,7 @@ import numpy as np
 
 from wbc import kernels
 from wbc.errors import ConfigError
-from wbc.pose_error import check_target
+from wbc.pose_error import check_target, check_twist
 from wbc.robot_model import Kinematics, RobotModel
 
 from .task import Task, as_cost, as_nonnegative
@@ -18,7 +18,9 @@ class FrameTask(Task):
     """Pose of the end-effector frame: e = [p_d - p; e_o] in world axes, J = the whole-body Jacobian.
 
     e_o is the quaternion orientation error of SPEC 4 (magnitude sin(angle), see wbc.rotations); the desired rate is
-    gain e with its linear part capped at ``max_lin_speed`` [m/s] so far targets are approached at a bounded speed.
+    gain e with its linear part capped at ``max_lin_speed`` [m/s] so far targets are approached at a bounded speed,
+    plus the target's own twist when one is given (feed-forward: a moving target is then tracked without the lag
+    |twist| / gain of the proportional law alone).
     Costs: ``position_cost`` [1/m^2] and ``orientation_cost`` [1/rad^2], scalars or 3-vectors (world axes).
     Rows with zero cost (e.g. PositionTask's orientation) are kept but weigh nothing.
     """
@@ -38,10 +40,13 @@ class FrameTask(Task):
         self.target: np.ndarray | None = None if target is None else check_target(target)
         self._e = np.zeros(6)
         self._r = np.zeros(6)
+        self.twist = np.zeros(6)
 
-    def set_target(self, target: np.ndarray) -> None:
-        """Set the world target pose T_world_ee (4, 4); raises wbc.TargetError if malformed or not finite."""
+    def set_target(self, target: np.ndarray, twist: np.ndarray | None = None) -> None:
+        """Set the world target pose T_world_ee (4, 4) and, for a moving target, its feed-forward twist [v; w] (6,)
+        in world axes [m/s; rad/s] (None: a still target). Raises wbc.TargetError if malformed or not finite."""
         self.target = check_target(target)
+        check_twist(twist, self.twist)
 
     def full_error(self, kin: Kinematics) -> np.ndarray:
         """(6,) pose error of the frame to the target (position [m], orientation sin(angle) about a world axis)."""
@@ -62,4 +67,5 @@ class FrameTask(Task):
             speed = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
             if speed > self.max_lin_speed:
                 r[:3] *= self.max_lin_speed / speed
+        r += self.twist[self._rows]
         return r

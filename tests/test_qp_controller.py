@@ -281,3 +281,45 @@ def test_returned_commands_are_not_overwritten_by_later_ticks(robot, solver):
     T[:3, 3] -= 0.1
     v2 = ctrl.velocity(q, T)
     assert np.array_equal(v1, kept) and not np.allclose(v1, v2)
+
+
+@pytest.mark.parametrize("make", [lambda r: wbc.QPController(r), lambda r: wbc.RMRC(r), lambda r: wbc.PlacoController(r)],
+                         ids=["QP", "RMRC", "placo"])
+def test_feed_forward_twist_removes_the_tracking_lag(robot, make):
+    """A target circling at 0.15 m/s: the proportional law alone lags by |twist| / gain; with the twist fed forward
+    the error shrinks by more than an order of magnitude."""
+    q0 = home(robot)
+    c0 = robot.fk(q0)
+    w, r = 1.0, 0.15
+
+    def target(t):
+        T = c0.copy()
+        T[1, 3] += r * np.sin(w * t)
+        T[2, 3] += r * (np.cos(w * t) - 1.0)
+        return T
+
+    def twist(t):
+        return np.array([0.0, r * w * np.cos(w * t), -r * w * np.sin(w * t), 0.0, 0.0, 0.0])
+
+    lag = {}
+    for ff in (False, True):
+        ctrl = make(robot)
+        q = q0.copy()
+        errs = []
+        for k in range(1500):
+            t = k * 0.002
+            q = robot.integrate(q, ctrl.velocity(q, target(t), twist(t) if ff else None), 0.002)
+            if k > 750:
+                errs.append(np.linalg.norm(robot.fk(q)[:3, 3] - target(t + 0.002)[:3, 3]))
+        lag[ff] = float(np.mean(errs))
+    assert lag[False] > 0.02          # about r w / gain = 37 mm
+    assert lag[True] < lag[False] / 20
+
+
+def test_malformed_twist_raises(robot):
+    ctrl = wbc.QPController(robot)
+    q = home(robot)
+    with pytest.raises(wbc.TargetError, match="twist"):
+        ctrl.velocity(q, robot.fk(q), np.zeros(3))
+    with pytest.raises(wbc.TargetError, match="not finite"):
+        wbc.RMRC(robot).velocity(q, robot.fk(q), np.full(6, np.nan))

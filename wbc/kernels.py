@@ -448,12 +448,12 @@ def accumulate_selection(offset: int, cost: np.ndarray, gain: float, e: np.ndarr
 
 
 @njit(cache=True)
-def rmrc_command(T: np.ndarray, Td: np.ndarray, J: np.ndarray, g: np.ndarray, gains: np.ndarray, max_lin: float,
-                 k_null: float, lam_max2: float, m0: float, v_max: np.ndarray, e: np.ndarray,
+def rmrc_command(T: np.ndarray, Td: np.ndarray, ff: np.ndarray, J: np.ndarray, g: np.ndarray, gains: np.ndarray,
+                 max_lin: float, k_null: float, lam_max2: float, m0: float, v_max: np.ndarray, e: np.ndarray,
                  out: np.ndarray) -> float:
-    """One RMRC command over the columns of J: pose error, capped rate K e, damped pseudo-inverse with the null-space
-    climb k_null g, then a uniform scale into the velocity limits v_max. Writes the error into e and the command
-    into out; returns M_J. The compiled twin of wbc.RMRC's documented law."""
+    """One RMRC command over the columns of J: pose error, capped rate K e plus the feed-forward twist ff, damped
+    pseudo-inverse with the null-space climb k_null g, then a uniform scale into the velocity limits v_max. Writes
+    the error into e and the command into out; returns M_J. The compiled twin of wbc.RMRC's documented law."""
     pose_error(T, Td, e)
     xdot = np.empty(6)
     for i in range(6):
@@ -462,6 +462,8 @@ def rmrc_command(T: np.ndarray, Td: np.ndarray, J: np.ndarray, g: np.ndarray, ga
     if speed > max_lin:
         for i in range(3):
             xdot[i] *= max_lin / speed
+    for i in range(6):
+        xdot[i] += ff[i]
     M = damped_pinv_step(J, xdot, g, k_null, lam_max2, m0, out)
     ratio = 0.0
     for i in range(out.shape[0]):
@@ -484,7 +486,7 @@ N_AUX = 10
 
 @njit(cache=True)
 def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: np.ndarray, Td: np.ndarray,
-               q: np.ndarray, frame_cost: np.ndarray, posture_cost: np.ndarray, q_ref: np.ndarray,
+               ff: np.ndarray, q: np.ndarray, frame_cost: np.ndarray, posture_cost: np.ndarray, q_ref: np.ndarray,
                damping_cost: np.ndarray, lim: np.ndarray, p: np.ndarray, c_manip: np.ndarray, g: np.ndarray,
                H: np.ndarray, cbox: np.ndarray, aux: np.ndarray) -> None:
     """The QP of QPController's default terms in one compiled pass, from the same kernels the terms use.
@@ -504,7 +506,7 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
     W = np.zeros((nv, nv))
     for i in range(nv):
         W[i, i] = 1e-9
-    # primary: the pose task, rate gain e with the linear part capped
+    # primary: the pose task, rate gain e with the linear part capped, plus the feed-forward twist
     e = aux[A_E:A_E + 6]
     pose_error(T, Td, e)
     r = np.empty(6)
@@ -514,6 +516,8 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
     if speed > p[P_MAX_LIN]:
         for i in range(3):
             r[i] *= p[P_MAX_LIN] / speed
+    for i in range(6):
+        r[i] += ff[i]
     accumulate_weighted(J, frame_cost, r, 0.0, H, c)
     # secondary: manipulability climb (linear) and posture (selection)
     if p[P_RECOMPUTE] > 0.0:

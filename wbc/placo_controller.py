@@ -53,7 +53,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ConfigError, ModelError, SolverError
-from .pose_error import check_target, fast_pose_error
+from .pose_error import check_target, check_twist, fast_pose_error
 from .rmrc import _positive, scale_to_limits
 from .robot_model import RobotModel
 
@@ -175,6 +175,7 @@ class PlacoController:
         self.solver = solver
         self._v = np.zeros(robot.nv)
         self._e = np.zeros(6)
+        self._ff = np.zeros(6)
         self.status = "ok"
         self.last_error = np.zeros(6)
         self.last_manipulability = 0.0
@@ -195,12 +196,14 @@ class PlacoController:
         self._base_rows.A = A
         self._base_rows.b = b
 
-    def velocity(self, q: np.ndarray, target: np.ndarray) -> np.ndarray:
+    def velocity(self, q: np.ndarray, target: np.ndarray, twist: np.ndarray | None = None) -> np.ndarray:
         """Command v (nv,) in ``robot.input_names`` order for world target pose ``target`` (4, 4); finite, within
-        ``robot.v_max``. Raises :class:`wbc.TargetError` for a malformed or non-finite q or target."""
+        ``robot.v_max``. ``twist``: the target's world twist [v; w] (6,) when it moves (feed-forward, added to the
+        step), else None. Raises :class:`wbc.TargetError` for a malformed or non-finite q, target or twist."""
         robot = self.robot
         q = robot.check_q(q)
         T_d = check_target(target)
+        ff = check_twist(twist, self._ff)
         pr = self.placo_robot
         qc = np.clip(q, self._q_lo, self._q_hi)  # a joint already past a limit: solve from the limit (feasible)
         qf = self._q_full
@@ -215,8 +218,8 @@ class PlacoController:
         if step > self.max_lin_speed * dt:
             dp *= self.max_lin_speed * dt / step
         T_sub = np.array(T)
-        T_sub[:3, 3] += dp
-        T_sub[:3, :3] = pin.exp3(self.k_ang * dt * e[3:]) @ T[:3, :3]
+        T_sub[:3, 3] += dp + ff[:3] * dt
+        T_sub[:3, :3] = pin.exp3((self.k_ang * e[3:] + ff[3:]) * dt) @ T[:3, :3]
         self.frame_task.T_world_frame = T_sub
         if self._base_rows is not None:
             self._update_base_rows(float(qc[self._yaw_i]), float(qc[robot.base_idx[0]]), float(qc[robot.base_idx[1]]))

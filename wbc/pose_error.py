@@ -22,6 +22,21 @@ def check_target(target: np.ndarray) -> np.ndarray:
     return T
 
 
+def check_twist(twist: np.ndarray | None, out: np.ndarray) -> np.ndarray:
+    """A feed-forward twist [v; w] (6,) in world axes [m/s; rad/s] written into ``out`` (zeros for None), or
+    :class:`TargetError` when malformed or not finite."""
+    if twist is None:
+        out[:] = 0.0
+        return out
+    t = np.asarray(twist, dtype=float)
+    if t.shape != (6,):
+        raise TargetError(f"twist must be a (6,) world twist [v; w]; got shape {t.shape}")
+    if not kernels.all_finite(t):
+        raise TargetError("twist is not finite (NaN or inf)")
+    out[:] = t
+    return out
+
+
 def pose_error(T: np.ndarray, T_d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """(6,) error [p_d - p; e_o] in world axes [m; sin(angle) about the world axis]; zero when T == T_d."""
     e = np.empty(6) if out is None else out

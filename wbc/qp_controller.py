@@ -10,8 +10,9 @@ undamped and unconstrained, gives RMRC's pseudo-inverse; the manipulability task
 the null-space climb; the dampers, limits and the base weight are what RMRC cannot express.
 
 Building (:meth:`QPController.build`, returns an inspectable :class:`wbc.qp.QP`) is separate from solving
-(:meth:`QPController.solve`). The fast path is one proxsuite dense solver per problem shape, updated and warm-started
-every tick; any qpsolvers backend can be chosen by name instead. A failed or infeasible solve never returns NaN: it
+(:meth:`QPController.solve`). The solver objects are kept across ticks and warm-started: DAQP's workspace (the
+default) or one proxsuite dense solver per problem shape, updated every tick; any qpsolvers backend can be chosen by
+name instead. A failed or infeasible solve never returns NaN: it
 returns a safe command (damped least squares on the pose task, clipped into the box; zero if the box is empty) and
 sets ``status``; with ``strict=True`` it raises :class:`wbc.SolverError` carrying the problem.
 """
@@ -55,7 +56,11 @@ class QPController:
     Parameters:
 
     * ``tasks`` and ``constraints`` replace the defaults (:func:`default_tasks`, :func:`default_constraints`);
-    * ``solver``: "proxsuite" (the warm-started fast path) or a qpsolvers backend name (wbc.available_backends());
+    * ``solver``: "daqp" (default: DAQP's reusable workspace, warm working set), "proxsuite" (one dense ProxQP
+      object updated and warm-started every tick) or "qpsolvers:<name>" for any qpsolvers backend
+      (wbc.available_backends()). On the mobile WAM's default QP a tick costs a median 24 us with DAQP and 32 us
+      with proxsuite (examples/benchmark_controllers.py): proxsuite's update-and-solve alone takes about 10 us on
+      these 9-variable problems, DAQP's about 4 us, for the same solution within 6e-7;
     * ``strict``: raise :class:`wbc.SolverError` instead of falling back to a safe command;
     * ``hierarchy``: "projected" (default) adds the secondary tasks (posture, manipulability;
       ``Task.role == "secondary"``) through the null-space projector N = I - W^-1 J^T (J W^-1 J^T)^-1 J of the
@@ -74,7 +79,7 @@ class QPController:
     HIERARCHIES = ("projected", "weighted")
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
-                 constraints: Sequence[ConstraintTerm] | None = None, solver: str = "proxsuite",
+                 constraints: Sequence[ConstraintTerm] | None = None, solver: str = "daqp",
                  strict: bool = False, hierarchy: str = "projected", fast_path: bool = True) -> None:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
@@ -252,11 +257,14 @@ class QPController:
         return v
 
     # ------------------------------------------------------------------ the contract
-    def velocity(self, q: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """Command v (nv,) driving the end-effector to the world pose ``target`` (4, 4): finite, within limits."""
+    def velocity(self, q: np.ndarray, target: np.ndarray, twist: np.ndarray | None = None) -> np.ndarray:
+        """Command v (nv,) driving the end-effector to the world pose ``target`` (4, 4): finite, within limits.
+
+        ``twist``: the target's own world twist [v; w] (6,) [m/s; rad/s] when it moves (feed-forward), else None.
+        """
         if self.frame_task is None:
             raise ConfigError("this controller has no FrameTask to take a target; add one to tasks")
-        self.frame_task.set_target(target)
+        self.frame_task.set_target(target, twist)
         return self.solve(self.build(q))
 
     def __repr__(self) -> str:

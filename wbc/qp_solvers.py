@@ -1,4 +1,4 @@
-"""QP solver backends: the proxsuite dense fast path, and any qpsolvers backend by name.
+"""QP solver backends: DAQP's and proxsuite's own warm-started objects, and any qpsolvers backend by name.
 
 A backend's ``solve(qp)`` returns (v, status) where status is "solved" or a short reason; it never raises for a
 numerical failure (the controller decides what to do), and never returns a non-finite v as "solved".
@@ -145,7 +145,7 @@ class QpsolversBackend:
 
 
 def available_backends() -> list[str]:
-    """Names accepted by QPController's ``solver``: the proxsuite fast path, DAQP's own workspace, then every
+    """Names accepted by QPController's ``solver``: proxsuite's dense solver object, DAQP's own workspace, then every
     installed qpsolvers backend as ``qpsolvers:<name>`` (plain qpsolvers names are accepted too)."""
     import qpsolvers
 

@@ -2,7 +2,8 @@
 
 Each tick (SPEC 4)::
 
-    x_dot = K e                       e = [p_d - p; e_o], K = diag(k_lin I3, k_ang I3) [1/s], linear part capped
+    x_dot = K e + t_d                 e = [p_d - p; e_o], K = diag(k_lin I3, k_ang I3) [1/s], linear part capped;
+                                      t_d the target's twist when it moves (feed-forward, optional)
     J+    = J^T (J J^T + lambda^2 I)^-1          one 6x6 Cholesky solve (compiled), no SVD
     v     = J+ x_dot + k_null (I - J+ J) B^T grad_q M
 
@@ -22,7 +23,7 @@ import numpy as np
 
 from . import kernels
 from .errors import ConfigError
-from .pose_error import check_target
+from .pose_error import check_target, check_twist
 from .robot_model import RobotModel
 
 
@@ -69,17 +70,22 @@ class RMRC:
         n0 = robot.n_base if self.lock_base else 0
         self._cols = slice(n0, robot.nv)
         self._v_cols = np.zeros(robot.nv - n0)
+        self._ff = np.zeros(6)
         self._gains = np.array([self.k_lin] * 3 + [self.k_ang] * 3)
         self._g = np.zeros(robot.nv)
         self._v_max_cols = np.ascontiguousarray(robot.v_max[self._cols])
         self.last_manipulability = 0.0
         self.last_error = np.zeros(6)
 
-    def velocity(self, q: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """Command v (nv,) for world target pose ``target`` (4, 4) at configuration q; finite and within limits."""
+    def velocity(self, q: np.ndarray, target: np.ndarray, twist: np.ndarray | None = None) -> np.ndarray:
+        """Command v (nv,) for world target pose ``target`` (4, 4) at configuration q; finite and within limits.
+
+        ``twist``: the target's own world twist [v; w] (6,) [m/s; rad/s] when it moves (feed-forward), else None.
+        """
         robot = self.robot
         q = robot.check_q(q)
         T_d = check_target(target)
+        ff = check_twist(twist, self._ff)
         kin = robot.kinematics(q)
         g = self._g
         if self.k_null > 0.0:
@@ -87,7 +93,7 @@ class RMRC:
             kernels.accumulate_linear(kin.B, g_q, 1.0, g)
             self.last_manipulability = M
         cols = self._cols
-        kernels.rmrc_command(kin.T, T_d, kin.J[:, cols], g[cols], self._gains, self.max_lin_speed, self.k_null,
+        kernels.rmrc_command(kin.T, T_d, ff, kin.J[:, cols], g[cols], self._gains, self.max_lin_speed, self.k_null,
                              self.damping**2, self.m_threshold, self._v_max_cols, self.last_error, self._v_cols)
         v = np.zeros(robot.nv)
         v[cols] = self._v_cols

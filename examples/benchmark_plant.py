@@ -1,0 +1,247 @@
+"""Speed of the plant with a controller in the loop (issue 4 item 8), and a seeded campaign of its contact physics.
+
+Benchmark (default): the MuJoCo plant and a 500 Hz controller, no rendering, over about 20 s of simulated contact
+work in cycles of: touch the board 10 mm beside the target hole; slide once around the hole at 20 mm/s while a
+force regulator holds F_z at -14 N (rate form dz/dt = k (F_z - F_d), k = 2 mm/s per N, capped at 20 mm/s); slide
+onto the hole until the plug drops in; push to -40 N (through the fins, bottoming out); pull back 30 mm (the
+retention holds, the gripper lets go). Every tick reads the joints and the estimated wrench, runs the controller,
+sends the arm command and a heartbeat, and steps the plant (2 physics steps of 1 ms).
+
+The controller is the QP controller (``--controller qp``, default: wbc.QPController on the arm alone, the base
+parked at the origin: the fine moves of SPEC 8 are arm-only) or RMRC (``--controller rmrc``, base locked). Reported:
+real-time factor = simulated time / wall time of the loop, median and 99th-percentile wall time per tick and per
+plant step, and the physics outcome of each cycle. ``--quick`` runs one short cycle (for the test suite).
+
+Campaign (``--campaign N``): N seeded straight pushes (random offsets 0-6 mm from the target, tilts up to 2 deg,
+push to -40 N, pull back 30 mm) with RMRC, reporting insertions against offset, the deepest contact penetration, the
+fastest plug speed, the pull force read on inserted and loose plugs, and the force estimate's error against the
+wrist sensor while in contact.
+
+Usage: python examples/benchmark_plant.py [--quick] [--controller qp|rmrc] [--seconds 20] [--out PATH]
+       python examples/benchmark_plant.py --campaign 100 [--out PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import platform
+import sys
+import time
+
+import numpy as np
+
+import wbc
+from wbc.sim import Plant, approach_pose, build_scene, solve_arm
+from wbc.sim.exercise import push_and_pull
+
+RESULTS = pathlib.Path(__file__).resolve().parent / "results"
+
+
+def make_controller(kind: str):
+    """(robot model the controller uses, controller) for arm-only moves with the base parked at the origin."""
+    if kind == "qp":
+        robot = wbc.RobotModel.mobile_wam(base=None)
+        return robot, wbc.QPController(robot, dt=0.002)
+    if kind == "rmrc":
+        robot = wbc.RobotModel.mobile_wam()
+        return robot, wbc.RMRC(robot, dt=0.002, lock_base=True, k_null=0.0)
+    raise SystemExit(f"unknown controller {kind!r}; choose qp or rmrc")
+
+
+def run_cycle(plant: Plant, robot: wbc.RobotModel, ctrl, rng: np.random.Generator, turns: float) -> dict:
+    """One touch-slide-insert-check cycle; returns timings and outcome."""
+    scene = plant.scene
+    ang0 = rng.uniform(0.0, 2.0 * math.pi)
+    radius = 0.010
+    T_hole = approach_pose(scene, standoff=0.0)
+    bx, by = scene.T_world_board[:3, 0], scene.T_world_board[:3, 1]
+    z = T_hole[:3, 2]
+    q = robot.neutral()
+    arm = robot.arm_idx
+    n0 = robot.n_base
+    target = T_hole.copy()
+    depth_cmd = -0.008                    # commanded tip position along z relative to the surface (negative: in front)
+    phase, t_phase = "touch", plant.time()
+    k_f, f_d, v_cap, speed = 0.002, -14.0, 0.02, 0.02
+    dt = plant.control_period
+    tick_t, step_t = [], []
+    t_found = t_bottom = None
+    clock = time.perf_counter
+    t_end = plant.time() + 6.0 + turns * 2.0 * math.pi * radius / speed
+    while plant.time() < t_end:
+        t0 = clock()
+        t = plant.time()
+        q[arm] = plant.arm_positions()
+        F = plant.ee_wrench()
+        if phase == "touch":
+            lateral = radius * (math.cos(ang0) * bx + math.sin(ang0) * by)
+            depth_cmd += speed * dt
+            if F[2] <= -12.0:
+                phase, t_phase = "slide", t
+        elif phase in ("slide", "centre"):
+            depth_cmd += max(-v_cap, min(v_cap, k_f * (F[2] - f_d))) * dt
+            s = speed * (t - t_phase)
+            if phase == "slide":
+                a = ang0 + s / radius
+                lateral = radius * (math.cos(a) * bx + math.sin(a) * by)
+                if s >= turns * 2.0 * math.pi * radius:
+                    phase, t_phase, start = "centre", t, lateral
+            else:
+                frac = max(0.0, 1.0 - s / radius)
+                lateral = start * frac
+                if plant.truth.plug_state().depth > 0.004 or (frac == 0.0 and F[2] > -5.0):
+                    phase, t_phase, t_found = "insert", t, t
+        elif phase == "insert":
+            depth_cmd += speed * dt
+            if F[2] <= -40.0:
+                phase, t_phase, t_bottom = "check", t, t
+        else:
+            depth_cmd -= speed * dt
+            if speed * (t - t_phase) >= 0.03:
+                break
+        target[:3, 3] = T_hole[:3, 3] + lateral + z * depth_cmd
+        v = ctrl.velocity(q, target)
+        plant.command_arm_velocity(v[n0:])
+        plant.heartbeat()
+        t1 = clock()
+        plant.step()
+        t2 = clock()
+        tick_t.append(t2 - t0)
+        step_t.append(t2 - t1)
+    s = plant.truth.plug_state()
+    return {"tick_s": tick_t, "step_s": step_t, "sim_s": len(tick_t) * dt, "inserted": s.inserted,
+            "hole": s.inserted_hole, "held_at_end": s.held, "hole_found_at_s": t_found, "bottomed_out_at_s": t_bottom,
+            "max_penetration_m": plant.truth.max_penetration, "max_plug_speed_m_s": plant.truth.max_plug_speed}
+
+
+def benchmark(args) -> dict:
+    robot, ctrl = make_controller(args.controller)
+    model_for_ik = wbc.RobotModel.mobile_wam()
+    scene = build_scene()
+    q0 = solve_arm(model_for_ik, approach_pose(scene, standoff=0.008))
+    plant = Plant.from_scene(scene, seed=0, arm_q=q0)
+    rng = np.random.default_rng(args.seed)
+    # warm up (compiled kernels, caches) outside the timing
+    q = robot.neutral()
+    q[robot.arm_idx] = q0
+    for _ in range(200):
+        ctrl.velocity(q, approach_pose(scene, standoff=0.008))
+    cycles, sim = [], 0.0
+    wall0 = time.perf_counter()
+    while sim < args.seconds:
+        plant.reset(arm_q=q0)
+        c = run_cycle(plant, robot, ctrl, rng, turns=0.25 if args.quick else 1.0)
+        cycles.append(c)
+        sim += c["sim_s"]
+    wall = time.perf_counter() - wall0
+    tick = np.concatenate([c.pop("tick_s") for c in cycles]) * 1e6
+    step = np.concatenate([c.pop("step_s") for c in cycles]) * 1e6
+    loop_wall = float(tick.sum() / 1e6)
+    return {
+        "kind": "benchmark", "controller": args.controller, "quick": args.quick,
+        "controller_detail": ("wbc.QPController over RobotModel.mobile_wam(base=None) (arm only, default terms)"
+                              if args.controller == "qp" else "wbc.RMRC(lock_base=True)"),
+        "sim_time_s": sim, "loop_wall_s": loop_wall, "total_wall_s": wall,
+        "real_time_factor": sim / loop_wall, "real_time_factor_including_resets": sim / wall,
+        "tick_us": {"median": float(np.median(tick)), "p99": float(np.percentile(tick, 99)), "max": float(tick.max())},
+        "plant_step_us": {"median": float(np.median(step)), "p99": float(np.percentile(step, 99))},
+        "ticks": int(tick.size), "cycles": cycles,
+        "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
+                    "cpus": _cpus()},
+    }
+
+
+def _cpus() -> int:
+    import os
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def campaign(args) -> dict:
+    robot = wbc.RobotModel.mobile_wam()
+    scene = build_scene()
+    runs = []
+    wall0 = time.perf_counter()
+    for seed in range(args.campaign):
+        rng = np.random.default_rng(seed)
+        r, a = 0.006 * math.sqrt(rng.random()), rng.uniform(0.0, 2.0 * math.pi)
+        tilt = rng.uniform(-1.0, 1.0, 2) * math.radians(2.0)
+        T0 = approach_pose(scene, standoff=0.01, offset=(r * math.cos(a), r * math.sin(a)))
+        cx, sx, cy, sy = math.cos(tilt[0]), math.sin(tilt[0]), math.cos(tilt[1]), math.sin(tilt[1])
+        T0[:3, :3] = T0[:3, :3] @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]]) @ np.array(
+            [[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+        plant = Plant.from_scene(scene, seed=seed, arm_q=solve_arm(robot, T0))
+        ctrl = wbc.RMRC(robot, dt=plant.control_period, lock_base=True, k_null=0.0)
+        tr = push_and_pull(plant, robot, ctrl).arrays()
+        s = plant.truth.plug_state()
+        contact = np.abs(tr["f_true"][:, 2]) > 3.0
+        err = np.abs(tr["f_est"][contact, 2] - tr["f_true"][contact, 2])
+        pulled = (tr["phase"] == "pull") & tr["held"]
+        runs.append({"seed": seed, "offset_mm": r * 1e3, "tilt_deg": np.degrees(tilt).tolist(),
+                     "inserted": bool(s.inserted), "hole": s.inserted_hole, "held_at_end": bool(s.held),
+                     "max_penetration_um": plant.truth.max_penetration * 1e6,
+                     "max_plug_speed_m_s": plant.truth.max_plug_speed,
+                     "max_pull_estimate_N": float(tr["f_est"][pulled, 2].max()) if pulled.any() else None,
+                     "force_error_contact_N": {"mean": float(err.mean()), "p95": float(np.percentile(err, 95)),
+                                               "max": float(err.max())} if err.size else None,
+                     "min_push_estimate_N": float(tr["f_est"][:, 2].min())})
+        print(f"seed {seed:3d} offset {r * 1e3:4.1f} mm inserted {s.inserted!s:5} "
+              f"pen {plant.truth.max_penetration * 1e6:5.1f} um", flush=True)
+    ins = [r for r in runs if r["inserted"]]
+    loose = [r for r in runs if not r["inserted"]]
+    return {
+        "kind": "campaign", "runs": runs, "n": len(runs), "wall_s": time.perf_counter() - wall0,
+        "inserted": len(ins), "inserted_wrong_hole": sum(r["hole"] not in (None, "target") for r in runs),
+        "max_penetration_um": max(r["max_penetration_um"] for r in runs),
+        "max_plug_speed_m_s": max(r["max_plug_speed_m_s"] for r in runs),
+        "largest_offset_inserted_mm": max((r["offset_mm"] for r in ins), default=None),
+        "smallest_offset_not_inserted_mm": min((r["offset_mm"] for r in loose), default=None),
+        "min_pull_estimate_inserted_N": min((r["max_pull_estimate_N"] for r in ins if r["max_pull_estimate_N"]),
+                                            default=None),
+        "max_pull_estimate_loose_N": max((r["max_pull_estimate_N"] for r in loose if r["max_pull_estimate_N"]),
+                                         default=None),
+        "force_error_contact_p95_N": float(np.percentile([r["force_error_contact_N"]["p95"] for r in runs
+                                                          if r["force_error_contact_N"]], 95)),
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="one short cycle (about 4 s simulated)")
+    ap.add_argument("--controller", default="qp", choices=("qp", "rmrc"))
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds to run (whole cycles)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--campaign", type=int, default=0, metavar="N", help="run the N-seed physics campaign instead")
+    ap.add_argument("--out", type=pathlib.Path, default=None, help="JSON output (default: examples/results/...)")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.seconds = min(args.seconds, 1.0)
+    if args.campaign:
+        res = campaign(args)
+        out = args.out or RESULTS / "plant_campaign.json"
+        print(f"\n{res['n']} runs: {res['inserted']} inserted (largest offset {res['largest_offset_inserted_mm']:.2f} "
+              f"mm, smallest not inserted {res['smallest_offset_not_inserted_mm']:.2f} mm), wrong hole "
+              f"{res['inserted_wrong_hole']}; max penetration {res['max_penetration_um']:.1f} um; max plug speed "
+              f"{res['max_plug_speed_m_s']:.3f} m/s; pull read on inserted >= {res['min_pull_estimate_inserted_N']:.1f} "
+              f"N, on loose <= {res['max_pull_estimate_loose_N']:.1f} N; force error in contact p95 "
+              f"{res['force_error_contact_p95_N']:.2f} N")
+    else:
+        res = benchmark(args)
+        out = args.out or RESULTS / "benchmark_plant.json"
+        ok = [c["inserted"] for c in res["cycles"]]
+        print(f"controller {res['controller']}: {res['sim_time_s']:.1f} s simulated in {res['loop_wall_s']:.2f} s "
+              f"-> real-time factor {res['real_time_factor']:.1f}x")
+        print(f"tick median {res['tick_us']['median']:.0f} us, p99 {res['tick_us']['p99']:.0f} us; plant step median "
+              f"{res['plant_step_us']['median']:.0f} us, p99 {res['plant_step_us']['p99']:.0f} us")
+        print(f"cycles {len(ok)}, inserted {sum(ok)}, max penetration "
+              f"{max(c['max_penetration_m'] for c in res['cycles']) * 1e6:.1f} um")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=1) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
