@@ -182,7 +182,8 @@ def verdict(rows: list[dict]) -> tuple[str, dict]:
               and r.get("backend") != default and "median_us" in r and "error" not in r]
     peers = [v for v in (best("pink"), best("mink")) if v is not None]
     fastest_peer = min(peers) if peers else None
-    out = {"qp_default_solver": default, "qp_median_us": qp, "rmrc_median_us": rmrc, "fastest_peer_median_us": fastest_peer,
+    out = {"qp_default_solver": default, "qp_median_us": qp, "rmrc_median_us": rmrc,
+           "fastest_peer_median_us": fastest_peer,
            "qp_speedup_vs_fastest_peer": (fastest_peer / qp) if (qp and fastest_peer) else None}
     parts = []
     if qp is None:

@@ -283,8 +283,7 @@ def test_returned_commands_are_not_overwritten_by_later_ticks(robot, solver):
     assert np.array_equal(v1, kept) and not np.allclose(v1, v2)
 
 
-@pytest.mark.parametrize("make", [lambda r: wbc.QPController(r), lambda r: wbc.RMRC(r), lambda r: wbc.PlacoController(r)],
-                         ids=["QP", "RMRC", "placo"])
+@pytest.mark.parametrize("make", [wbc.QPController, wbc.RMRC, wbc.PlacoController], ids=["QP", "RMRC", "placo"])
 def test_feed_forward_twist_removes_the_tracking_lag(robot, make):
     """A target circling at 0.15 m/s: the proportional law alone lags by |twist| / gain; with the twist fed forward
     the error shrinks by more than an order of magnitude."""

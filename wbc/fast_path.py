@@ -94,8 +94,8 @@ class DefaultFastPath:
         dB = robot._dB_yaw
         if robot.base is not None:     # dB/dyaw of the input map, as RobotModel.manipulability_and_gradient
             robot.manipulability_dB(kin.q)
-        K.default_qp(kin.Jq, kin.J, kin.T, kin.B, dB, frame.target, frame.twist, kin.q, frame.cost, posture.cost, posture.q_ref,
-                     damping.cost, self.lim, p, self.c_manip, self.g, H, self.cbox, self.aux)
+        K.default_qp(kin.Jq, kin.J, kin.T, kin.B, dB, frame.target, frame.twist, kin.q, frame.cost, posture.cost,
+                     posture.q_ref, damping.cost, self.lim, p, self.c_manip, self.g, H, self.cbox, self.aux)
         self.tick += 1
         manip.value = self.aux[K.A_M]
         return self.cbox
