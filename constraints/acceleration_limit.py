@@ -30,4 +30,11 @@ class AccelerationLimit(ConstraintTerm):
         if a.shape != (robot.nv,):
             raise ConfigError(f"a_max has {a.shape[0]} values; the robot has {robot.nv} inputs {robot.input_names}")
         step = a * ctx.dt
-        return Constraint("acceleration_limit", robot.nv, lb=ctx.v_prev - step, ub=ctx.v_prev + step)
+        return Constraint.box("acceleration_limit", robot.nv, self._all(robot.nv), ctx.v_prev - step,
+                              ctx.v_prev + step)
+
+    def _all(self, nv: int) -> np.ndarray:
+        idx = getattr(self, "_idx", None)
+        if idx is None or len(idx) != nv:
+            idx = self._idx = np.arange(nv)
+        return idx

@@ -4,7 +4,8 @@ A constraint term looks at the current kinematics and returns rows over the cont
 
 * inequality rows ``G v <= h``;
 * equality rows ``A v = b``;
-* per-input bounds ``lb <= v <= ub`` (a box; most limits of a robot are boxes, and solvers treat boxes cheaply).
+* per-input bounds ``lb_i <= v_i <= ub_i`` (a box; most limits of a robot are boxes, and solvers treat boxes
+  cheaply), held sparsely: only the inputs a term bounds, on the side it bounds.
 
 Only active rows are returned: an inactive row is dropped, never written as an infinite bound. A term with nothing
 to say this tick returns a Constraint whose ``inactive`` is True.
@@ -24,9 +25,16 @@ def _empty(nv: int) -> np.ndarray:
     return np.zeros((0, nv))
 
 
+_NO_IDX = np.zeros(0, dtype=np.int64)
+
+
 @dataclass
 class Constraint:
-    """Rows of one constraint term over the (nv,) control inputs (see the module docstring)."""
+    """Rows of one constraint term over the (nv,) control inputs (see the module docstring).
+
+    Bounds are sparse: ``lb_idx``/``lb_val`` hold only the inputs that have an active lower bound, ``ub_idx``/``ub_val``
+    those with an active upper bound, so an unbounded side is absent rather than written as an infinity.
+    """
 
     name: str
     nv: int
@@ -34,8 +42,10 @@ class Constraint:
     h: np.ndarray = field(default=None)  # type: ignore[assignment]
     A: np.ndarray = field(default=None)  # type: ignore[assignment]
     b: np.ndarray = field(default=None)  # type: ignore[assignment]
-    lb: np.ndarray | None = None
-    ub: np.ndarray | None = None
+    lb_idx: np.ndarray = field(default_factory=lambda: _NO_IDX)
+    lb_val: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ub_idx: np.ndarray = field(default_factory=lambda: _NO_IDX)
+    ub_val: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self) -> None:
         if self.G is None:
@@ -43,18 +53,31 @@ class Constraint:
         if self.A is None:
             self.A, self.b = _empty(self.nv), np.zeros(0)
 
+    @classmethod
+    def box(cls, name: str, nv: int, idx: np.ndarray, lower: np.ndarray | None, upper: np.ndarray | None
+            ) -> "Constraint":
+        """Bounds lower <= v[idx] <= upper (either side may be None: no bound on that side)."""
+        idx = np.asarray(idx, dtype=np.int64)
+        con = cls(name, nv)
+        if lower is not None:
+            con.lb_idx, con.lb_val = idx, np.asarray(lower, dtype=float)
+        if upper is not None:
+            con.ub_idx, con.ub_val = idx, np.asarray(upper, dtype=float)
+        return con
+
+    @property
+    def has_bounds(self) -> bool:
+        return len(self.lb_idx) > 0 or len(self.ub_idx) > 0
+
     @property
     def inactive(self) -> bool:
-        return len(self.h) == 0 and len(self.b) == 0 and self.lb is None and self.ub is None
+        return len(self.h) == 0 and len(self.b) == 0 and not self.has_bounds
 
     def satisfied(self, v: np.ndarray, tol: float = 1e-6) -> bool:
         """Whether v meets every row of this constraint within ``tol``."""
         ok = bool(np.all(self.G @ v <= self.h + tol)) and bool(np.all(np.abs(self.A @ v - self.b) <= tol))
-        if self.lb is not None:
-            ok = ok and bool(np.all(v >= self.lb - tol))
-        if self.ub is not None:
-            ok = ok and bool(np.all(v <= self.ub + tol))
-        return ok
+        ok = ok and bool(np.all(v[self.lb_idx] >= self.lb_val - tol))
+        return ok and bool(np.all(v[self.ub_idx] <= self.ub_val + tol))
 
 
 @dataclass

@@ -43,13 +43,18 @@ class JointLimitDamper(ConstraintTerm):
                               f"{(self.rho_i - self.rho_s) / self.eta} s")
         key = id(robot)
         if self._cache is None or self._cache[0] != key:
-            lb, ub = np.full(robot.nv, -np.inf), np.full(robot.nv, np.inf)
+            n = len(robot.arm_idx)
             self._cache = (key, np.ascontiguousarray(robot.q_min[robot.arm_idx]),
                            np.ascontiguousarray(robot.q_max[robot.arm_idx]),
-                           Constraint("joint_limit_damper", robot.nv, lb=lb, ub=ub))
-        _, q_min, q_max, con = self._cache
+                           np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n),
+                           np.zeros(2, dtype=np.int64))
+        _, q_min, q_max, lo_i, lo_v, hi_i, hi_v, counts = self._cache
         q_arm = kin.q[robot.arm_idx]
-        if not kernels.damper_bounds(q_arm, q_min, q_max, self.rho_i, self.rho_s, self.eta, robot.n_base, con.lb,
-                                     con.ub):
+        kernels.damper_bounds_sparse(q_arm, q_min, q_max, self.rho_i, self.rho_s, self.eta, robot.n_base, lo_i, lo_v,
+                                     hi_i, hi_v, counts)
+        n_lo, n_hi = int(counts[0]), int(counts[1])
+        if n_lo == 0 and n_hi == 0:
             return self._inactive
+        con = Constraint("joint_limit_damper", robot.nv)
+        con.lb_idx, con.lb_val, con.ub_idx, con.ub_val = lo_i[:n_lo], lo_v[:n_lo], hi_i[:n_hi], hi_v[:n_hi]
         return con

@@ -41,8 +41,5 @@ class LockedJoints(ConstraintTerm):
         idx = self._cache[1]
         if len(idx) == 0:
             return Constraint("locked_joints", robot.nv)
-        lb = np.full(robot.nv, -np.inf)
-        ub = np.full(robot.nv, np.inf)
-        lb[idx] = 0.0
-        ub[idx] = 0.0
-        return Constraint("locked_joints", robot.nv, lb=lb, ub=ub)
+        zeros = np.zeros(len(idx))
+        return Constraint.box("locked_joints", robot.nv, idx, zeros, zeros)

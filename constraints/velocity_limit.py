@@ -27,5 +27,6 @@ class VelocityLimit(ConstraintTerm):
     def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
         if self._cache is None or self._cache[0] != id(robot):  # the bounds are constant: build them once
             ub = self.scale * robot.v_max
-            self._cache = (id(robot), Constraint("velocity_limit", robot.nv, lb=-ub, ub=ub.copy()))
+            idx = np.flatnonzero(np.isfinite(ub))
+            self._cache = (id(robot), Constraint.box("velocity_limit", robot.nv, idx, -ub[idx], ub[idx]))
         return self._cache[1]

@@ -117,8 +117,7 @@ def test_every_task_objective_is_the_gradient_of_its_cost(robot):
 
 def box_rows(con, nv):
     """The selection rows of a box: the inputs a bound applies to."""
-    idx = [i for i in range(nv) if (con.lb is not None and np.isfinite(con.lb[i])) or
-           (con.ub is not None and np.isfinite(con.ub[i]))]
+    idx = sorted(set(con.lb_idx.tolist()) | set(con.ub_idx.tolist()))
     return np.eye(nv)[idx], idx
 
 
@@ -182,7 +181,25 @@ def test_damper_bound_is_exactly_the_velocity_damper_law():
     for d in (0.14, 0.08, 0.02, 0.01):
         q[j] = robot.q_min[j] + d
         con = damper.compute(robot, robot.kinematics(q), TickContext(0.002, np.zeros(robot.nv)))
-        lb = con.lb[robot.n_base + 3]
+        assert (robot.n_base + 3) in con.lb_idx.tolist()
+        assert np.all(np.isfinite(con.lb_val)) and np.all(np.isfinite(con.ub_val))
+        lb = con.lb_val[con.lb_idx.tolist().index(robot.n_base + 3)]
         assert lb == pytest.approx(-1.0 * (d - 0.02) / (0.15 - 0.02))
     q[j] = robot.q_min[j] + 0.5
     assert damper.compute(robot, robot.kinematics(q), TickContext(0.002, np.zeros(robot.nv))).inactive
+
+
+def test_constraint_rows_are_finite_and_inactive_ones_dropped(robot):
+    """No term writes an infinity: unbounded sides are absent, far-away rows are not returned."""
+    rng = np.random.default_rng(8)
+    ctx = TickContext(0.002, np.zeros(robot.nv))
+    far = CartesianBound(np.full(3, -100.0), np.full(3, 100.0))
+    for _ in range(20):
+        q = configuration(robot, rng)
+        kin = robot.kinematics(q)
+        for term in (JointLimitDamper(), VelocityLimit(), AccelerationLimit(3.0), LockedJoints(["wam_j1"]), far,
+                     NonHolonomicBase()):
+            con = term.compute(robot, kin, ctx)
+            for arr in (con.G, con.h, con.A, con.b, con.lb_val, con.ub_val):
+                assert np.all(np.isfinite(arr)), type(term).__name__
+        assert far.compute(robot, kin, ctx).inactive

@@ -619,3 +619,41 @@ def whole_body(Jpin: np.ndarray, yaw: float, base_rows: np.ndarray, n_base: int,
             for k in range(nq):
                 acc += Jq[i, k] * B[k, j]
             J[i, j] = acc
+
+
+@njit(cache=True)
+def damper_bounds_sparse(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, rho_i: float, rho_s: float,
+                         eta: float, offset: int, lo_idx: np.ndarray, lo_val: np.ndarray, hi_idx: np.ndarray,
+                         hi_val: np.ndarray, counts: np.ndarray) -> None:
+    """The velocity-damper bounds of :func:`damper_bounds`, only for the joints within their influence distance:
+    input indices (offset + joint) and values of the active lower and upper bounds; counts = (n_lower, n_upper)."""
+    k = eta / (rho_i - rho_s)
+    n_lo = 0
+    n_hi = 0
+    for i in range(q.shape[0]):
+        d_lo = q[i] - q_min[i]
+        d_hi = q_max[i] - q[i]
+        if d_lo <= rho_i:
+            lo_idx[n_lo] = offset + i
+            lo_val[n_lo] = -k * (d_lo - rho_s)
+            n_lo += 1
+        if d_hi <= rho_i:
+            hi_idx[n_hi] = offset + i
+            hi_val[n_hi] = k * (d_hi - rho_s)
+            n_hi += 1
+    counts[0] = n_lo
+    counts[1] = n_hi
+
+
+@njit(cache=True)
+def merge_bounds(lb: np.ndarray, ub: np.ndarray, lo_idx: np.ndarray, lo_val: np.ndarray, hi_idx: np.ndarray,
+                 hi_val: np.ndarray) -> None:
+    """Intersect the box [lb, ub] with sparse bounds, each first clipped into the current box (priority order)."""
+    for k in range(lo_idx.shape[0]):
+        i = lo_idx[k]
+        lo = min(max(lo_val[k], lb[i]), ub[i])
+        lb[i] = lo
+    for k in range(hi_idx.shape[0]):
+        i = hi_idx[k]
+        hi = max(min(hi_val[k], ub[i]), lb[i])
+        ub[i] = hi

@@ -187,9 +187,8 @@ class QPController:
             con: Constraint = term.compute(robot, kin, ctx)
             if con.inactive:
                 continue
-            if con.lb is not None or con.ub is not None:
-                kernels.merge_box(lb, ub, self._loose_lo if con.lb is None else con.lb,
-                                  self._loose if con.ub is None else con.ub)
+            if con.has_bounds:
+                kernels.merge_bounds(lb, ub, con.lb_idx, con.lb_val, con.ub_idx, con.ub_val)
             ni, ne = len(con.h), len(con.b)
             if ni:
                 Gs = [] if Gs is None else Gs
