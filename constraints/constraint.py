@@ -55,7 +55,7 @@ class Constraint:
 
     @classmethod
     def box(cls, name: str, nv: int, idx: np.ndarray, lower: np.ndarray | None, upper: np.ndarray | None
-            ) -> "Constraint":
+            ) -> Constraint:
         """Bounds lower <= v[idx] <= upper (either side may be None: no bound on that side)."""
         idx = np.asarray(idx, dtype=np.int64)
         con = cls(name, nv)
