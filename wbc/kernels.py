@@ -117,16 +117,24 @@ def _chain_gradient(Jq: np.ndarray, Q: np.ndarray, g: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def manipulability_gradient_chain(Jq: np.ndarray, g: np.ndarray) -> float:
-    """M = sqrt(det(Jq Jq^T)) and g = dM/dq of a chain's own Jacobian (no input map); 0 and g = 0 when singular."""
-    A = _gram(Jq)
-    L = np.zeros((6, 6))
-    if not _cholesky(A, L):
-        g[:] = 0.0
+def _sqrt_det_gram(J: np.ndarray, L: np.ndarray) -> float:
+    """sqrt(det(J J^T)) through the Cholesky factor L of J J^T (written into L); 0 when not positive definite."""
+    if not _cholesky(_gram(J), L):
         return 0.0
     M = 1.0
-    for i in range(6):
+    for i in range(L.shape[0]):
         M *= L[i, i]
+    return M
+
+
+@njit(cache=True)
+def manipulability_gradient_chain(Jq: np.ndarray, g: np.ndarray) -> float:
+    """M = sqrt(det(Jq Jq^T)) and g = dM/dq of a chain's own Jacobian (no input map); 0 and g = 0 when singular."""
+    L = np.zeros((6, 6))
+    M = _sqrt_det_gram(Jq, L)
+    if M == 0.0:
+        g[:] = 0.0
+        return 0.0
     P = np.empty((6, Jq.shape[1]))
     _cho_solve(L, Jq, P)
     _chain_gradient(Jq, P, g)
@@ -144,14 +152,11 @@ def manipulability_gradient(Jq: np.ndarray, B: np.ndarray, yaw_i: int, dB: np.nd
     """
     n = Jq.shape[1]
     J = _matmul(Jq, B)
-    A = _gram(J)
     L = np.zeros((6, 6))
-    if not _cholesky(A, L):
+    M = _sqrt_det_gram(J, L)
+    if M == 0.0:
         g[:] = 0.0
         return 0.0
-    M = 1.0
-    for i in range(6):
-        M *= L[i, i]
     P = np.empty_like(J)
     _cho_solve(L, J, P)
     _chain_gradient(Jq, _matmul(P, B.T), g)

@@ -54,7 +54,7 @@ import pinocchio as pin
 
 from .errors import ConfigError, ModelError, SolverError
 from .pose_error import check_target, check_twist, fast_pose_error
-from .rmrc import _positive, scale_to_limits
+from .rmrc import _positive, pose_law_gains, scale_to_limits
 from .robot_model import RobotModel
 
 _NONHOLONOMIC_SLACK = 1e-12  # [m] per tick: the two opposite half-spaces of the no-slip equality
@@ -98,11 +98,8 @@ class PlacoController:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
         self.robot = robot
-        self.dt = _positive("dt", dt)
-        self.k_lin = _positive("k_lin", k_lin)
-        self.k_ang = _positive("k_ang", k_ang)
-        self.max_lin_speed = _positive("max_lin_speed", max_lin_speed)
-        self.k_null = _positive("k_null", k_null, allow_zero=True)
+        self.dt, self.k_lin, self.k_ang, self.max_lin_speed, self.k_null = pose_law_gains(dt, k_lin, k_ang,
+                                                                                          max_lin_speed, k_null)
         self.damping = _positive("damping", damping)
         self.lock_base = bool(lock_base)
         self.strict = bool(strict)

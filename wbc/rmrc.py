@@ -34,6 +34,13 @@ def _positive(name: str, value: float, allow_zero: bool = False) -> float:
     return value
 
 
+def pose_law_gains(dt: float, k_lin: float, k_ang: float, max_lin_speed: float, k_null: float
+                   ) -> tuple[float, float, float, float, float]:
+    """Validated (dt [s], k_lin [1/s], k_ang [1/s], max_lin_speed [m/s], k_null) of the RMRC pose law."""
+    return (_positive("dt", dt), _positive("k_lin", k_lin), _positive("k_ang", k_ang),
+            _positive("max_lin_speed", max_lin_speed), _positive("k_null", k_null, allow_zero=True))
+
+
 def scale_to_limits(v: np.ndarray, v_max: np.ndarray) -> np.ndarray:
     """v scaled down uniformly (direction kept) so that |v_i| <= v_max_i for every i; v itself if already within."""
     ratio = float(np.max(np.abs(v) / v_max))
@@ -56,11 +63,8 @@ class RMRC:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
         self.robot = robot
-        self.dt = _positive("dt", dt)
-        self.k_lin = _positive("k_lin", k_lin)
-        self.k_ang = _positive("k_ang", k_ang)
-        self.max_lin_speed = _positive("max_lin_speed", max_lin_speed)
-        self.k_null = _positive("k_null", k_null, allow_zero=True)
+        self.dt, self.k_lin, self.k_ang, self.max_lin_speed, self.k_null = pose_law_gains(dt, k_lin, k_ang,
+                                                                                          max_lin_speed, k_null)
         self.damping = _positive("damping", damping, allow_zero=True)
         self.m_threshold = _positive("m_threshold", m_threshold)
         self.lock_base = bool(lock_base)
