@@ -32,10 +32,10 @@ import sys
 import time
 
 import numpy as np
-
-import wbc
 from wbc.sim import Plant, approach_pose, build_scene, solve_arm
 from wbc.sim.exercise import push_and_pull
+
+import wbc
 
 RESULTS = pathlib.Path(__file__).resolve().parent / "results"
 
@@ -57,17 +57,21 @@ def run_cycle(plant: Plant, robot: wbc.RobotModel, ctrl, rng: np.random.Generato
     ang0 = rng.uniform(0.0, 2.0 * math.pi)
     radius = 0.010
     T_hole = approach_pose(scene, standoff=0.0)
-    bx, by = scene.T_world_board[:3, 0], scene.T_world_board[:3, 1]
-    z = T_hole[:3, 2]
+    # target position = hole + lx * board_x + ly * board_y + depth * ee_z, in plain floats (no small-array numpy)
+    hx, hy, hz = T_hole[:3, 3].tolist()
+    bx = scene.T_world_board[:3, 0].tolist()
+    by = scene.T_world_board[:3, 1].tolist()
+    ez = T_hole[:3, 2].tolist()
     q = robot.neutral()
     arm = robot.arm_idx
     n0 = robot.n_base
     target = T_hole.copy()
-    depth_cmd = -0.008                    # commanded tip position along z relative to the surface (negative: in front)
+    depth = -0.008                    # commanded tip position along ee z relative to the surface (negative: in front)
+    lx, ly = radius * math.cos(ang0), radius * math.sin(ang0)
     phase, t_phase = "touch", plant.time()
     k_f, f_d, v_cap, speed = 0.002, -14.0, 0.02, 0.02
     dt = plant.control_period
-    tick_t, step_t = [], []
+    tick_t, step_t, ctrl_t = [], [], []
     t_found = t_bottom = None
     clock = time.perf_counter
     t_end = plant.time() + 6.0 + turns * 2.0 * math.pi * radius / speed
@@ -75,35 +79,38 @@ def run_cycle(plant: Plant, robot: wbc.RobotModel, ctrl, rng: np.random.Generato
         t0 = clock()
         t = plant.time()
         q[arm] = plant.arm_positions()
-        F = plant.ee_wrench()
+        fz = float(plant.ee_wrench()[2])
         if phase == "touch":
-            lateral = radius * (math.cos(ang0) * bx + math.sin(ang0) * by)
-            depth_cmd += speed * dt
-            if F[2] <= -12.0:
+            depth += speed * dt
+            if fz <= -12.0:
                 phase, t_phase = "slide", t
-        elif phase in ("slide", "centre"):
-            depth_cmd += max(-v_cap, min(v_cap, k_f * (F[2] - f_d))) * dt
+        elif phase == "slide" or phase == "centre":
+            depth += max(-v_cap, min(v_cap, k_f * (fz - f_d))) * dt
             s = speed * (t - t_phase)
             if phase == "slide":
                 a = ang0 + s / radius
-                lateral = radius * (math.cos(a) * bx + math.sin(a) * by)
+                lx, ly = radius * math.cos(a), radius * math.sin(a)
                 if s >= turns * 2.0 * math.pi * radius:
-                    phase, t_phase, start = "centre", t, lateral
+                    phase, t_phase, start = "centre", t, (lx, ly)
             else:
                 frac = max(0.0, 1.0 - s / radius)
-                lateral = start * frac
-                if plant.truth.plug_state().depth > 0.004 or (frac == 0.0 and F[2] > -5.0):
+                lx, ly = start[0] * frac, start[1] * frac
+                if s >= radius + 0.006:       # 0.3 s over the hole: the held contact force drops the nose in
                     phase, t_phase, t_found = "insert", t, t
         elif phase == "insert":
-            depth_cmd += speed * dt
-            if F[2] <= -40.0:
+            depth += speed * dt
+            if fz <= -40.0:
                 phase, t_phase, t_bottom = "check", t, t
         else:
-            depth_cmd -= speed * dt
+            depth -= speed * dt
             if speed * (t - t_phase) >= 0.03:
                 break
-        target[:3, 3] = T_hole[:3, 3] + lateral + z * depth_cmd
+        target[0, 3] = hx + lx * bx[0] + ly * by[0] + depth * ez[0]
+        target[1, 3] = hy + lx * bx[1] + ly * by[1] + depth * ez[1]
+        target[2, 3] = hz + lx * bx[2] + ly * by[2] + depth * ez[2]
+        tc = clock()
         v = ctrl.velocity(q, target)
+        ctrl_t.append(clock() - tc)
         plant.command_arm_velocity(v[n0:])
         plant.heartbeat()
         t1 = clock()
@@ -112,9 +119,10 @@ def run_cycle(plant: Plant, robot: wbc.RobotModel, ctrl, rng: np.random.Generato
         tick_t.append(t2 - t0)
         step_t.append(t2 - t1)
     s = plant.truth.plug_state()
-    return {"tick_s": tick_t, "step_s": step_t, "sim_s": len(tick_t) * dt, "inserted": s.inserted,
-            "hole": s.inserted_hole, "held_at_end": s.held, "hole_found_at_s": t_found, "bottomed_out_at_s": t_bottom,
-            "max_penetration_m": plant.truth.max_penetration, "max_plug_speed_m_s": plant.truth.max_plug_speed}
+    return {"tick_s": tick_t, "step_s": step_t, "ctrl_s": ctrl_t, "sim_s": len(tick_t) * dt, "inserted": s.inserted,
+            "hole": s.inserted_hole, "held_at_end": s.held, "hole_reached_at_s": t_found,
+            "bottomed_out_at_s": t_bottom, "max_penetration_m": plant.truth.max_penetration,
+            "max_plug_speed_m_s": plant.truth.max_plug_speed}
 
 
 def benchmark(args) -> dict:
@@ -139,6 +147,7 @@ def benchmark(args) -> dict:
     wall = time.perf_counter() - wall0
     tick = np.concatenate([c.pop("tick_s") for c in cycles]) * 1e6
     step = np.concatenate([c.pop("step_s") for c in cycles]) * 1e6
+    ctl = np.concatenate([c.pop("ctrl_s") for c in cycles]) * 1e6
     loop_wall = float(tick.sum() / 1e6)
     return {
         "kind": "benchmark", "controller": args.controller, "quick": args.quick,
@@ -148,10 +157,17 @@ def benchmark(args) -> dict:
         "real_time_factor": sim / loop_wall, "real_time_factor_including_resets": sim / wall,
         "tick_us": {"median": float(np.median(tick)), "p99": float(np.percentile(tick, 99)), "max": float(tick.max())},
         "plant_step_us": {"median": float(np.median(step)), "p99": float(np.percentile(step, 99))},
+        "controller_us": {"median": float(np.median(ctl)), "p99": float(np.percentile(ctl, 99))},
+        "load_average_1min": _load(),
         "ticks": int(tick.size), "cycles": cycles,
         "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
                     "cpus": _cpus()},
     }
+
+
+def _load() -> float | None:
+    import os
+    return os.getloadavg()[0] if hasattr(os, "getloadavg") else None
 
 
 def _cpus() -> int:
@@ -221,11 +237,12 @@ def main(argv=None) -> int:
     if args.campaign:
         res = campaign(args)
         out = args.out or RESULTS / "plant_campaign.json"
-        print(f"\n{res['n']} runs: {res['inserted']} inserted (largest offset {res['largest_offset_inserted_mm']:.2f} "
-              f"mm, smallest not inserted {res['smallest_offset_not_inserted_mm']:.2f} mm), wrong hole "
-              f"{res['inserted_wrong_hole']}; max penetration {res['max_penetration_um']:.1f} um; max plug speed "
-              f"{res['max_plug_speed_m_s']:.3f} m/s; pull read on inserted >= {res['min_pull_estimate_inserted_N']:.1f} "
-              f"N, on loose <= {res['max_pull_estimate_loose_N']:.1f} N; force error in contact p95 "
+        print(f"\n{res['n']} runs: {res['inserted']} inserted (largest offset inserted "
+              f"{res['largest_offset_inserted_mm']} mm, smallest not inserted {res['smallest_offset_not_inserted_mm']} "
+              f"mm), wrong hole {res['inserted_wrong_hole']}")
+        print(f"max penetration {res['max_penetration_um']:.1f} um; max plug speed {res['max_plug_speed_m_s']:.3f} m/s")
+        print(f"pull read before the gripper let go: inserted >= {res['min_pull_estimate_inserted_N']} N, loose <= "
+              f"{res['max_pull_estimate_loose_N']} N; force estimate error in contact, p95 of runs' p95: "
               f"{res['force_error_contact_p95_N']:.2f} N")
     else:
         res = benchmark(args)
@@ -234,7 +251,8 @@ def main(argv=None) -> int:
         print(f"controller {res['controller']}: {res['sim_time_s']:.1f} s simulated in {res['loop_wall_s']:.2f} s "
               f"-> real-time factor {res['real_time_factor']:.1f}x")
         print(f"tick median {res['tick_us']['median']:.0f} us, p99 {res['tick_us']['p99']:.0f} us; plant step median "
-              f"{res['plant_step_us']['median']:.0f} us, p99 {res['plant_step_us']['p99']:.0f} us")
+              f"{res['plant_step_us']['median']:.0f} us, p99 {res['plant_step_us']['p99']:.0f} us; controller median "
+              f"{res['controller_us']['median']:.0f} us (load average {res['load_average_1min']})")
         print(f"cycles {len(ok)}, inserted {sum(ok)}, max penetration "
               f"{max(c['max_penetration_m'] for c in res['cycles']) * 1e6:.1f} um")
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -28,14 +28,16 @@ axes, at the plant's configuration), lambda = 1e-4, then rotated into the reques
 ee origin). Ground truth for comparison: :meth:`GroundTruth.wrench`, from the wrist force/torque sensor.
 
 Plug. Fins: a detent force law on the plug, along the hole's axis against insertion, while the tip is inside a hole
-and its depth beyond the front surface is in the fin band: it ramps from 0 at ``fin_band[0]`` (8 mm) to ``fin_force``
-(22 N) over ``fin_ramp`` (3 mm), holds to ``fin_band[1]`` (22 mm) and falls to 0 within 1 mm (the last fin snaps
-through). 22 N lies between the -14 N contact-holding force and the -40 N bottom-out threshold of SPEC 8, so holding
-contact does not push the plug through, and pushing through reads about -22 N, not a false bottom-out. Retention
-(NOTES): at bottom-out (head touching the board, tip deeper than ``retention_depth`` 20 mm) the board-plug weld is
-switched on with the current relative pose. Gripper: the gripper-plug weld is active at start; it lets go when the
-pull on the plug along the gripper axis (true wrist force, +z of the ee) exceeds ``release_force`` (30 N: the check of
-SPEC 8 must read above +20 N through the filtered estimate before it lets go), or on :meth:`Plant.release_gripper`.
+and its depth beyond the front surface is in the fin band: it ramps from 0 at ``fin_band[0]`` (8 mm) to
+``fin_force`` (22 N) over ``fin_ramp`` (3 mm), holds to ``fin_band[1]`` (22 mm) and falls to 0 within 1 mm (the last
+fin snaps through). 22 N lies between the -14 N contact-holding force and the -40 N bottom-out threshold of SPEC 8,
+so holding contact does not push the plug through, and pushing through reads about -22 N, not a false bottom-out.
+Retention (NOTES): at bottom-out (head touching the board, tip deeper than ``retention_depth`` 20 mm) the board-plug
+weld is switched on with the current relative pose, and contact is switched off (the weld then carries every force
+between plug and board, and the head's many ring contacts would only cost time; nothing else in the task touches).
+Gripper: the gripper-plug weld is active at start; it lets go when the pull on the plug along the gripper axis (true
+wrist force, +z of the ee) exceeds ``release_force`` (30 N: the check of SPEC 8 must read above +20 N through the
+filtered estimate before it lets go), or on :meth:`Plant.release_gripper`.
 
 Faults (:class:`Faults`, mutable at run time through ``plant.faults``): sensor samples dropped with a probability (a
 dropped sample leaves the previous one, with its old stamp, in place); commands delayed by whole control periods or
@@ -51,6 +53,7 @@ run and switching one stream's faults on does not change another's noise; MuJoCo
 from __future__ import annotations
 
 import collections
+import copy
 import math
 import os
 from dataclasses import dataclass
@@ -194,7 +197,10 @@ class Plant(RobotInterface):
         elif board_pose is not None or scene_config is not None:
             raise ConfigError("give either a built scene or board_pose/scene_config, not both")
         self.scene = scene
-        self.model = m = scene.model
+        # a private copy: the plant edits its model at run time (retention pose, contact switch), and several plants
+        # may share one scene
+        self.model = m = copy.copy(scene.model)
+        self._disableflags0 = int(m.opt.disableflags)
         self.data = mujoco.MjData(m)
         self.config = config or PlantConfig()
         self.config.validate(m.opt.timestep)
@@ -260,23 +266,46 @@ class Plant(RobotInterface):
         self._ft_torque_adr = int(m.sensor_adr[ts.id])
         self._m_gripper = float(m.body_mass[self._gripper_body])
         self._m_plug = float(m.body_mass[self._plug_body])
+        self._m_tool = self._m_gripper + self._m_plug
         self._gravity = np.array(m.opt.gravity)
         T = self.scene.T_world_board
         self._R_board = np.ascontiguousarray(T[:3, :3])
         self._p_board = np.ascontiguousarray(T[:3, 3])
         self._z_board = self._R_board[:, 2].copy()
+        self._depth0 = float(self._p_board @ self._z_board)
         self._holes_x = self.scene.hole_centers_board[:, 0].copy()
         self._hole_r = self.scene.config.hole_radius
+        # views into the MjData buffers the hot path reads and writes (stable for the data's lifetime)
+        d = self.data
+        self._v_q = d.qpos[self._arm_q]
+        self._v_qd = d.qvel[self._arm_v]
+        self._v_tau_con = d.qfrc_constraint[self._arm_v]
+        self._v_tau_act = d.qfrc_actuator[self._arm_v]
+        self._v_tau_grav = d.qfrc_gravcomp[self._arm_v]
+        self._v_ctrl_p = d.ctrl[self._act_p]
+        self._v_ctrl_v = d.ctrl[self._act_v]
+        self._v_plug_pos = d.xpos[self._plug_body]
+        self._v_plug_vel = d.qvel[self._plug_dof:self._plug_dof + 3]
+        self._v_plug_force = d.xfrc_applied[self._plug_body, :3]
+        self._v_ft_z = d.site_xmat[self._ft_site][2::3]
+        self._v_sensordata = d.sensordata
+        self._v_plug_com = d.xipos[self._plug_body]
+        self._v_ee_pos = d.site_xpos[self._ee_site]
+        self._v_ee_R = d.site_xmat[self._ee_site].reshape(3, 3)
+        self._w_plug = tuple(float(g) * self._m_plug for g in m.opt.gravity)
+        self._w = np.zeros(6)
         # preallocated work arrays
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
         self._J = np.zeros((6, 7))
+        self._L = np.zeros((6, 6))
 
     def reset(self, base_pose: tuple[float, float, float] = (0.0, 0.0, 0.0), arm_q: np.ndarray | None = None,
               pan_tilt: tuple[float, float] = (0.0, 0.0)) -> None:
         """Restart the run at t = 0 from the given state with fresh random streams (same seed: same run)."""
         m, d = self.model, self.data
         cfg = self.config
+        m.opt.disableflags = self._disableflags0
         mujoco.mj_resetData(m, d)
         base = np.asarray(base_pose, dtype=float)
         if base.shape != (3,) or not np.all(np.isfinite(base)):
@@ -343,6 +372,8 @@ class Plant(RobotInterface):
         self._noise_scale = np.concatenate([np.full(7, cfg.joint_position_noise),
                                             np.full(7, cfg.joint_velocity_noise), self._tau_noise])
         self._tmp7 = np.zeros(7)
+        self._tmp7b = np.zeros(7)
+        self._n_q, self._n_qd, self._n_tau = self._noise[:7], self._noise[7:14], self._noise[14:]
         self._q_meas = q_arm.copy()
         self._qd_meas = np.zeros(7)
         self._tau_meas = self._servo_total_torque()
@@ -467,10 +498,11 @@ class Plant(RobotInterface):
         # arm servo reference: q_ref += qdot_cmd dt within the joint ranges
         qd = self._qd_cmd
         q_ref = self._q_ref
-        q_ref += qd * dt
+        np.multiply(qd, dt, out=self._tmp7b)
+        q_ref += self._tmp7b
         np.minimum(np.maximum(q_ref, self._q_lo, out=q_ref), self._q_hi, out=q_ref)
-        d.ctrl[self._act_p] = q_ref
-        d.ctrl[self._act_v] = qd
+        self._v_ctrl_p[:] = q_ref
+        self._v_ctrl_v[:] = qd
         # base: (v, omega) rate-limited into the body-frame velocity actuators (forward, lateral = 0, turn)
         bv = self._base_vel
         if bv != self._base_cmd:
@@ -485,9 +517,10 @@ class Plant(RobotInterface):
             lim = cfg.pan_tilt_speed * dt
             self._ptu_ref = r = [r[k] + min(lim, max(-lim, self._ptu_target[k] - r[k])) for k in (0, 1)]
             d.ctrl[self._act_ptu] = r
-        for _ in range(self._n_sub):
-            self._apply_fins()
-            mujoco.mj_step(m, d)
+        # the fins' detent force is set once per period (its stiffness, 7 N/mm against the arm's reflected mass,
+        # is slow next to the 500 Hz update)
+        self._apply_fins()
+        mujoco.mj_step(m, d, self._n_sub)
         self._plug_events()
         self._sample_sensors()
 
@@ -533,11 +566,14 @@ class Plant(RobotInterface):
         lateral = math.hypot(p[0] - self._holes_x[k], p[1])
         return p, -p[2], k, lateral
 
+    def _tip_depth(self) -> float:
+        """Depth of the plug's tip beyond the board's front surface [m] (negative in front of it)."""
+        return self._depth0 - float(self._v_plug_pos @ self._z_board)
+
     def _apply_fins(self) -> None:
         cfg = self.config
         f = 0.0
-        rel = self.data.xpos[self._plug_body] - self._p_board
-        depth = -float(rel @ self._z_board)
+        depth = self._tip_depth()
         if cfg.fin_band[0] < depth < cfg.fin_band[1] + 0.001:
             _, depth, _, lateral = self._tip_in_board()
             if lateral < self._hole_r:
@@ -546,10 +582,10 @@ class Plant(RobotInterface):
                 else:
                     f = cfg.fin_force * (cfg.fin_band[1] + 0.001 - depth) / 0.001
         if f > 0.0:
-            self.data.xfrc_applied[self._plug_body, :3] = f * self._z_board
+            np.multiply(self._z_board, f, out=self._v_plug_force)
             self._fin_active = True
         elif self._fin_active:
-            self.data.xfrc_applied[self._plug_body, :3] = 0.0
+            self._v_plug_force[:] = 0.0
             self._fin_active = False
 
     def _release(self, why: str) -> None:
@@ -564,26 +600,32 @@ class Plant(RobotInterface):
         if ncon:
             con = d.contact
             dist = con.dist[:ncon]
-            on_floor = (con.geom[:ncon] == self._floor_geom).any(axis=1)
-            if not on_floor.all():
-                pen = -float(dist[~on_floor].min())
+            pen = -float(dist.min())
+            if self._v_plug_pos[2] > 0.1:
+                # only a plug lying about can touch the floor: every contact is a board contact
                 if pen > self._max_penetration:
                     self._max_penetration = pen
-            if on_floor.any():
-                pen = -float(dist[on_floor].min())
-                if pen > self._max_floor_penetration:
-                    self._max_floor_penetration = pen
-        v = d.qvel[self._plug_dof:self._plug_dof + 3]
-        speed = math.sqrt(float(v @ v))
-        if speed > self._max_plug_speed:
-            self._max_plug_speed = speed
-        if not self._retained and ncon:
+            elif pen > self._max_penetration or pen > self._max_floor_penetration:
+                # sort floor contacts (the dropped plug) from the others
+                on_floor = (con.geom[:ncon] == self._floor_geom).any(axis=1)
+                if not on_floor.all():
+                    self._max_penetration = max(self._max_penetration, -float(dist[~on_floor].min()))
+                if on_floor.any():
+                    self._max_floor_penetration = max(self._max_floor_penetration, -float(dist[on_floor].min()))
+        if ncon or not self._held:
+            # the plug's speed only matters where something could fling it: in contact, or free
+            v = self._v_plug_vel
+            speed = math.sqrt(float(v @ v))
+            if speed > self._max_plug_speed:
+                self._max_plug_speed = speed
+        if not self._retained and ncon and self._tip_depth() > self.config.retention_depth:
             _, depth, k, lateral = self._tip_in_board()
-            if depth > self.config.retention_depth and lateral < self._hole_r:
+            if lateral < self._hole_r:
                 geoms = d.contact.geom[:ncon]
                 if np.any(geoms == self._head_geom):
                     self._switch_on_retention(HOLES[k])
-        if self._held:
+        if self._held and (ncon or self._retained or self._fin_active):
+            # (nothing but contact, the fins or the retention weld can pull on the held plug)
             pull = self._pull()
             if pull > self.config.release_force:
                 self._release(f"pulled with {pull:.1f} N")
@@ -591,10 +633,8 @@ class Plant(RobotInterface):
     def _pull(self) -> float:
         """True pull on the held plug along the gripper axis [N]: the wrist sensor's force along the ee's z (the ft
         site has the ee's axes) with the tool's weight removed (the z component of :meth:`GroundTruth.wrench`)."""
-        d = self.data
-        z = d.site_xmat[self._ft_site][2::3]
-        w_z = (self._m_gripper + self._m_plug) * float(self._gravity @ z)
-        return -float(d.sensordata[self._ft_force_adr + 2]) - w_z
+        w_z = self._m_tool * float(self._gravity @ self._v_ft_z)
+        return -float(self._v_sensordata[self._ft_force_adr + 2]) - w_z
 
     def _switch_on_retention(self, hole: str) -> None:
         m, d = self.model, self.data
@@ -610,6 +650,10 @@ class Plant(RobotInterface):
         data[6:10] = q_rel
         data[10] = 1.0
         d.eq_active[self._eq_ret] = 1
+        # from now on the weld carries every force between plug and board; the plug's contacts (up to 60 of them with
+        # the head on the ring) would only cost time, and nothing else in the task touches anything, so contact is
+        # switched off until the next reset
+        m.opt.disableflags = self._disableflags0 | int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self._retained = True
         self._inserted_hole = hole
         self.events.append((self.time(), "plug_retained", hole))
@@ -620,32 +664,32 @@ class Plant(RobotInterface):
         return np.array(d.qfrc_actuator[self._arm_v] + d.qfrc_gravcomp[self._arm_v])
 
     def _sample_sensors(self) -> None:
-        d = self.data
         # one draw of this tick's joint and torque noise (the same whether or not samples get through)
         n = self._noise
         self._rng_joints.standard_normal(out=n)
         n *= self._noise_scale
         # external torques: filtered every tick (the estimator runs at 500 Hz whether or not a sample is read)
         tmp = self._tmp7
-        np.add(d.qfrc_constraint[self._arm_v], n[14:], out=tmp)
+        np.add(self._v_tau_con, self._n_tau, out=tmp)
         tmp -= self._tau_f
         tmp *= self._lpf_alpha
         self._tau_f += tmp
         dropping = self.faults.sensor_drop_prob > 0.0
+        counts = self.sample_counts
         if not (dropping and self._drop("torques")):
             self._tau_ext_meas[:] = self._tau_f
-            np.add(d.qfrc_actuator[self._arm_v], d.qfrc_gravcomp[self._arm_v], out=self._tau_meas)
-            self.sample_counts["torques"] += 1
+            np.add(self._v_tau_act, self._v_tau_grav, out=self._tau_meas)
+            counts["torques"] += 1
         if not (dropping and self._drop("joints")):
-            np.add(d.qpos[self._arm_q], n[:7], out=self._q_meas)
-            np.add(d.qvel[self._arm_v], n[7:14], out=self._qd_meas)
-            self.sample_counts["joints"] += 1
+            np.add(self._v_q, self._n_q, out=self._q_meas)
+            np.add(self._v_qd, self._n_qd, out=self._qd_meas)
+            counts["joints"] += 1
         tick = self._tick
         if tick % self._ptu_period_ticks == 0 and not (dropping and self._drop("pan_tilt")):
             e = self._rng_ptu.standard_normal(2) * self.config.pan_tilt_noise
-            pt = d.qpos[self._ptu_q]
+            pt = self.data.qpos[self._ptu_q]
             self._ptu_meas = (float(pt[0] + e[0]), float(pt[1] + e[1]))
-            self.sample_counts["pan_tilt"] += 1
+            counts["pan_tilt"] += 1
         if tick % self._odom_period_ticks == 0:
             self._sample_odometry()
 
@@ -666,14 +710,17 @@ class Plant(RobotInterface):
         J = self._J
         J[:3] = self._jacp[:, self._arm_v]
         J[3:] = self._jacr[:, self._arm_v]
-        A = J @ J.T
-        A.flat[::7] += 1e-8
-        w = np.linalg.solve(A, J @ tau_ext)
+        L = self._L
+        np.matmul(J, J.T, out=L)
+        L.flat[::7] += 1e-8
+        mujoco.mju_cholFactor(L, 0.0)
+        w = self._w
+        mujoco.mju_cholSolve(w, L, J @ tau_ext)
         if self._held:
             # the held plug's weight is a known payload: remove its wrench (m g at its centre of mass) about the ee
-            w_p = self._m_plug * self._gravity
-            w[:3] -= w_p
-            w[3:] -= _cross(d.xipos[self._plug_body] - d.site_xpos[self._ee_site], w_p)
+            gx, gy, gz = self._w_plug
+            ax, ay, az = (self._v_plug_com - self._v_ee_pos).tolist()
+            w -= (gx, gy, gz, ay * gz - az * gy, az * gx - ax * gz, ax * gy - ay * gx)
         return self._rotate_wrench(w, frame, estimated=True)
 
     def _frame_rotation(self, frame: str, estimated: bool) -> np.ndarray:
@@ -699,11 +746,8 @@ class Plant(RobotInterface):
         return d.site_xmat[sid].reshape(3, 3)
 
     def _rotate_wrench(self, w_world: np.ndarray, frame: str, estimated: bool) -> np.ndarray:
-        R = self._frame_rotation(frame, estimated)
-        out = np.empty(6)
-        out[:3] = R.T @ w_world[:3]
-        out[3:] = R.T @ w_world[3:]
-        return out
+        R = self._v_ee_R if frame == "ee" else self._frame_rotation(frame, estimated)
+        return (w_world.reshape(2, 3) @ R).ravel()
 
     # ------------------------------------------------------------------ internals: cameras
     def _render(self, camera: str) -> np.ndarray:

@@ -7,12 +7,12 @@
   the board frame sits at the centre of the target hole on the front surface, +z out of the surface towards the robot,
   +y up). Three holes in a row along board x, ``hole_spacing`` apart (50 mm), the middle one the target, radius
   ``hole_radius`` (3 mm). MuJoCo collides convex hulls, so each hole is a ring of ``hole_boxes`` boxes whose inner
-  faces are the sides of a regular polygon with apothem ``hole_radius`` (16 boxes: corner radius 3.06 mm); the rest of
+  faces are the sides of a regular polygon with apothem ``hole_radius`` (12 boxes: corner radius 3.11 mm); the rest of
   the panel is plain boxes around the row. A tag (AprilTag 36h11 id 0, black square 12.7 cm, white border) is printed
   above the target hole (``board_tag_offset``), 0.3 mm proud of the surface.
-* **Plug** (scene.xml): tapered nose of three capsules (radii 2.0, 2.5, 2.8 mm towards the head; 0.2 mm radial
-  clearance in the hole), a head 16 mm across whose front face bottoms out at 26 mm of tip depth. Its mass is
-  ``plug_mass`` (50 g, against about 9 g for the real plug): MuJoCo's constraint stiffness is set per unit of
+* **Plug** (scene.xml): tapered nose of two capsules (a 2.0 mm radius tip leading the 2.8 mm shank's rounded end;
+  0.2 mm radial clearance in the hole), a head 16 mm across whose front face bottoms out at 26 mm of tip depth. Its
+  mass is ``plug_mass`` (50 g, against about 9 g for the real plug): MuJoCo's constraint stiffness is set per unit of
   acceleration, so the weld and contact compliance scale with 1/mass (NOTES); at 50 g the gripper weld gives way by
   under 0.05 mm at 40 N. The fins that need force to pass are a detent force law the plant applies (see
   :mod:`wbc.sim.plant`), not geoms.
@@ -68,7 +68,7 @@ ARM_VEL_ACT = tuple(f"servo_v_{j}" for j in ARM_JOINTS)
 BASE_ACT = ("base_forward", "base_lateral", "base_turn")
 PTU_ACT = ("ptu_pan", "ptu_tilt")
 HOLES = ("left", "target", "right")       # as seen from the front: board x = -spacing, 0, +spacing
-PLUG_COLLISION_GEOMS = ("plug_tip", "plug_nose", "plug_shank", "plug_head")
+PLUG_COLLISION_GEOMS = ("plug_tip", "plug_shank", "plug_head")
 
 #: arm servo gains: natural frequency about 50 rad/s, critically damped, at the deployed pose's joint inertias
 DEFAULT_ARM_KP = (3600.0, 4000.0, 780.0, 620.0, 130.0, 135.0, 125.0)
@@ -108,7 +108,7 @@ class SceneConfig:
     board_pose: np.ndarray = field(default_factory=default_board_pose)
     hole_radius: float = 0.003
     hole_spacing: float = 0.05
-    hole_boxes: int = 16
+    hole_boxes: int = 12
     hole_tile: float = 0.012                # half-edge of the square tile each hole's ring fills [m]
     panel_thickness: float = 0.002
     panel_size: tuple[float, float] = (0.8, 0.6)      # width (board x), height (board y) [m], centred on the target
@@ -318,10 +318,12 @@ def build_spec(config: SceneConfig | None = None) -> mujoco.MjSpec:
     plug.mass = cfg.plug_mass
     plug.inertia = [cfg.plug_mass * 8e-5, cfg.plug_mass * 8e-5, cfg.plug_mass * 2e-5]
 
-    # ---- contact pairs
+    # ---- contact pairs: nose and shank with every board geom; the head only with the rings (its face is 26 mm behind
+    # the tip, so it can reach the panel only through a hole)
     for g in PLUG_COLLISION_GEOMS:
         for b in board_geoms:
-            _add_pair(spec, g, b, cfg.contact)
+            if g != "plug_head" or b.startswith("hole_"):
+                _add_pair(spec, g, b, cfg.contact)
         _add_pair(spec, g, "floor", cfg.floor_contact)
 
     # ---- welds
@@ -347,13 +349,15 @@ def build_spec(config: SceneConfig | None = None) -> mujoco.MjSpec:
     ret.active = False
 
     # ---- actuators
-    for j, p_name, v_name, kp, kd in zip(ARM_JOINTS, ARM_POS_ACT, ARM_VEL_ACT, cfg.arm_kp, cfg.arm_kd, strict=True):
+    # all position servos, then all velocity servos: contiguous control blocks for the plant
+    for j, p_name, kp in zip(ARM_JOINTS, ARM_POS_ACT, cfg.arm_kp, strict=True):
         a = spec.add_actuator()
         a.name = p_name
         a.target = j
         a.trntype = mujoco.mjtTrn.mjTRN_JOINT
         a.set_to_position(kp=float(kp))
         a.ctrllimited = 0
+    for j, v_name, kd in zip(ARM_JOINTS, ARM_VEL_ACT, cfg.arm_kd, strict=True):
         a = spec.add_actuator()
         a.name = v_name
         a.target = j

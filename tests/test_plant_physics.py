@@ -64,18 +64,15 @@ def test_aligned_push_inserts_through_the_fins_and_bottoms_out(robot, scene):
     assert plant.truth.max_penetration < 1e-3
 
 
-@pytest.mark.parametrize("offset", [(0.003, 0.0), (0.0, -0.005), (0.0035, 0.0035)])
+@pytest.mark.parametrize("offset", [(0.004, 0.0), (0.0, -0.005), (0.0035, 0.0035)])
 def test_push_offset_beyond_the_capture_range_does_not_insert(robot, scene, offset):
-    """The tapered nose centres the plug from up to about 2.5 mm off the axis (see the next test); from further
-    out it stops on the panel's surface at the -40 N bound."""
+    """The rounded, tapered nose centres the plug from up to about the hole's radius (3 mm) off the axis (see the next
+    test); from 4 mm or more it stops on the panel's surface at the -40 N bound."""
     plant, tr = _run(robot, scene, offset=offset)
     s = plant.truth.plug_state()
     assert not s.inserted and s.held
     push = _push_rows(tr)
-    # the nose may dip into the rim (3 mm off: 3.2 mm deep) but never reaches the fins
-    assert tr["depth"][push].max() < plant.config.fin_band[0]
-    if math.hypot(*offset) >= 0.0045:
-        assert tr["depth"][push].max() < 0.001                          # well off: the tip stays on the surface
+    assert tr["depth"][push].max() < 0.001                             # the tip stays on the surface
     assert tr["f_est"][push, 2].min() <= -40.0                          # it pressed on the panel instead
     assert plant.truth.max_penetration < 1e-3
 

@@ -64,8 +64,11 @@ def test_physics_options_are_the_measured_ones(scene):
         np.testing.assert_allclose(m.pair_solreffriction[i], [0.02, 1.0])
         np.testing.assert_allclose(m.pair_solimp[i], [0.95, 0.99, 0.0005, 0.5, 2.0])
         assert m.pair_dim[i] == 3 and m.pair_friction[i][0] == pytest.approx(0.3) and m.pair_margin[i] == 0.0
-    n_board_geoms = sum(1 for g in range(m.ngeom) if m.geom_bodyid[g] == board and m.geom_contype[g])
-    assert n_board == len(S.PLUG_COLLISION_GEOMS) * n_board_geoms        # every plug geom meets every board geom
+    # nose and shank meet every board geom, the head every ring box
+    board_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == board and m.geom_contype[g]]
+    n_rings = sum(1 for g in board_geoms if m.geom(g).name.startswith("hole_"))
+    assert n_rings == 3 * scene.config.hole_boxes
+    assert n_board == (len(S.PLUG_COLLISION_GEOMS) - 1) * len(board_geoms) + n_rings
     # the plug takes part in no default collision (only the explicit pairs)
     for g in plug_geoms:
         assert m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0
@@ -92,7 +95,8 @@ def test_three_holes_50mm_apart_radius_3mm(scene):
             assert np.linalg.norm(radial) == pytest.approx(cfg.hole_radius, abs=1e-6)
         # a probe of the hole's radius passes through; a slightly larger one touches a ring box
         assert _probe_hits(m, d, centre, scene.T_world_board, 0.95 * cfg.hole_radius) is False
-        assert _probe_hits(m, d, centre, scene.T_world_board, 1.05 * cfg.hole_radius / math.cos(math.pi / 16))
+        corner = cfg.hole_radius / math.cos(math.pi / cfg.hole_boxes)
+        assert _probe_hits(m, d, centre, scene.T_world_board, 1.05 * corner)
 
 
 def _probe_hits(m, d, centre, T_board, radius) -> bool:

@@ -58,10 +58,9 @@
     <body name="plug">
       <freejoint name="plug_free"/>
       <inertial pos="0 0 -0.018" mass="0.05" diaginertia="4e-6 4e-6 1e-6"/>
-      <!-- tapered nose: three capsules of decreasing radius towards the tip (tip at z = 0) -->
-      <geom name="plug_tip" class="plug" type="capsule" size="0.0020" fromto="0 0 -0.0055 0 0 -0.0020"/>
-      <geom name="plug_nose" class="plug" type="capsule" size="0.0025" fromto="0 0 -0.0090 0 0 -0.0045"/>
-      <geom name="plug_shank" class="plug" type="capsule" size="0.0028" fromto="0 0 -0.0250 0 0 -0.0080"/>
+      <!-- tapered nose: a thin capsule leading the shank's rounded end (radius 2.0 mm, then 2.8 mm; tip at z = 0) -->
+      <geom name="plug_tip" class="plug" type="capsule" size="0.0020" fromto="0 0 -0.0060 0 0 -0.0020"/>
+      <geom name="plug_shank" class="plug" type="capsule" size="0.0028" fromto="0 0 -0.0250 0 0 -0.0065"/>
       <!-- head: the plug bottoms out on its front face at z = -0.026 -->
       <geom name="plug_head" class="plug" type="cylinder" size="0.008 0.0015" pos="0 0 -0.0275"/>
       <!-- fins (visual only: their resistance is a detent force law applied by the plant, see wbc.sim.plant) -->
