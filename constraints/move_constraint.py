@@ -71,7 +71,7 @@ class MoveSample:
     on the ee in the ee's axes (:meth:`wbc.robot_interface.RobotInterface.ee_wrench`); ``twist`` (6,) [v [m/s];
     w [rad/s]] the ee twist in world axes (None when no constraint needs it); ``T_world_start`` the ee pose at the
     move's start (the "ee" frame of positions; defaults to ``T_world_ee``); ``frames`` the world poses of the named
-    frames the constraints use; ``t`` [s] the robot's clock.
+    frames the constraints use; ``t`` [s] the robot's clock; ``q`` the model configuration it was computed at.
     """
 
     t: float
@@ -80,6 +80,7 @@ class MoveSample:
     twist: np.ndarray | None = None
     T_world_start: np.ndarray | None = None
     frames: dict[str, np.ndarray] = field(default_factory=dict)
+    q: np.ndarray | None = None
 
     def frame_pose(self, name: str) -> np.ndarray:
         """T_world_<name> of a named frame in :attr:`frames` (``"world"`` is the identity)."""
@@ -323,9 +324,11 @@ class MoveConstraint:
 
     def components(self, sample: MoveSample) -> np.ndarray:
         """The (3,) linear or angular components of the quantity in the frame's axes (see the module docstring)."""
-        R = self.frame_rotation(sample)
         q = self.quantity
         T = sample.T_world_ee
+        if q == "force" and self.frame == "ee":
+            return (sample.wrench_ee[:3] if self.linear else sample.wrench_ee[3:]).copy()
+        R = self.frame_rotation(sample)
         if q == "position":
             if self.frame == "ee":
                 T0 = sample.T_world_start if sample.T_world_start is not None else T
@@ -344,12 +347,14 @@ class MoveConstraint:
             w = sample.twist[:3] if self.linear else sample.twist[3:]
             return R.T @ w
         w = sample.wrench_ee[:3] if self.linear else sample.wrench_ee[3:]
+        if self.frame == "ee":
+            return w.copy()
         return R.T @ (T[:3, :3] @ w)
 
     def measure(self, sample: MoveSample) -> float:
         """The scalar this constraint watches: the signed component, or the norm for a magnitude."""
         c = self.components(sample)[self._idx]
-        return float(np.linalg.norm(c)) if self.magnitude else float(c[0])
+        return math.sqrt(float(c @ c)) if self.magnitude else float(c[0])
 
     def satisfied(self, value: float) -> bool:
         """Whether ``value`` is inside the envelope (value < bound, value > bound, or within the tolerance)."""
@@ -377,7 +382,7 @@ class MoveConstraint:
         c = self.components(sample)
         sel = np.zeros(3)
         sel[self._idx] = c[self._idx]
-        n = float(np.linalg.norm(sel))
+        n = math.sqrt(float(sel @ sel))
         return R @ (sel / n) if n > 0.0 else np.zeros(3)
 
     # ------------------------------------------------------------------ QP row
