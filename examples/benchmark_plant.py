@@ -192,8 +192,18 @@ def campaign(args) -> dict:
         ctrl = wbc.RMRC(robot, dt=plant.control_period, lock_base=True, k_null=0.0)
         tr = push_and_pull(plant, robot, ctrl).arrays()
         s = plant.truth.plug_state()
-        contact = np.abs(tr["f_true"][:, 2]) > 3.0
-        err = np.abs(tr["f_est"][contact, 2] - tr["f_true"][contact, 2])
+        # estimation error against the truth passed through the estimator's own low-pass filter (what is left is the
+        # estimate's error, not the filter's lag), and the raw difference (lag included)
+        f_true = tr["f_true"][:, 2]
+        alpha = 1.0 - math.exp(-2.0 * math.pi * plant.config.force_cutoff * plant.control_period)
+        f_lp = np.empty_like(f_true)
+        acc = 0.0
+        for i, f in enumerate(f_true):
+            acc += alpha * (f - acc)
+            f_lp[i] = acc
+        contact = np.abs(f_true) > 3.0
+        err = np.abs(tr["f_est"][contact, 2] - f_lp[contact])
+        err_raw = np.abs(tr["f_est"][contact, 2] - f_true[contact])
         pulled = (tr["phase"] == "pull") & tr["held"]
         runs.append({"seed": seed, "offset_mm": r * 1e3, "tilt_deg": np.degrees(tilt).tolist(),
                      "inserted": bool(s.inserted), "hole": s.inserted_hole, "held_at_end": bool(s.held),
@@ -202,6 +212,8 @@ def campaign(args) -> dict:
                      "max_pull_estimate_N": float(tr["f_est"][pulled, 2].max()) if pulled.any() else None,
                      "force_error_contact_N": {"mean": float(err.mean()), "p95": float(np.percentile(err, 95)),
                                                "max": float(err.max())} if err.size else None,
+                     "force_error_contact_with_lag_N": {"mean": float(err_raw.mean()),
+                                                        "p95": float(np.percentile(err_raw, 95))} if err.size else None,
                      "min_push_estimate_N": float(tr["f_est"][:, 2].min())})
         print(f"seed {seed:3d} offset {r * 1e3:4.1f} mm inserted {s.inserted!s:5} "
               f"pen {plant.truth.max_penetration * 1e6:5.1f} um", flush=True)
@@ -220,6 +232,8 @@ def campaign(args) -> dict:
                                          default=None),
         "force_error_contact_p95_N": float(np.percentile([r["force_error_contact_N"]["p95"] for r in runs
                                                           if r["force_error_contact_N"]], 95)),
+        "force_error_contact_with_lag_p95_N": float(np.percentile(
+            [r["force_error_contact_with_lag_N"]["p95"] for r in runs if r["force_error_contact_with_lag_N"]], 95)),
     }
 
 
@@ -242,8 +256,10 @@ def main(argv=None) -> int:
               f"mm), wrong hole {res['inserted_wrong_hole']}")
         print(f"max penetration {res['max_penetration_um']:.1f} um; max plug speed {res['max_plug_speed_m_s']:.3f} m/s")
         print(f"pull read before the gripper let go: inserted >= {res['min_pull_estimate_inserted_N']} N, loose <= "
-              f"{res['max_pull_estimate_loose_N']} N; force estimate error in contact, p95 of runs' p95: "
-              f"{res['force_error_contact_p95_N']:.2f} N")
+              f"{res['max_pull_estimate_loose_N']} N")
+        print(f"force estimate error in contact (p95 of the runs' p95): {res['force_error_contact_p95_N']:.2f} N "
+              f"against the equally filtered truth, {res['force_error_contact_with_lag_p95_N']:.2f} N with the "
+              f"filter's lag")
     else:
         res = benchmark(args)
         out = args.out or RESULTS / "benchmark_plant.json"

@@ -39,8 +39,9 @@ def push_and_pull(plant: Plant, robot: RobotModel, controller, *, base_pose=(0.0
                   pull_distance: float = 0.03, timeout: float = 10.0, record: bool = True,
                   timed: bool = False) -> PushTrace:
     """Push the ee along its +z from where it is at ``push_speed`` [m/s] until the estimated F_z <= -``stop_force``
-    [N] or the target is ``max_push`` [m] ahead; hold for ``dwell`` [s]; pull back along -z at ``pull_speed`` for
-    ``pull_distance`` [m] (or until ``timeout`` [s] of simulated time). Sends a heartbeat every tick."""
+    [N] or the target is ``max_push`` [m] ahead; then hold where the ee is for ``dwell`` [s]; pull back along -z at
+    ``pull_speed`` for ``pull_distance`` [m] (or until ``timeout`` [s] of simulated time). Sends a heartbeat every
+    tick."""
     import time as _time
 
     trace = PushTrace()
@@ -63,7 +64,11 @@ def push_and_pull(plant: Plant, robot: RobotModel, controller, *, base_pose=(0.0
         if phase == "push":
             s = push_speed * (t - t_phase)
             if F[2] <= -stop_force or s >= max_push:
-                phase, t_phase, s_phase = "dwell", t, s
+                # a hard stop halts the motion where the arm is (not where the target had got to: the servo lags
+                # behind it against the contact, and holding the target would keep pressing harder)
+                phase, t_phase = "dwell", t
+                s_phase = float((robot.fk(q)[:3, 3] - T0[:3, 3]) @ z)
+                s = s_phase
             target[:3, 3] = T0[:3, 3] + z * min(s, max_push)
         elif phase == "dwell":
             if t - t_phase >= dwell:

@@ -14,9 +14,10 @@ description's link masses the gravity load on j2 alone is 17-25 Nm at the poses 
 so a clamped total would leave an arm that cannot hold itself. The held plug's weight is not compensated (a payload).
 
 Base. (v, omega) commands are clipped to the velocity limits and rate-limited (``base_accel``), then fed to velocity
-actuators in the base's own frame: forward = v, turn = omega, and a lateral one fed 0 (the wheels' no-slip
-constraint as a stiff 5 ms damper), so the base moves as a differential drive. Odometry: the true planar pose plus a
-bias that random-walks each sample plus white noise, at 10 Hz, seeded.
+actuators in the base's own frame: forward = v, turn = omega (about 5 ms time constants), and a lateral one fed 0
+(the wheels' no-slip constraint as a damper ten times stiffer), so the base moves as a differential drive: measured
+side slip under 0.3 mm/s (about 1 mm over a 3 s arc at 0.4 m/s and 0.5 rad/s). Odometry: the true planar pose plus a
+bias that random-walks each sample (``odometry_drift``) plus white noise (``odometry_noise``), at 10 Hz, seeded.
 
 Force estimate (:meth:`Plant.ee_wrench`). External joint torques are the constraint forces MuJoCo applies on the arm's
 joints (``qfrc_constraint``: the gripper weld that carries every force on the plug, and joint limits), i.e. what
@@ -25,7 +26,11 @@ tau_motor - (M qdd + c) measures on the real arm when its model is exact. The pl
 constant 8 ms), and removes the held plug's weight (a known payload, as the WAM's tool model does). The wrench is
 F = (J J^T + lambda^2 I)^-1 J tau_ext with J the arm's 6x7 Jacobian at the ee site (MuJoCo's mj_jacSite, world
 axes, at the plant's configuration), lambda = 1e-4, then rotated into the requested frame's axes (torque about the
-ee origin). Ground truth for comparison: :meth:`GroundTruth.wrench`, from the wrist force/torque sensor.
+ee origin). Ground truth for comparison: :meth:`GroundTruth.wrench`, from the wrist force/torque sensor. Measured:
+at rest the estimate's noise is 0.2-0.6 N (std, per axis) and its mean within 0.15 N of zero; in a static push it
+agrees with the sensor to about 0.1 N; in moving contact (100 seeded pushes) the error against the sensor passed
+through the same filter is 0.55 N on average (p95 about 2 N, at impacts), while the filter's lag alone puts the raw
+estimate up to about 3 N behind a force rising at 350 N/s.
 
 Plug. Fins: a detent force law on the plug, along the hole's axis against insertion, while the tip is inside a hole
 and its depth beyond the front surface is in the fin band: it ramps from 0 at ``fin_band[0]`` (8 mm) to
@@ -293,6 +298,7 @@ class Plant(RobotInterface):
         self._v_ee_pos = d.site_xpos[self._ee_site]
         self._v_ee_R = d.site_xmat[self._ee_site].reshape(3, 3)
         self._w_plug = tuple(float(g) * self._m_plug for g in m.opt.gravity)
+        self._g_tool = tuple(float(g) * self._m_tool for g in m.opt.gravity)
         self._w = np.zeros(6)
         # preallocated work arrays
         self._jacp = np.zeros((3, m.nv))
@@ -600,7 +606,7 @@ class Plant(RobotInterface):
         if ncon:
             con = d.contact
             dist = con.dist[:ncon]
-            pen = -float(dist.min())
+            pen = -min(dist.tolist())
             if self._v_plug_pos[2] > 0.1:
                 # only a plug lying about can touch the floor: every contact is a board contact
                 if pen > self._max_penetration:
@@ -633,8 +639,9 @@ class Plant(RobotInterface):
     def _pull(self) -> float:
         """True pull on the held plug along the gripper axis [N]: the wrist sensor's force along the ee's z (the ft
         site has the ee's axes) with the tool's weight removed (the z component of :meth:`GroundTruth.wrench`)."""
-        w_z = self._m_tool * float(self._gravity @ self._v_ft_z)
-        return -float(self._v_sensordata[self._ft_force_adr + 2]) - w_z
+        gx, gy, gz = self._g_tool
+        zx, zy, zz = self._v_ft_z.tolist()
+        return -float(self._v_sensordata[self._ft_force_adr + 2]) - (gx * zx + gy * zy + gz * zz)
 
     def _switch_on_retention(self, hole: str) -> None:
         m, d = self.model, self.data
@@ -754,9 +761,17 @@ class Plant(RobotInterface):
         if self._renderer is None:
             m = self.model
             W, H = (int(v) for v in m.cam_resolution[m.camera(camera).id])
+            from mujoco import gl_context
+
+            backend = getattr(gl_context.GLContext, "__module__", "")
             try:
-                self._renderer = mujoco.Renderer(m, H, W)
-            except Exception as e:  # no GL context: mujoco was imported before MUJOCO_GL was set, or no EGL
+                if backend.endswith("glfw") and not os.environ.get("DISPLAY"):
+                    # mujoco was imported before MUJOCO_GL was set and chose GLFW, which needs a display (and must
+                    # not even be tried without one): render through an EGL context of our own
+                    self._renderer = _EglRenderer(m, H, W)
+                else:
+                    self._renderer = mujoco.Renderer(m, H, W)
+            except Exception as e:
                 raise ConfigError(f"cannot render the cameras ({e}); rendering needs OpenGL: set MUJOCO_GL=egl "
                                   "(or osmesa) before mujoco is first imported") from e
         self._renderer.update_scene(self.data, camera)
@@ -781,6 +796,41 @@ class Plant(RobotInterface):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+class _EglRenderer:
+    """The part of ``mujoco.Renderer`` the plant uses, over an EGL context of its own (for a mujoco imported
+    without ``MUJOCO_GL=egl``)."""
+
+    def __init__(self, model: mujoco.MjModel, height: int, width: int) -> None:
+        from mujoco import egl
+
+        self._ctx = egl.GLContext(width, height)
+        self._ctx.make_current()
+        self._model = model
+        self._scene = mujoco.MjvScene(model, maxgeom=10000)
+        self._opt = mujoco.MjvOption()
+        self._cam = mujoco.MjvCamera()
+        self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._img = np.empty((height, width, 3), dtype=np.uint8)
+
+    def update_scene(self, data: mujoco.MjData, camera: str) -> None:
+        self._cam.fixedcamid = self._model.camera(camera).id
+        mujoco.mjv_updateScene(self._model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL,
+                               self._scene)
+
+    def render(self) -> np.ndarray:
+        self._ctx.make_current()
+        mujoco.mjr_render(self._rect, self._scene, self._con)
+        mujoco.mjr_readPixels(self._img, None, self._rect, self._con)
+        return np.flipud(self._img).copy()
+
+    def close(self) -> None:
+        self._con.free()
+        self._ctx.free()
 
 
 class GroundTruth:

@@ -15,10 +15,16 @@
   mass is ``plug_mass`` (50 g, against about 9 g for the real plug): MuJoCo's constraint stiffness is set per unit of
   acceleration, so the weld and contact compliance scale with 1/mass (NOTES); at 50 g the gripper weld gives way by
   under 0.05 mm at 40 N. The fins that need force to pass are a detent force law the plant applies (see
-  :mod:`wbc.sim.plant`), not geoms.
+  :mod:`wbc.sim.plant`), not geoms. Measured capture range: the rounded nose centres itself and inserts from up to
+  about the hole's radius off the axis (2.7-3.6 mm over 100 seeded pushes, by direction and tilt); from 4 mm on it
+  stops on the surface. A search (SPEC 8's spiral) can therefore use a pitch of about 5 mm.
 * **Contact** (NOTES' measured settings): plug-vs-board and plug-vs-floor only through explicit ``<pair>`` elements,
   ``solref`` 0.002 1, ``solimp`` 0.95 0.99 0.0005 0.5 2, friction 0.3, ``condim`` 3, ``solreffriction`` 0.02 1,
-  margin 0; physics at 1 ms, implicitfast, elliptic cone, Newton, 100 iterations. The floor only catches a dropped
+  margin 0; physics at 1 ms, implicitfast, elliptic cone, Newton, 100 iterations. Nose and shank are paired with
+  every board geom, the head only with the rings (it can reach the panel only through a hole). Measured: contact
+  penetration under 0.1 mm in 100 seeded pushes to 40 N; held against the surface the plug creeps tangentially by
+  a fraction of a millimetre per second (MuJoCo's soft friction), so a static push relaxes slowly unless a regulator
+  holds it. The floor only catches a dropped
   plug: a 1 m fall meets it at about 4 m/s, which no contact stops within a millimetre at 1 ms steps, and NOTES'
   stiff setting bounces the light plug away (2.5 m/s sideways); ``floor_contact`` is softer (``solref`` 0.005 1,
   ``solimp`` 0.9 0.95 0.001: about 9 mm of transient penetration, the plug settles within 0.1 m of where it fell).
@@ -36,8 +42,12 @@
   (``ptu_kp``, ``ptu_kv``).
 * **Sensors**: ``ft_force`` and ``ft_torque`` at site ``ft`` (gripper body origin = tool flange, axes of the ee): the
   wrist force/torque ground truth.
-* **Sites** for ground truth: ``hole_left``, ``hole_target``, ``hole_right`` (board), ``board_tag`` and ``wrist_tag``
-  (tag frames: x right, y up, z out of the printed face), ``plug_tip``.
+* **Wrist tag**: AprilTag 36h11 id 1, black square 5 cm, on a plate beside the gripper (gripper +y side, 5 cm out
+  from the flange) whose normal points back and to the side, (0, 1, -1)/sqrt(2) in ee axes, towards the stereo pair
+  behind and left of the arm.
+* **Sites** for ground truth: ``hole_left``, ``hole_target``, ``hole_right`` (board; left/right as seen from the
+  front, i.e. from the robot), ``board_tag`` and ``wrist_tag`` (tag frames: x right, y up, z out of the printed face;
+  corners in :func:`wbc.sim.tags.tag_corners`), ``plug_tip``, ``ft``.
 
 Only this subpackage imports mujoco (DESIGN boundary 1).
 """

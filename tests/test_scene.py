@@ -156,17 +156,6 @@ def test_tag_images_decode_as_36h11():
     assert BOARD_TAG.total_size == pytest.approx(0.127 * 10 / 8)
 
 
-def _render_ok():
-    try:
-        m = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
-        r = mujoco.Renderer(m, 32, 32)
-        r.close()
-        return True
-    except Exception:  # no GL backend on this machine
-        return False
-
-
-@pytest.mark.skipif(not _render_ok(), reason="no OpenGL (MUJOCO_GL=egl) rendering available")
 def test_rendered_tags_decode_with_the_projected_corner_order():
     """Both cameras see the board tag as id 0 with OpenCV's corner order at the projected true corners; with the
     arm deployed the left camera sees the wrist tag (id 1). Clean images (no degradation)."""
@@ -193,6 +182,11 @@ def test_rendered_tags_decode_with_the_projected_corner_order():
             assert np.abs(found - uv).max() < 2.0, (cam, found, uv)
 
     plant = wbc.sim.Plant(seed=0, pan_tilt=(-0.3, -0.25), config=clean)
+    try:
+        plant.camera_images()
+    except wbc.ConfigError as e:  # no OpenGL on this machine
+        plant.close()
+        pytest.skip(str(e))
     try:
         check(plant, BOARD_TAG, ("left", "right"))
         left, right = plant.camera_images()
