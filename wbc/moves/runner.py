@@ -4,7 +4,8 @@ Each control tick (the robot's period, 2 ms on the WAM), over the :class:`wbc.ro
 
 1. q for the model: the base pose (x, y, yaw) and the measured arm joints. Arm-only moves (``arm_only=True``,
    the default; the base's odometry is too coarse for millimetre work, SPEC 2) hold the base still
-   (``command_base(0, 0)`` at the start and every 50 ms, so that a lost command cannot leave it moving) and use the odometry sampled at the move's start as the base pose. Whole-body
+   (``command_base(0, 0)`` at the start and every 50 ms, so that a lost command cannot leave it moving) and use
+   the odometry sampled at the move's start as the base pose. Whole-body
    moves start from that odometry sample and dead-reckon the base with the commanded (v, omega) through the
    model's base kinematics (10 Hz noisy odometry would make the ee estimate jump by centimetres).
 2. The primitive's reference (T_ref, twist) at the time since the start; the regulators adjust it
@@ -27,7 +28,7 @@ from __future__ import annotations
 
 import inspect
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -106,13 +107,14 @@ def _positive(name: str, value: float) -> float:
 def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Primitive,
              constraints: Sequence[MoveConstraint] = (), *, timeout: float = 30.0,
              safety_force: float = SAFETY_FORCE, arm_only: bool = True, tracking_gain: float | None = None,
-             record: bool = True) -> MoveResult:
+             record: bool = True, on_tick: Callable[[MoveSample], None] | None = None) -> MoveResult:
     """Run ``primitive`` under ``constraints`` until it completes, a hard limit trips, ``timeout`` [s] of the
     robot's time passes, or the robot halts the arm (see the module docstring). Returns a :class:`MoveResult`.
 
     ``controller``: anything with ``velocity(q, T_world_ee[, twist]) -> v`` over ``model``'s inputs; ``model``: the
     controller's :class:`wbc.RobotModel`; ``tracking_gain`` [1/s]: only for regulators over a controller without a
-    feed-forward twist whose gain cannot be read (:func:`tracking_gain_of`); ``record``: keep a trace.
+    feed-forward twist whose gain cannot be read (:func:`tracking_gain_of`); ``record``: keep a trace;
+    ``on_tick``: called with each tick's sample after the step (e.g. to log ground truth in a simulation).
     Raises :class:`wbc.ConfigError` for an unusable set-up (before anything is commanded, or after commanding zero
     velocity if an arm-only move's controller turns out to move the base) and :class:`wbc.ConstraintSpecError` for
     a constraint whose frame the model lacks.
@@ -260,6 +262,8 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
                 u[nb:] = 0.0
                 q[:] = model.integrate(q, u, dt)
             sample = read()
+            if on_tick is not None:
+                on_tick(sample)
             if trace is not None:
                 trace.append(sample.t, sample.T_world_ee[:3, 3], sample.wrench_ee, T_ref[:3, 3],
                              bool(regset.active.any()) if len(regset) else False)
