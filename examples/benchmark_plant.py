@@ -10,14 +10,15 @@ sends the arm command and a heartbeat, and steps the plant (2 physics steps of 1
 The controller is the QP controller (``--controller qp``, default: wbc.QPController on the arm alone, the base
 parked at the origin: the fine moves of SPEC 8 are arm-only) or RMRC (``--controller rmrc``, base locked). Reported:
 real-time factor = simulated time / wall time of the loop, median and 99th-percentile wall time per tick and per
-plant step, and the physics outcome of each cycle. ``--quick`` runs one short cycle (for the test suite).
+plant step, and the physics outcome of each cycle; the run is repeated (``--repeat``, 3) and the median run reported,
+since the machine is shared. ``--quick`` runs one short cycle once (for the test suite).
 
 Campaign (``--campaign N``): N seeded straight pushes (random offsets 0-6 mm from the target, tilts up to 2 deg,
 push to -40 N, pull back 30 mm) with RMRC, reporting insertions against offset, the deepest contact penetration, the
 fastest plug speed, the pull force read on inserted and loose plugs, and the force estimate's error against the
 wrist sensor while in contact.
 
-Usage: python examples/benchmark_plant.py [--quick] [--controller qp|rmrc] [--seconds 20] [--out PATH]
+Usage: python examples/benchmark_plant.py [--quick] [--controller qp|rmrc] [--seconds 20] [--repeat 3] [--out PATH]
        python examples/benchmark_plant.py --campaign 100 [--out PATH]
 """
 
@@ -63,7 +64,7 @@ def run_cycle(plant: Plant, robot: wbc.RobotModel, ctrl, rng: np.random.Generato
     by = scene.T_world_board[:3, 1].tolist()
     ez = T_hole[:3, 2].tolist()
     q = robot.neutral()
-    arm = robot.arm_idx
+    arm = slice(None) if robot.nq == 7 else robot.arm_idx      # the arm-only model: q is the arm
     n0 = robot.n_base
     target = T_hole.copy()
     depth = -0.008                    # commanded tip position along ee z relative to the surface (negative: in front)
@@ -243,11 +244,13 @@ def main(argv=None) -> int:
     ap.add_argument("--controller", default="qp", choices=("qp", "rmrc"))
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds to run (whole cycles)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeat", type=int, default=3, help="benchmark runs; the median one is reported")
     ap.add_argument("--campaign", type=int, default=0, metavar="N", help="run the N-seed physics campaign instead")
     ap.add_argument("--out", type=pathlib.Path, default=None, help="JSON output (default: examples/results/...)")
     args = ap.parse_args(argv)
     if args.quick:
         args.seconds = min(args.seconds, 1.0)
+        args.repeat = 1
     if args.campaign:
         res = campaign(args)
         out = args.out or RESULTS / "plant_campaign.json"
@@ -261,11 +264,16 @@ def main(argv=None) -> int:
               f"against the equally filtered truth, {res['force_error_contact_with_lag_p95_N']:.2f} N with the "
               f"filter's lag")
     else:
-        res = benchmark(args)
+        # repeated runs, the median one reported: the machine is shared, and a burst elsewhere shows up as a slow run
+        runs = [benchmark(args) for _ in range(max(1, args.repeat))]
+        runs.sort(key=lambda r: r["real_time_factor"])
+        res = runs[len(runs) // 2]
+        res["repeats_real_time_factor"] = [r["real_time_factor"] for r in runs]
         out = args.out or RESULTS / "benchmark_plant.json"
         ok = [c["inserted"] for c in res["cycles"]]
         print(f"controller {res['controller']}: {res['sim_time_s']:.1f} s simulated in {res['loop_wall_s']:.2f} s "
-              f"-> real-time factor {res['real_time_factor']:.1f}x")
+              f"-> real-time factor {res['real_time_factor']:.1f}x (median of "
+              f"{', '.join(f'{x:.1f}' for x in res['repeats_real_time_factor'])})")
         print(f"tick median {res['tick_us']['median']:.0f} us, p99 {res['tick_us']['p99']:.0f} us; plant step median "
               f"{res['plant_step_us']['median']:.0f} us, p99 {res['plant_step_us']['p99']:.0f} us; controller median "
               f"{res['controller_us']['median']:.0f} us (load average {res['load_average_1min']})")

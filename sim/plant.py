@@ -19,18 +19,19 @@ actuators in the base's own frame: forward = v, turn = omega (about 5 ms time co
 side slip under 0.3 mm/s (about 1 mm over a 3 s arc at 0.4 m/s and 0.5 rad/s). Odometry: the true planar pose plus a
 bias that random-walks each sample (``odometry_drift``) plus white noise (``odometry_noise``), at 10 Hz, seeded.
 
-Force estimate (:meth:`Plant.ee_wrench`). External joint torques are the constraint forces MuJoCo applies on the arm's
-joints (``qfrc_constraint``: the gripper weld that carries every force on the plug, and joint limits), i.e. what
-tau_motor - (M qdd + c) measures on the real arm when its model is exact. The plant adds Gaussian noise
+Force estimate (:meth:`Plant.ee_wrench`). External joint torques are the constraint forces MuJoCo applies on the
+arm's joints (``qfrc_constraint``: the gripper weld that carries every force on the plug, and joint limits), i.e.
+what tau_motor - (M qdd + c) measures on the real arm when its model is exact. The plant adds Gaussian noise
 (``torque_noise`` [Nm] per joint, per 2 ms sample) and a first-order low-pass filter (``force_cutoff`` 20 Hz, time
-constant 8 ms), and removes the held plug's weight (a known payload, as the WAM's tool model does). The wrench is
-F = (J J^T + lambda^2 I)^-1 J tau_ext with J the arm's 6x7 Jacobian at the ee site (MuJoCo's mj_jacSite, world
-axes, at the plant's configuration), lambda = 1e-4, then rotated into the requested frame's axes (torque about the
-ee origin). Ground truth for comparison: :meth:`GroundTruth.wrench`, from the wrist force/torque sensor. Measured:
-at rest the estimate's noise is 0.2-0.6 N (std, per axis) and its mean within 0.15 N of zero; in a static push it
-agrees with the sensor to about 0.1 N; in moving contact (100 seeded pushes) the error against the sensor passed
-through the same filter is 0.55 N on average (p95 about 2 N, at impacts), while the filter's lag alone puts the raw
-estimate up to about 3 N behind a force rising at 350 N/s.
+constant 8 ms), and removes the held plug's weight (a known payload, as the WAM's tool model does). The wrench is F
+= pinv(J^T) tau_ext = (J J^T)^-1 J tau_ext with J the arm's 6x7 Jacobian at the ee site (MuJoCo's mj_jacSite, world
+axes, at the plant's configuration; Cholesky pivots clamped at 1e-8 so that a singular arm cannot blow it up), then
+rotated into the requested frame's axes (torque about the ee origin). Ground truth for comparison:
+:meth:`GroundTruth.wrench`, from the wrist force/torque sensor. Measured: at rest the estimate's noise is 0.2-0.6 N
+(std, per axis) and its mean within 0.15 N of zero; in a static push it agrees with the sensor to about 0.1 N; in
+moving contact (100 seeded pushes) the error against the sensor passed through the same filter is 0.55 N on average
+(p95 about 2 N, at impacts), while the filter's lag alone puts the raw estimate up to about 3 N behind a force
+rising at 350 N/s.
 
 Plug. Fins: a detent force law on the plug, along the hole's axis against insertion, while the tip is inside a hole
 and its depth beyond the front surface is in the fin band: it ramps from 0 at ``fin_band[0]`` (8 mm) to
@@ -453,7 +454,7 @@ class Plant(RobotInterface):
     # ------------------------------------------------------------------ interface: writes
     def command_arm_velocity(self, qdot: np.ndarray) -> None:
         qdot = np.array(qdot, dtype=float)
-        if qdot.shape != (7,) or not np.isfinite(qdot).all():
+        if qdot.shape != (7,) or not math.isfinite(qdot.sum()):     # (a NaN or inf anywhere makes the sum one)
             raise TargetError(f"qdot must be 7 finite joint velocities [rad/s]; got {qdot!r}")
         np.minimum(np.maximum(qdot, self._qdot_lo, out=qdot), self.qdot_max, out=qdot)
         self._send("arm", qdot)
@@ -719,8 +720,7 @@ class Plant(RobotInterface):
         J[3:] = self._jacr[:, self._arm_v]
         L = self._L
         np.matmul(J, J.T, out=L)
-        L.flat[::7] += 1e-8
-        mujoco.mju_cholFactor(L, 0.0)
+        mujoco.mju_cholFactor(L, 1e-8)       # pivots clamped: no blow-up at a singularity
         w = self._w
         mujoco.mju_cholSolve(w, L, J @ tau_ext)
         if self._held:
