@@ -8,9 +8,11 @@ The source's gains carry no units; one scale turns them into rate gains:
 
 chosen so that the middle gain sits near the best-tuned gain of the simulated arm: against the arm's Cartesian
 stiffness along the ee's z (about 1.4e4 N/m through the joint servo at this pose), k = 0.005 m/(N s) is a loop
-gain k K of about 70 1/s, near the fastest settling measured in a sweep, about a factor 2.5 below the gain from
-which the contact oscillates without settling (k of about 0.0135 m/(N s)). The low gain is then exactly SPEC 8's
-contact-holding gain 0.0015 read as m/(N s).
+gain k K of about 70 1/s; a sweep (wbc.moves.regulator's docstring) measured the fastest settling after contact at
+k = 0.005-0.006 (0.04 s) and a contact that bounces without settling from k = 0.0135, so the high gain 0.015 lies
+just beyond the stability limit and the low one settles 3x slower. The low gain is then exactly SPEC 8's
+contact-holding gain 0.0015 read as m/(N s). The study lifts the 60 N safety limit every move carries (the high gain
+would trip it at its first impact).
 
 Writes a PNG of the three estimated force responses and a JSON of their rise and settling times, overshoot and
 oscillation figures (wbc.force_servo.step_metrics). ``--quick`` runs shorter responses (for the tests).

@@ -425,3 +425,67 @@ def test_whole_body_move_drives_base_and_arm(robot, scene, q_board):
     with pytest.raises(wbc.ConfigError, match="differential-drive"):
         run_move(plant, make_controller(mobile_wam(None), "rmrc"), mobile_wam(None), Velocity(np.zeros(6)),
                  arm_only=False)
+
+
+class _FailsAfter:
+    """A controller whose solver fails after ``n`` ticks (as a strict QPController raises)."""
+
+    def __init__(self, inner, n):
+        self.inner, self.n = inner, n
+
+    def velocity(self, q, target, twist=None):
+        self.n -= 1
+        if self.n < 0:
+            raise wbc.SolverError("infeasible (test)")
+        return self.inner.velocity(q, target, twist)
+
+
+def test_a_failing_controller_faults_the_move_and_stops_the_arm(robot, scene, q_board, rmrc):
+    plant = _plant(scene, q_board)
+    res = run_move(plant, _FailsAfter(rmrc, 50), robot, Velocity([0, 0, -0.02, 0, 0, 0]), timeout=2.0)
+    assert res.status is MoveStatus.FAULTED and "infeasible (test)" in res.message and res.ticks == 50
+    q_ref = plant.truth.arm_reference()
+    for _ in range(10):
+        plant.step()
+    np.testing.assert_allclose(plant.truth.arm_reference(), q_ref, atol=1e-12)
+
+
+def test_hard_limits_on_a_named_frame_position_and_on_the_ee_speed(robot, scene, q_board, rmrc):
+    # the ee's x in the base frame (the board is ahead along +x): stop 3 mm further on, before the board (5 mm away)
+    q = home(robot)
+    q[robot.arm_idx] = q_board
+    x0 = (np.linalg.inv(robot.fk(q, "base")) @ robot.fk(q))[0, 3]
+    ahead = MoveConstraint("position", "x", "<", x0 + 0.003, frame="base", name="ahead")
+    res = run_move(_plant(scene, q_board), rmrc, robot, Velocity([0, 0, 0.01, 0, 0, 0]), [ahead], timeout=2.0)
+    assert res.stopped_by("ahead") and res.event("ahead").value >= x0 + 0.003
+    assert res.event("ahead").value < x0 + 0.003 + 0.0001             # one tick at 10 mm/s is 20 um
+    assert abs(res.trace.arrays()["wrench"][:, 2]).max() < 2.0          # no contact yet
+    # a speed limit below the commanded speed trips while the ee accelerates
+    slow = MoveConstraint("velocity", "xyz", "<", 0.015, name="speed")
+    res = run_move(_plant(scene, q_board), rmrc, robot, Velocity([0, 0, -0.02, 0, 0, 0]), [slow], timeout=2.0)
+    assert res.stopped_by("speed") and 0.015 <= res.event("speed").value < 0.02
+    assert res.duration < 0.3
+
+
+def test_spiral_under_the_contact_hold_tracks_its_reference(robot, scene, q_board, qp):
+    plant = _plant(scene, q_board)
+    assert run_move(plant, qp, robot, Velocity([0.0, 0.0, 0.01, 0, 0, 0]), [_touch()], timeout=3.0).stopped
+    hold = MoveConstraint("force", "z", "=", -14.0, mode="regulator", gain=0.0015, tolerance=2.0, name="hold")
+    prim = Spiral(pitch=0.002, speed=0.02, max_radius=0.005)
+    res = run_move(plant, qp, robot, prim, [hold], timeout=5.0)
+    assert res.completed and res.duration == pytest.approx(prim.duration, abs=0.01)
+    tr = res.trace.arrays()
+    R0 = res.T_start[:3, :3]
+    lag = np.linalg.norm((tr["position"] - tr["reference"]) @ R0[:, :2], axis=1)     # in-plane tracking error
+    # sliding friction (about 0.3 x 14 N) against the servo's damping drags the tip about 1 mm behind
+    assert lag.max() < 2e-3 and np.median(lag) < 1.5e-3
+    assert res.distance == pytest.approx(0.005, abs=1e-3)
+    fz = tr["wrench"][:, 2]
+    assert abs(fz[len(fz) // 4:].mean() + 14.0) < 1.0 and fz.max() < -8.0
+
+
+def test_every_name_in_all_exists():
+    import wbc.moves
+
+    assert len(set(wbc.moves.__all__)) == len(wbc.moves.__all__)
+    assert [n for n in wbc.moves.__all__ if not hasattr(wbc.moves, n)] == []

@@ -29,8 +29,9 @@ def log_so3(R: np.ndarray) -> np.ndarray:
 
 
 class GoToPose(Primitive):
-    """Go to ``goal`` (4, 4), T_<frame>_goal: the world pose by default (``frame="world"``); with ``frame="ee"`` or a
-    named frame of the robot, the goal is relative to that frame's pose at the start of the move.
+    """Go to ``goal`` (4, 4), T_<frame>_goal: the world pose by default (``frame="world"``: the robot's own world
+    estimate, i.e. the base odometry sampled at the move's start composed with the arm's kinematics); with
+    ``frame="ee"`` or a named frame of the robot, the goal is relative to that frame's pose at the start of the move.
 
     Reference: the position moves along the straight line from the start position to the goal's at a constant speed
     and the orientation turns about the fixed axis of R_start^T R_goal at a constant rate, both arriving together

@@ -23,12 +23,19 @@ f_{i+1} - f_d = (1 - k K)(f_i - f_d) is stable only for k K < 2: the SPEC's 0.00
 measured 4.5 against a 3000 N/m prototype: ejected in 49 of 50 trials). As a rate, df/dt = -K v_n = -k K (f - f_d):
 a first-order loop with time constant 1 / (k K) (48 ms for k = 0.0015 m/(N s)) and a per-tick loop gain
 k K dt = 0.04, far inside the discrete limit. Its real limit is the delay in the loop (the 500 Hz servo's ~50 rad/s
-bandwidth, the force estimate's 8 ms low-pass filter, one tick of command latency): measured on the plant, a -15 N
-step from a 4 mm gap settles (within +-2 N, staying there) in 0.15 s after contact at k = 0.0015 m/(N s) with no
-overshoot, in 0.05 s at k = 0.005 with one overshoot to about -27 N on impact (the free-space approach runs at
-k |f_d| = 75 mm/s), and oscillates without settling from k = 0.0135 (k K about 190 1/s) up; see
-examples/force_gain_study.py. The rate form keeps the source's gains meaningful: its 0.0015 m/N contact hold is
-read as 0.0015 m/(N s).
+bandwidth, the force estimate's 8 ms low-pass filter, one tick of command latency). Measured on the plant (QP or
+RMRC, arm only), a -15 N step from free space with a 4 mm gap, settling = within +-2 N and staying there, counted
+from contact:
+
+    k [m/(N s)]          0.0005  0.001  0.0015  0.003  0.005  0.006  0.008  0.010  0.012  0.0135
+    settling [s]         0.49    0.21   0.15    0.084  0.044  0.042  0.062  0.14   0.22   never
+    peak (estimate) [N]  -14.9   -15.5  -15.6   -17.8  -23.7  -28.1  -35.4  -59.4  -71.9  -85 (limit cycle)
+
+The fastest settling is near k = 0.005 m/(N s) (k K about 70 1/s); from about 0.0135 (k K about 190 1/s) the tool
+bounces off the surface at about 20 Hz. The overshoot of the faster gains is the impact of the free-space approach,
+which runs at k |f_d| (75 mm/s at 0.005). examples/force_gain_study.py runs the SPEC's three gains. The rate form
+keeps the source's gains meaningful: its 0.0015 m/N contact hold, read as 0.0015 m/(N s), is the slow, overshoot-free
+end of this range; holding -14 N at it while sliding 30 mm at 10-20 mm/s measured F_z = -13.7 +- 0.4 N.
 """
 
 from __future__ import annotations

@@ -188,8 +188,6 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
 
     sample = read()
     primitive.start(MoveStart(t0, T_start.copy(), q.copy(), model))
-    for c in rows:
-        c.row().arm(T_start)
     trace = MoveTrace() if record else None
     zero_arm = np.zeros(len(arm_idx))
 
@@ -214,6 +212,8 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
     regulated = 0
     first = True
     try:
+        for c in rows:
+            c.row().arm(T_start)
         if robot.arm_halted():
             status, message = MoveStatus.HALTED, "the arm was halted by its safety before the move started"
         else:
