@@ -24,14 +24,15 @@ SOURCES = ("pyproject.toml", "README.md", "wbc", "tasks", "constraints", "sim")
 
 _CHECK = r"""
 import json, pathlib, sys
-import wbc, wbc.tasks, wbc.constraints, wbc.sim
-missing = {m.__name__: [n for n in m.__all__ if not hasattr(m, n)] for m in (wbc, wbc.tasks, wbc.constraints, wbc.sim)}
+import wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim
+MODULES = (wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim)
+missing = {m.__name__: [n for n in m.__all__ if not hasattr(m, n)] for m in MODULES}
 print(json.dumps({
-    "files": {m.__name__: m.__file__ for m in (wbc, wbc.tasks, wbc.constraints, wbc.sim)},
+    "files": {m.__name__: m.__file__ for m in MODULES},
     "xml": wbc.sim.MOBILE_WAM_XML,
     "xml_exists": pathlib.Path(wbc.sim.MOBILE_WAM_XML).is_file(),
     "missing": missing,
-    "n_all": {m.__name__: len(m.__all__) for m in (wbc, wbc.tasks, wbc.constraints, wbc.sim)},
+    "n_all": {m.__name__: len(m.__all__) for m in MODULES},
     "prefix": sys.prefix,
 }))
 """
@@ -85,7 +86,7 @@ def test_wheel_installs_and_imports_all_four_packages(installed, tmp_path):
     for name, file in info["files"].items():
         assert pathlib.Path(file).resolve().is_relative_to(root), f"{name} imported from {file}, not the wheel"
     assert info["xml_exists"] and pathlib.Path(info["xml"]).resolve().is_relative_to(root)
-    assert info["missing"] == {"wbc": [], "wbc.tasks": [], "wbc.constraints": [], "wbc.sim": []}
+    assert info["missing"] == {"wbc": [], "wbc.moves": [], "wbc.tasks": [], "wbc.constraints": [], "wbc.sim": []}
     assert info["n_all"]["wbc"] > 5
 
 
@@ -100,12 +101,13 @@ def test_console_script_is_installed(installed, tmp_path):
 
 def test_every_name_in_all_exists_in_the_source_tree():
     import wbc.constraints
+    import wbc.moves
     import wbc.sim
     import wbc.tasks
 
     import wbc
 
-    for module in (wbc, wbc.tasks, wbc.constraints, wbc.sim):
+    for module in (wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim):
         assert len(set(module.__all__)) == len(module.__all__), f"{module.__name__}.__all__ has duplicates"
         for name in module.__all__:
             assert hasattr(module, name), f"{module.__name__}.__all__ names missing {name!r}"

@@ -7,12 +7,14 @@ the robot through :class:`RobotModel` (Pinocchio kinematics of an arm on an opti
 from .base_model import BASE_MODELS, BaseModel
 from .errors import ConfigError, ConstraintSpecError, ModelError, SolverError, TargetError, WbcError
 from .manipulability import manipulability_gradient_of, manipulability_of
+from .moves import GoToPose, JointPose, MoveResult, MoveStatus, Spiral, Velocity, make_controller, run_move
 from .placo_controller import PlacoController
 from .pose_error import pose_error
 from .qp import QP
 from .qp_controller import QPController
 from .qp_solvers import available_backends
 from .rmrc import RMRC
+from .robot_interface import RobotInterface
 from .robot_model import Kinematics, RobotModel
 from .rotations import orientation_error, quat_from_matrix
 
@@ -21,22 +23,31 @@ __version__ = "0.1.0"
 __all__ = [
     "BASE_MODELS",
     "BaseModel",
+    "GoToPose",
+    "JointPose",
     "ConfigError",
     "ConstraintSpecError",
     "Kinematics",
     "ModelError",
+    "MoveResult",
+    "MoveStatus",
     "PlacoController",
     "QP",
     "QPController",
     "RMRC",
+    "RobotInterface",
     "RobotModel",
     "SolverError",
+    "Spiral",
     "TargetError",
+    "Velocity",
     "WbcError",
     "available_backends",
+    "make_controller",
     "manipulability_gradient_of",
     "manipulability_of",
     "orientation_error",
     "pose_error",
     "quat_from_matrix",
+    "run_move",
 ]
