@@ -9,11 +9,13 @@ from wbc.qp_controller import default_constraints
 from wbc.rotations import exp_so3
 
 
-@pytest.mark.parametrize("kind", ["differential", "holonomic", None])
-def test_fast_and_modular_builds_agree(kind):
+@pytest.mark.parametrize("kind,locked", [("differential", False), ("holonomic", False), (None, False),
+                                         ("differential", True), ("holonomic", True)])
+def test_fast_and_modular_builds_agree(kind, locked):
     robot = wbc.RobotModel.mobile_wam(kind)
-    fast = wbc.QPController(robot)
-    slow = wbc.QPController(robot, fast_path=False)
+    cons = (lambda: default_constraints(robot) + [LockedJoints(["base", "wam_j3"])]) if locked else (lambda: None)
+    fast = wbc.QPController(robot, constraints=cons())
+    slow = wbc.QPController(robot, constraints=cons(), fast_path=False)
     assert fast._fast is not None and slow._fast is None
     rng = np.random.default_rng(4)
     q = robot.neutral()
@@ -56,7 +58,9 @@ def test_parameters_changed_on_the_tasks_take_effect_on_the_fast_path():
 
 
 def test_other_terms_use_the_modular_build():
+    from wbc.constraints import AccelerationLimit
+
     robot = wbc.RobotModel.mobile_wam("differential")
-    ctrl = wbc.QPController(robot, constraints=default_constraints(robot) + [LockedJoints(["base"])])
+    ctrl = wbc.QPController(robot, constraints=default_constraints(robot) + [AccelerationLimit(5.0)])
     assert ctrl._fast is None
     assert wbc.QPController(robot, hierarchy="weighted")._fast is None

@@ -13,21 +13,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.constraints import JointLimitDamper, VelocityLimit
+from wbc.constraints import JointLimitDamper, LockedJoints, VelocityLimit
 from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, PostureTask
 
 from . import kernels as K
 
 
 def default_terms(controller) -> tuple | None:
-    """The controller's default term objects (frame, manip, posture, base or None, damping, velocity, damper), or
-    None if its terms are not exactly the default kinds (subclasses and extra terms use the modular build)."""
+    """The controller's default term objects (frame, manip, posture, base or None, damping, velocity, damper, locked
+    joints or None), or None if its terms are not exactly the default kinds, optionally with one LockedJoints after
+    them (the arm-only moves' controller); subclasses and other terms use the modular build."""
     tasks = controller.tasks
     kinds = [type(t) for t in tasks]
     robot = controller.robot
     want = [FrameTask, ManipulabilityTask, PostureTask] + ([BaseTask] if robot.base is not None else []) + \
         [DampingTask]
-    if kinds != want or [type(c) for c in controller.constraints] != [JointLimitDamper, VelocityLimit]:
+    cons = [type(c) for c in controller.constraints]
+    if kinds != want or cons not in ([JointLimitDamper, VelocityLimit],
+                                     [JointLimitDamper, VelocityLimit, LockedJoints]):
         return None
     if controller.hierarchy != "projected" or robot._arm_slice is None:
         return None
@@ -35,7 +38,8 @@ def default_terms(controller) -> tuple | None:
     base = tasks[3] if robot.base is not None else None
     if base is not None and (base.frame_task is not frame or base.manipulability_task is not manip):
         return None
-    return frame, manip, posture, base, tasks[-1], controller.constraints[1], controller.constraints[0]
+    locked = controller.constraints[2] if len(cons) == 3 else None
+    return frame, manip, posture, base, tasks[-1], controller.constraints[1], controller.constraints[0], locked
 
 
 class DefaultFastPath:
@@ -51,11 +55,14 @@ class DefaultFastPath:
         self.c_manip = np.zeros(nv)
         self.g = np.zeros(robot.nq)
         self.cbox = np.zeros((3, nv))
-        self.lim = np.zeros((4, nv))
+        self.lim = np.zeros((5, nv))      # q_min, q_max (arm), velocity limit, loose box, locked-input mask
         nb = robot.n_base
         self.lim[0, nb:] = robot.q_min[robot.arm_idx]
         self.lim[1, nb:] = robot.q_max[robot.arm_idx]
         self.lim[3] = controller._loose
+        locked = terms[7]
+        if locked is not None:
+            self.lim[4, locked.indices(robot)] = 1.0
         self._scale = None
         self.tick = 0
         p = self.p
@@ -67,7 +74,7 @@ class DefaultFastPath:
 
     def build(self, kin, H: np.ndarray) -> np.ndarray:
         """Fill H and return cbox (rows c, lb, ub) for this tick."""
-        frame, manip, posture, base, damping, vlim, damper = self.terms
+        frame, manip, posture, base, damping, vlim, damper, _ = self.terms
         robot = self.ctrl.robot
         p = self.p
         if vlim.scale != self._scale:

@@ -497,7 +497,8 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
     """The QP of QPController's default terms in one compiled pass, from the same kernels the terms use.
 
     Terms: FrameTask (primary), ManipulabilityTask and PostureTask (secondary, projected), BaseTask and DampingTask
-    (the projection's metric), VelocityLimit then JointLimitDamper (box, in priority order). Writes H, and c, lb, ub
+    (the projection's metric), VelocityLimit and LockedJoints (lim[4] masks the locked inputs) then JointLimitDamper
+    (box, in priority order). Writes H, and c, lb, ub
     as the rows of cbox; aux receives the pose error, the manipulability, the base cost and the damper flag.
     wbc.fast_path packs the arguments from the task objects; a test checks the result equals the modular build.
     """
@@ -571,6 +572,11 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
         lb[i] = -lim[3, i]
         ub[i] = lim[3, i]
     merge_box(lb, ub, -lim[2], lim[2])
+    for i in range(nv):     # locked inputs (priority 3, with the velocity limits): v_i = 0
+        if lim[4, i] > 0.0:
+            lo = min(max(0.0, lb[i]), ub[i])
+            lb[i] = lo
+            ub[i] = lo
     aux[A_DAMPER] = 0.0
     if p[P_DAMPER] > 0.0:
         dlb = np.full(nv, -math.inf)

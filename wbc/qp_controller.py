@@ -132,8 +132,9 @@ class QPController:
             cb = self._fast.cbox
             self._qp_fast = QP(self._H, cb[0], self._no_rows, self._no_vals, self._no_rows, self._no_vals, cb[1],
                                cb[2], robot.input_names, [])
-            self._fast_rows = [("velocity_limit", 0, 0)]
-            self._fast_rows_damper = [("velocity_limit", 0, 0), ("joint_limit_damper", 0, 0)]
+            rows = [("velocity_limit", 0, 0)] + ([("locked_joints", 0, 0)] if terms[7] is not None else [])
+            self._fast_rows = rows
+            self._fast_rows_damper = rows + [("joint_limit_damper", 0, 0)]
         self._kin = None
         self.status = "not run"
         self.last_qp: QP | None = None
