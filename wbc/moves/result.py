@@ -88,7 +88,7 @@ class MoveResult:
     ``distance`` [m] the net displacement of the ee from start to end, ``displacement`` (3,) its world vector;
     ``T_start``, ``T_end`` the measured ee poses; ``primitive`` its description; ``message`` a one-line account;
     ``ticks`` control periods run; ``regulated_ticks`` ticks in which a regulator acted; ``trace`` (None unless
-    recorded).
+    recorded); ``end_wrench`` (6,) the estimated wrench [N, Nm] in the ee's axes at the last sample.
     """
 
     status: MoveStatus
@@ -106,6 +106,7 @@ class MoveResult:
     ticks: int
     regulated_ticks: int = 0
     trace: MoveTrace | None = None
+    end_wrench: np.ndarray | None = None
 
     @property
     def completed(self) -> bool:
@@ -133,7 +134,8 @@ class MoveResult:
              "ended_by": [e.to_dict() for e in self.ended_by], "duration": self.duration,
              "start_time": self.start_time, "end_time": self.end_time, "distance": self.distance,
              "displacement": self.displacement.tolist(), "primitive": self.primitive, "message": self.message,
-             "ticks": self.ticks, "regulated_ticks": self.regulated_ticks}
+             "ticks": self.ticks, "regulated_ticks": self.regulated_ticks,
+             "end_wrench": None if self.end_wrench is None else [float(x) for x in self.end_wrench]}
         if trace and self.trace is not None:
             d["trace"] = {k: v.tolist() for k, v in self.trace.arrays().items()}
         return d

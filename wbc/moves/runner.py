@@ -301,4 +301,5 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
     return MoveResult(status=status, progress=progress, ended_by=ended, duration=te, start_time=t0,
                       end_time=sample.t, distance=float(np.linalg.norm(disp)), displacement=disp,
                       T_start=T_start, T_end=sample.T_world_ee.copy(), primitive=primitive.describe(),
-                      message=message, ticks=ticks, regulated_ticks=regulated, trace=trace)
+                      message=message, ticks=ticks, regulated_ticks=regulated, trace=trace,
+                      end_wrench=sample.wrench_ee.copy())

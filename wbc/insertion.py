@@ -1,0 +1,526 @@
+"""Force insertion (SPEC 8 "FI"): touch the board, spiral for the hole under a contact-force hold, push the plug home,
+and check that it held; retried from a shifted search when the check fails.
+
+:class:`ForceInsertion` runs the strategy over the robot interface only (boundary 1 of DESIGN.md): it is given a rough
+alignment, T_<frame>_hole, the pose of the hole in a frame of the robot (``config.alignment_frame``, the base by
+default: what a visual servo or, until vision exists, the simulation's ground truth provides; board axes, z out of the
+surface towards the robot), and runs arm-only constrained moves (:func:`wbc.moves.run_move`). One attempt:
+
+1. **approach**: :class:`wbc.moves.GoToPose` to the tool pose ``standoff`` in front of the spiral's starting point,
+   plug axis along the hole's (the ee's z into the board), relative to the alignment frame (so that the base's coarse
+   odometry cancels out of the ee-to-hole move);
+2. **touch** (board found): :class:`wbc.moves.Velocity` along the ee's +z at ``touch_speed`` until F_z <= -12 N
+   (hard limit), at most ``standoff + touch_margin`` of travel (completing that travel = board not found);
+3. **find hole**: :class:`wbc.moves.Spiral` in the ee's X-Y plane (pitch ``spiral_pitch``, speed ``spiral_speed``,
+   out to ``spiral_radius``) while an "=" regulator holds F_z at -14 N with the gain 0.0015 m/(N s) (the rate form
+   of the force law, :mod:`wbc.moves.regulator`); hard limit |F_xy| > 20 N: the plug's nose dropped into a hole and
+   caught on its rim while the spiral pulled on; a spiral that completes found no hole;
+4. **insert** (plug inserted): Velocity along +z at ``insert_speed`` until F_z <= -40 N (the head bottomed out), at
+   most ``insert_travel``;
+5. **check**: Velocity along -z at ``pull_speed`` for ``pull_distance``, with the hard limit F_z > +20 N: that stop
+   means the plug held in the board (success); a pull that completes means the plug came back with the gripper
+   (failure).
+
+After a passed check a **release** move goes on pulling back (``release_distance``): the spring gripper lets go of the
+held plug (in the plant at a 30 N pull) and the tool comes away. Every move carries the 60 N force safety limit.
+
+Retries (SPEC 9: "re-spawn the insertion ... with the alignment waypoint shifted so that the next spiral explores a
+different part of the board, using the end-effector poses seen during the last spiral"), up to ``max_attempts`` (3):
+the measured ee positions of the last spiral, taken about its centre in its own plane, give the radius it reached
+and where it ended. If the spiral found something but the check failed, the next spiral resumes one pitch inside the
+radius where the last one stopped, turned by half a turn (its turns lie between the last one's: it crosses the
+neighbourhood of the false or jammed find along new chords and then covers the rest of the disc). If the spiral
+swept the whole disc without a find, the next one sweeps it again turned by half a turn (its path runs half a pitch
+from the last one's everywhere; a third attempt turns by a quarter). If the board was not touched, the attempt is
+repeated as it was. A move that faults or is halted (the arm's safety, a controller failure) ends the insertion.
+
+Choice of the spiral (measured here, seeded offsets uniform in a 20 mm disc, QP controller, 15 s budget). The nose is
+a 2 mm radius capsule end in a 3 mm hole: sliding over it at -14 N it drops in and catches only where the spiral's
+path passes within about 1.5-2 mm of the hole's axis (a straight push at -40 N centres from about 3 mm, but a pass at
+speed does not): passes 2.1-2.4 mm off the axis rode over the rim at 0.25 mm of depth. So the pitch must keep every
+point within about 1.5 mm of the path (pitch <= 3 mm), and the speed sets the time, pi r^2 / (pitch speed) to reach
+radius r:
+
+    pitch [mm] / speed [mm/s]   2/? (NOTES: 1/20)  2.5/60  3/30   3/40   3/50   3.5/45  4/40    5/40
+    found (of trials)           -                  60/60   20/20  60/60  60/60  60/60   98/100  19/20
+    trial time mean / max [s]   -                  6.4/10.5 9.5/17 7.2/11.8 6.4/10.0 6.3/10.8 6.7/15.1 6.6/12.6
+
+Pitch 4-5 mm stepped over the hole (the misses were spirals that completed). The default is pitch 3 mm at 50 mm/s:
+every point of the disc within 1.5 mm of the path, the 20 mm disc swept in 8.4 s; sliding at 50 mm/s reads |F_xy|
+about 4 N (friction 0.3 x 14 N) away from the holes and up to 11 N on a near miss, clear of the 20 N threshold.
+The search radius, 25 mm, covers the 20 mm alignment error with room for the nose's capture and stays short of the
+neighbouring holes 50 mm away (a start within 20 mm of the target is at least 30 mm from a neighbour).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .constraints.move_constraint import MoveConstraint, MoveSample
+from .errors import ConfigError
+from .moves import GoToPose, MoveResult, MoveStatus, Spiral, Velocity, run_move
+from .pose_error import check_target
+from .robot_interface import RobotInterface
+from .robot_model import RobotModel
+
+#: phases of one attempt, in order (a failed phase ends the attempt), and the release after a passed check
+PHASES = ("approach", "touch", "find_hole", "insert", "check")
+RELEASE = "release"
+
+
+@dataclass(frozen=True)
+class InsertionConfig:
+    """Thresholds (SPEC 8's table; forces [N] in the gripper (ee) frame, pushing into the board reads F_z < 0) and
+    motion parameters (SI units) of :class:`ForceInsertion` (see the module docstring)."""
+
+    touch_force: float = -12.0          # touch stops when F_z <= this
+    contact_force: float = -14.0        # F_z the regulator holds during the spiral
+    contact_gain: float = 0.0015        # [m/(N s)] the regulator's rate gain
+    contact_tolerance: float = 2.0      # [N] band the "=" regulator counts as met (it acts regardless)
+    hole_force: float = 20.0            # find-hole stops when |F_xy| > this
+    bottom_force: float = -40.0         # insert stops when F_z <= this
+    check_force: float = 20.0           # the check's pull stops (plug held) when F_z > this
+    safety_force: float = 60.0          # |F| hard limit on every move
+    standoff: float = 0.010             # [m] tip to surface at the end of the approach
+    approach_speed: float = 0.10        # [m/s]
+    approach_tolerance: float = 0.0005  # [m] (and 0.5 deg)
+    touch_speed: float = 0.02           # [m/s]
+    touch_margin: float = 0.015         # [m] travel beyond the standoff before "board not found"
+    spiral_pitch: float = 0.003         # [m]
+    spiral_speed: float = 0.05          # [m/s]
+    spiral_radius: float = 0.025        # [m]
+    insert_speed: float = 0.02          # [m/s]
+    insert_travel: float = 0.035        # [m] at most (the plug's tip bottoms out 26 mm deep)
+    pull_speed: float = 0.02            # [m/s]
+    pull_distance: float = 0.03         # [m]
+    release_speed: float = 0.02         # [m/s]
+    release_distance: float = 0.02      # [m]
+    max_attempts: int = 3
+    alignment_frame: str = "base"       # frame of the robot model the rough alignment is given in
+
+    def validate(self) -> None:
+        """Raise :class:`wbc.ConfigError` naming the first bad field."""
+        for name in ("contact_gain", "contact_tolerance", "hole_force", "check_force", "safety_force", "standoff",
+                     "approach_speed", "approach_tolerance", "touch_speed", "touch_margin", "spiral_pitch",
+                     "spiral_speed", "spiral_radius", "insert_speed", "insert_travel", "pull_speed", "pull_distance",
+                     "release_speed", "release_distance"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0.0):
+                raise ConfigError(f"InsertionConfig.{name} must be a positive finite number; got {v!r}")
+        for name in ("touch_force", "contact_force", "bottom_force"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v < 0.0):
+                raise ConfigError(f"InsertionConfig.{name} must be a negative force [N] (pushing into the board "
+                                  f"reads F_z < 0); got {v!r}")
+        if not (self.bottom_force < self.contact_force and -self.bottom_force < self.safety_force):
+            raise ConfigError(f"need safety_force > |bottom_force| and bottom_force < contact_force; got "
+                              f"{self.safety_force}, {self.bottom_force}, {self.contact_force}")
+        if isinstance(self.max_attempts, bool) or not isinstance(self.max_attempts, int) or self.max_attempts < 1:
+            raise ConfigError(f"InsertionConfig.max_attempts must be a positive integer; got {self.max_attempts!r}")
+        if not isinstance(self.alignment_frame, str) or not self.alignment_frame:
+            raise ConfigError(f"InsertionConfig.alignment_frame must name a frame; got {self.alignment_frame!r}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class PhaseOutcome:
+    """One move of an attempt: ``name`` (one of :data:`PHASES` or "release"), the move's ``status``
+    (:class:`wbc.moves.MoveStatus` value), ``ok`` (the phase did what the strategy needed), a ``label`` ("board
+    found", "hole not found", ...), robot times [s] ``t_start``/``t_end``, ``value`` the reading of the constraint
+    that ended it (None if none did), ``force`` the estimated force (F_x, F_y, F_z) [N] in the ee's axes at its end,
+    ``distance`` [m] the ee's net displacement, ``message``."""
+
+    name: str
+    status: str
+    ok: bool
+    label: str
+    t_start: float
+    t_end: float
+    value: float | None
+    force: list[float]
+    distance: float
+    message: str
+
+    @property
+    def duration(self) -> float:
+        return self.t_end - self.t_start
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["duration"] = self.duration
+        return d
+
+
+@dataclass
+class AttemptResult:
+    """One attempt: ``index`` (1-based), its ``phases`` in order, its ``outcome`` (the label of the phase that ended it:
+    "plug held" for a passed check), ``check_passed``, robot times [s], the ``spiral`` it ran (start radius and phase,
+    the radius reached [m]) and ``events``: robot times [s] of "board_found", "hole_found", "plug_inserted" and
+    "check" (those that happened)."""
+
+    index: int
+    phases: list[PhaseOutcome]
+    outcome: str
+    check_passed: bool
+    t_start: float
+    t_end: float
+    spiral: dict = field(default_factory=dict)
+    events: dict = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        return self.t_end - self.t_start
+
+    def phase(self, name: str) -> PhaseOutcome | None:
+        for p in self.phases:
+            if p.name == name:
+                return p
+        return None
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "outcome": self.outcome, "check_passed": self.check_passed,
+                "t_start": self.t_start, "t_end": self.t_end, "duration": self.duration, "spiral": self.spiral,
+                "events": self.events, "phases": [p.to_dict() for p in self.phases]}
+
+
+@dataclass
+class ForceTrace:
+    """The estimated force over the insertion, one row per control tick: ``t`` (N,) [s], ``force`` (N, 3) [N] in the
+    ee's axes, ``phase`` (N,) index into :data:`PHASES` + ("release",), ``attempt`` (N,) 1-based; ``true_force``
+    (N, 3), the wrist sensor's ground truth when a simulation recorded it (else None)."""
+
+    t: np.ndarray
+    force: np.ndarray
+    phase: np.ndarray
+    attempt: np.ndarray
+    true_force: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def to_dict(self) -> dict:
+        d = {"t": self.t.tolist(), "force": self.force.tolist(), "phase": self.phase.tolist(),
+             "attempt": self.attempt.tolist(), "phases": list(PHASES) + [RELEASE]}
+        if self.true_force is not None:
+            d["true_force"] = self.true_force.tolist()
+        return d
+
+
+@dataclass
+class InsertionResult:
+    """The outcome of one force insertion.
+
+    ``success``: the check passed and, where the ground truth is known (a simulation), the plug is in the target hole
+    (a plug in a neighbouring hole passes the check, but it is a failure); :class:`ForceInsertion` alone cannot know
+    the hole and reports ``success = check_passed``, ``hole = None``, ``verified = False``. ``check_passed`` the last
+    attempt's check stopped on +20 N; ``hole`` the hole the plug is in (ground truth); ``attempts`` run;
+    ``sim_time_s`` [s] of robot time from the start of the first approach to the end of the last attempt (the
+    release excluded: ``release_time_s``); ``attempt_results`` with their phases; ``trace`` the force trace (None
+    unless recorded); ``aborted`` a message if a move faulted or was halted. The trial fields (``seed``, ``offset``
+    (board x, y) [m] of the rough alignment's error, ``controller``, ``deploy_time_s``, ``max_penetration_m``,
+    ``max_plug_speed_m_s``, ``wall_time_s``) are filled in by :func:`wbc.insertion_trial.run_insertion`.
+    """
+
+    success: bool
+    check_passed: bool
+    attempts: int
+    sim_time_s: float
+    attempt_results: list[AttemptResult]
+    config: dict
+    hole: str | None = None
+    target_hole: str = "target"
+    verified: bool = False
+    release_time_s: float = 0.0
+    released: bool | None = None
+    aborted: str | None = None
+    trace: ForceTrace | None = None
+    seed: int | None = None
+    offset: tuple[float, float] | None = None
+    controller: str | None = None
+    deploy_time_s: float | None = None
+    max_penetration_m: float | None = None
+    max_plug_speed_m_s: float | None = None
+    wall_time_s: float | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def offset_mm(self) -> float | None:
+        return None if self.offset is None else 1e3 * math.hypot(*self.offset)
+
+    @property
+    def events(self) -> list[tuple[float, str, int]]:
+        """(robot time [s], event name, attempt) of every attempt's board found, hole found, plug inserted, check."""
+        out = []
+        for a in self.attempt_results:
+            out.extend((t, name, a.index) for name, t in a.events.items())
+        return sorted(out)
+
+    def to_dict(self, trace: bool = False) -> dict:
+        """JSON-ready dict (one campaign record); ``trace=True`` adds the force trace."""
+        d = {"seed": self.seed, "success": self.success, "check_passed": self.check_passed, "hole": self.hole,
+             "target_hole": self.target_hole, "verified": self.verified, "attempts": self.attempts,
+             "sim_time_s": self.sim_time_s, "release_time_s": self.release_time_s, "released": self.released,
+             "aborted": self.aborted, "controller": self.controller,
+             "offset_m": None if self.offset is None else [float(self.offset[0]), float(self.offset[1])],
+             "offset_mm": self.offset_mm, "deploy_time_s": self.deploy_time_s,
+             "max_penetration_m": self.max_penetration_m, "max_plug_speed_m_s": self.max_plug_speed_m_s,
+             "wall_time_s": self.wall_time_s, "config": self.config,
+             "attempt_results": [a.to_dict() for a in self.attempt_results]}
+        d.update(self.extra)
+        if trace and self.trace is not None:
+            d["trace"] = self.trace.to_dict()
+        return d
+
+
+# ================================================================================ geometry
+def tool_pose_at(T_ref_hole: np.ndarray, standoff: float, offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """T_ref_ee with the plug's axis along the hole's (ee z into the board = -z of the hole), ee x down the board
+    (-y of the hole), the tip ``standoff`` [m] in front of the surface and ``offset`` (hole x, hole y) [m] from its
+    centre; ``T_ref_hole`` in board axes (z out of the surface), in any reference frame."""
+    R_h = T_ref_hole[:3, :3]
+    T = np.eye(4)
+    T[:3, 0] = -R_h[:, 1]
+    T[:3, 1] = -R_h[:, 0]
+    T[:3, 2] = -R_h[:, 2]
+    T[:3, 3] = T_ref_hole[:3, 3] + R_h @ np.array([offset[0], offset[1], standoff])
+    return T
+
+
+@dataclass
+class SearchPlan:
+    """Where an attempt's spiral starts: ``start_radius`` [m] and ``phase`` [rad] of a spiral about the alignment's
+    point (:class:`wbc.moves.Spiral`), and why (``reason``)."""
+
+    start_radius: float = 0.0
+    phase: float = 0.0
+    reason: str = "first attempt: a spiral from the rough alignment"
+
+
+def next_search(plan: SearchPlan, attempt: AttemptResult, positions: np.ndarray | None, center: np.ndarray | None,
+                axes: np.ndarray | None, config: InsertionConfig) -> SearchPlan:
+    """The next attempt's spiral from the last one's outcome and the ee positions seen during it (module
+    docstring): ``positions`` (N, 3) world [m], ``center`` (3,) the spiral's centre and ``axes`` (3, 2) its plane's
+    x and y directions (None if no spiral ran)."""
+    pitch, R = config.spiral_pitch, config.spiral_radius
+    if positions is None or len(positions) == 0 or center is None:
+        return SearchPlan(plan.start_radius, plan.phase, "repeat: the last attempt did not reach the search")
+    rel = (positions - center) @ axes
+    r_seen = float(np.max(np.hypot(rel[:, 0], rel[:, 1])))
+    r_end = float(math.hypot(rel[-1, 0], rel[-1, 1]))
+    turned = plan.phase + (math.pi if attempt.index % 2 == 1 else math.pi / 2.0)
+    if attempt.phase("find_hole") is not None and attempt.phase("find_hole").ok:
+        r0 = min(max(0.0, r_end - pitch), R - pitch)
+        return SearchPlan(r0, turned, f"the find at r = {r_end * 1e3:.1f} mm did not hold: resume from "
+                                      f"r = {r0 * 1e3:.1f} mm, turned half a turn")
+    if r_seen >= R - pitch:
+        return SearchPlan(0.0, turned, f"the spiral swept to r = {r_seen * 1e3:.1f} mm without a find: sweep "
+                                       "again between its turns")
+    r0 = min(max(0.0, r_end - pitch), R - pitch)
+    return SearchPlan(r0, plan.phase, f"the spiral stopped at r = {r_end * 1e3:.1f} mm: resume from "
+                                      f"r = {r0 * 1e3:.1f} mm")
+
+
+# ================================================================================ the strategy
+class ForceInsertion:
+    """SPEC 8's force insertion over a robot (see the module docstring).
+
+    ``model``: the controller's :class:`wbc.RobotModel` (with a base, for the base-frame alignment); ``controller``:
+    an arm-only controller over it (:func:`wbc.moves.make_controller`: the QP controller with the base locked, or
+    RMRC with ``lock_base=True``); ``config``: :class:`InsertionConfig`.
+    """
+
+    def __init__(self, model: RobotModel, controller, config: InsertionConfig | None = None) -> None:
+        if not isinstance(model, RobotModel):
+            raise ConfigError(f"model must be a wbc.RobotModel; got {type(model).__name__}")
+        self.model = model
+        self.controller = controller
+        self.config = config or InsertionConfig()
+        self.config.validate()
+        c = self.config
+        if c.alignment_frame not in ("world", "ee"):
+            model.frame_id(c.alignment_frame)          # a ModelError naming the valid frames
+        self.touch = MoveConstraint.until("force", "z", "<=", c.touch_force, name="board_found")
+        self.hold = MoveConstraint("force", "z", "=", c.contact_force, mode="regulator", gain=c.contact_gain,
+                                   tolerance=c.contact_tolerance, name="contact_hold")
+        self.hole_found = MoveConstraint.until("force", "xy", ">", c.hole_force, name="hole_found")
+        self.bottomed = MoveConstraint.until("force", "z", "<=", c.bottom_force, name="bottomed_out")
+        self.held = MoveConstraint.until("force", "z", ">", c.check_force, name="plug_held")
+
+    # ------------------------------------------------------------------ one move
+    def _move(self, primitive, constraints=(), *, timeout: float) -> MoveResult:
+        return run_move(self._robot, self.controller, self.model, primitive, constraints, timeout=timeout,
+                        safety_force=self.config.safety_force, record=False, on_tick=self._on_tick)
+
+    @staticmethod
+    def _phase(name: str, res: MoveResult, ok: bool, label: str, value: float | None = None) -> PhaseOutcome:
+        return PhaseOutcome(name=name, status=res.status.value, ok=ok, label=label, t_start=res.start_time,
+                            t_end=res.end_time, value=value, force=[float(x) for x in res_force(res)],
+                            distance=res.distance, message=res.message)
+
+    # ------------------------------------------------------------------ the run
+    def run(self, robot: RobotInterface, T_frame_hole: np.ndarray, *, record: bool = True,
+            on_tick: Callable[[MoveSample], None] | None = None) -> InsertionResult:
+        """Run the insertion on ``robot`` from the rough alignment ``T_frame_hole`` (4, 4), the hole's pose in
+        ``config.alignment_frame`` (board axes, z out of the surface). ``record``: keep the force trace;
+        ``on_tick``: called after every control tick with its sample (e.g. to log ground truth alongside)."""
+        T_fh = check_target(T_frame_hole)
+        c = self.config
+        self._robot = robot
+        self._user_tick = on_tick
+        self._record = record
+        self._rows: list[tuple] = []
+        self._phase_idx = 0
+        self._attempt = 1
+        self._spiral_pos: list[np.ndarray] | None = None
+        frame = c.alignment_frame
+        plan = SearchPlan()
+        attempts: list[AttemptResult] = []
+        aborted = None
+        t_first = robot.time()
+        check_passed = False
+        for k in range(1, c.max_attempts + 1):
+            self._attempt = k
+            att, info = self._attempt_once(k, T_fh, frame, plan)
+            attempts.append(att)
+            if att.check_passed:
+                check_passed = True
+                break
+            last = att.phases[-1]
+            if last.status in (MoveStatus.FAULTED.value, MoveStatus.HALTED.value):
+                aborted = f"attempt {k}, {last.name}: {last.message}"
+                break
+            if k < c.max_attempts:
+                plan = next_search(plan, att, info["positions"], info["center"], info["axes"], c)
+                att.spiral["next"] = asdict(plan)
+        t_end = robot.time()
+        release_time, released = 0.0, None
+        if check_passed:
+            self._phase_idx = len(PHASES)
+            res = self._move(Velocity([0, 0, -c.release_speed, 0, 0, 0], distance=c.release_distance),
+                             timeout=c.release_distance / c.release_speed + 2.0)
+            fz = float(res_force(res)[2])
+            released = res.completed and abs(fz) < 5.0
+            attempts[-1].phases.append(self._phase(RELEASE, res, bool(released),
+                                                   "gripper let go" if released else "gripper still pulled"))
+            release_time = res.end_time - t_end
+        trace = self._trace() if record else None
+        return InsertionResult(success=check_passed, check_passed=check_passed, attempts=len(attempts),
+                               sim_time_s=t_end - t_first, attempt_results=attempts, config=c.to_dict(),
+                               release_time_s=release_time, released=released, aborted=aborted, trace=trace)
+
+    def _attempt_once(self, k: int, T_fh: np.ndarray, frame: str, plan: SearchPlan) -> tuple[AttemptResult, dict]:
+        c = self.config
+        robot = self._robot
+        t0 = robot.time()
+        phases: list[PhaseOutcome] = []
+        events: dict = {}
+        info = {"positions": None, "center": None, "axes": None}
+        spiral = Spiral(pitch=c.spiral_pitch, speed=c.spiral_speed, max_radius=c.spiral_radius,
+                        start_radius=plan.start_radius, phase=plan.phase)
+        att = AttemptResult(index=k, phases=phases, outcome="", check_passed=False, t_start=t0, t_end=t0,
+                            spiral={"start_radius": plan.start_radius, "phase": plan.phase, "reason": plan.reason},
+                            events=events)
+
+        def end(outcome: str) -> tuple[AttemptResult, dict]:
+            att.outcome = outcome
+            att.t_end = robot.time()
+            return att, info
+
+        # 1. approach the stand-off in front of the spiral's starting point
+        self._phase_idx = 0
+        goal = tool_pose_at(T_fh, c.standoff)
+        ox, oy = spiral.start_offset()
+        goal[:3, 3] += goal[:3, 0] * ox + goal[:3, 1] * oy
+        prim = GoToPose(goal, max_lin_speed=c.approach_speed, max_ang_speed=0.5,
+                        tolerance=(c.approach_tolerance, math.radians(0.5)), frame=frame)
+        res = self._move(prim, timeout=10.0)
+        if not res.completed:
+            phases.append(self._phase("approach", res, False, "approach failed"))
+            return end("approach failed")
+        phases.append(self._phase("approach", res, True, "at the stand-off"))
+
+        # 2. touch the board
+        self._phase_idx = 1
+        travel = c.standoff + c.touch_margin
+        res = self._move(Velocity([0, 0, c.touch_speed, 0, 0, 0], distance=travel), [self.touch],
+                         timeout=travel / c.touch_speed + 2.0)
+        ev = res.event(self.touch)
+        phases.append(self._phase("touch", res, ev is not None, "board found" if ev else "board not found",
+                                  ev.value if ev else None))
+        if ev is None:
+            return end("board not found")
+        events["board_found"] = ev.time
+
+        # 3. find the hole: spiral under the contact hold
+        self._phase_idx = 2
+        self._spiral_pos = []
+        res = self._move(spiral, [self.hold, self.hole_found], timeout=spiral.duration + 2.0)
+        info["positions"] = np.array(self._spiral_pos) if self._spiral_pos else None
+        self._spiral_pos = None
+        info["center"] = spiral.center_world
+        T0 = res.T_start
+        info["axes"] = T0[:3, :2].copy()
+        if info["positions"] is not None:
+            rel = (info["positions"] - info["center"]) @ info["axes"]
+            att.spiral["radius_reached"] = float(np.max(np.hypot(rel[:, 0], rel[:, 1])))
+            att.spiral["radius_end"] = float(math.hypot(rel[-1, 0], rel[-1, 1]))
+        ev = res.event(self.hole_found)
+        phases.append(self._phase("find_hole", res, ev is not None, "hole found" if ev else
+                                  ("hole not found" if res.completed else f"search ended: {res.status.value}"),
+                                  ev.value if ev else None))
+        if ev is None:
+            return end(phases[-1].label)
+        events["hole_found"] = ev.time
+
+        # 4. insert: push until the head bottoms out
+        self._phase_idx = 3
+        res = self._move(Velocity([0, 0, c.insert_speed, 0, 0, 0], distance=c.insert_travel), [self.bottomed],
+                         timeout=c.insert_travel / c.insert_speed + 2.0)
+        ev = res.event(self.bottomed)
+        phases.append(self._phase("insert", res, ev is not None, "plug inserted" if ev else "no bottom-out",
+                                  ev.value if ev else None))
+        if ev is not None:
+            events["plug_inserted"] = ev.time
+        elif res.status in (MoveStatus.FAULTED, MoveStatus.HALTED):
+            return end(phases[-1].label)
+        # 5. check: pull back; a stop on +20 N means the plug held (run after a failed insert too: it backs the tool
+        # out before the next attempt, and it is the check that decides)
+        self._phase_idx = 4
+        res = self._move(Velocity([0, 0, -c.pull_speed, 0, 0, 0], distance=c.pull_distance), [self.held],
+                         timeout=c.pull_distance / c.pull_speed + 2.0)
+        ev = res.event(self.held)
+        att.check_passed = ev is not None
+        phases.append(self._phase("check", res, att.check_passed,
+                                  "plug held" if ev else "plug came back", ev.value if ev else None))
+        events["check"] = res.end_time
+        return end(phases[-1].label)
+
+    # ------------------------------------------------------------------ trace
+    def _on_tick(self, s: MoveSample) -> None:
+        if self._record:
+            f = s.wrench_ee
+            self._rows.append((s.t, float(f[0]), float(f[1]), float(f[2]), self._phase_idx, self._attempt))
+        if self._spiral_pos is not None:
+            self._spiral_pos.append(s.T_world_ee[:3, 3].copy())
+        if self._user_tick is not None:
+            self._user_tick(s)
+
+    def _trace(self) -> ForceTrace:
+        a = np.array(self._rows, dtype=float).reshape(-1, 6)
+        return ForceTrace(t=a[:, 0].copy(), force=a[:, 1:4].copy(), phase=a[:, 4].astype(int),
+                          attempt=a[:, 5].astype(int))
+
+
+def res_force(res: MoveResult) -> np.ndarray:
+    """(3,) the estimated force [N] in the ee's axes at the end of a move (its last sample)."""
+    return np.asarray(res.end_wrench[:3], dtype=float)
+
+
+__all__ = ["PHASES", "RELEASE", "AttemptResult", "ForceInsertion", "ForceTrace", "InsertionConfig",
+           "InsertionResult", "PhaseOutcome", "SearchPlan", "next_search", "tool_pose_at"]
