@@ -71,6 +71,7 @@ import mujoco  # noqa: E402
 
 from ..errors import ConfigError, TargetError  # noqa: E402
 from ..robot_interface import RobotInterface  # noqa: E402
+from . import plant_kernels as _k  # noqa: E402
 from .scene import (  # noqa: E402
     ARM_JOINTS,
     ARM_POS_ACT,
@@ -87,6 +88,8 @@ from .scene import (  # noqa: E402
 )
 
 SENSORS = ("joints", "torques", "odometry", "pan_tilt", "camera")
+#: ticks of joint and torque noise drawn at once
+_NOISE_BLOCK = 256
 
 
 @dataclass
@@ -278,6 +281,7 @@ class Plant(RobotInterface):
         self._R_board = np.ascontiguousarray(T[:3, :3])
         self._p_board = np.ascontiguousarray(T[:3, 3])
         self._z_board = self._R_board[:, 2].copy()
+        self._z_board_t = tuple(float(v) for v in self._z_board)
         self._depth0 = float(self._p_board @ self._z_board)
         self._holes_x = self.scene.hole_centers_board[:, 0].copy()
         self._hole_r = self.scene.config.hole_radius
@@ -300,6 +304,8 @@ class Plant(RobotInterface):
         self._v_ee_R = d.site_xmat[self._ee_site].reshape(3, 3)
         self._w_plug = tuple(float(g) * self._m_plug for g in m.opt.gravity)
         self._g_tool = tuple(float(g) * self._m_tool for g in m.opt.gravity)
+        self._w_plug_v = np.array(self._w_plug)
+        self._arm_v0 = self._arm_v.start if isinstance(self._arm_v, slice) else None
         self._w = np.zeros(6)
         # preallocated work arrays
         self._jacp = np.zeros((3, m.nv))
@@ -375,12 +381,11 @@ class Plant(RobotInterface):
         self._odom_period_ticks = max(1, int(round(1.0 / (cfg.odometry_rate * cfg.control_period))))
         self._ptu_period_ticks = max(1, int(round(1.0 / (cfg.pan_tilt_rate * cfg.control_period))))
         self._cam_period = 1.0 / cfg.camera_rate
-        self._noise = np.zeros(21)        # joint positions, joint velocities, external torques
+        # standard normal draws for joint positions, joint velocities and external torques, one row per tick
+        self._noise_block = np.zeros((_NOISE_BLOCK, 21))
+        self._noise_row = _NOISE_BLOCK
         self._noise_scale = np.concatenate([np.full(7, cfg.joint_position_noise),
                                             np.full(7, cfg.joint_velocity_noise), self._tau_noise])
-        self._tmp7 = np.zeros(7)
-        self._tmp7b = np.zeros(7)
-        self._n_q, self._n_qd, self._n_tau = self._noise[:7], self._noise[7:14], self._noise[14:]
         self._q_meas = q_arm.copy()
         self._qd_meas = np.zeros(7)
         self._tau_meas = self._servo_total_torque()
@@ -454,9 +459,8 @@ class Plant(RobotInterface):
     # ------------------------------------------------------------------ interface: writes
     def command_arm_velocity(self, qdot: np.ndarray) -> None:
         qdot = np.array(qdot, dtype=float)
-        if qdot.shape != (7,) or not math.isfinite(qdot.sum()):     # (a NaN or inf anywhere makes the sum one)
+        if qdot.shape != (7,) or not _k.clip_finite(qdot, self._qdot_lo, self.qdot_max):
             raise TargetError(f"qdot must be 7 finite joint velocities [rad/s]; got {qdot!r}")
-        np.minimum(np.maximum(qdot, self._qdot_lo, out=qdot), self.qdot_max, out=qdot)
         self._send("arm", qdot)
 
     def command_base(self, v: float, omega: float) -> None:
@@ -503,13 +507,7 @@ class Plant(RobotInterface):
             self._qd_cmd[:] = 0.0
             self.events.append((self.time(), "arm_halted", f"no heartbeat for {d.time - self._hb_last:.3f} s"))
         # arm servo reference: q_ref += qdot_cmd dt within the joint ranges
-        qd = self._qd_cmd
-        q_ref = self._q_ref
-        np.multiply(qd, dt, out=self._tmp7b)
-        q_ref += self._tmp7b
-        np.minimum(np.maximum(q_ref, self._q_lo, out=q_ref), self._q_hi, out=q_ref)
-        self._v_ctrl_p[:] = q_ref
-        self._v_ctrl_v[:] = qd
+        _k.servo_reference(self._q_ref, self._qd_cmd, dt, self._q_lo, self._q_hi, self._v_ctrl_p, self._v_ctrl_v)
         # base: (v, omega) rate-limited into the body-frame velocity actuators (forward, lateral = 0, turn)
         bv = self._base_vel
         if bv != self._base_cmd:
@@ -575,7 +573,8 @@ class Plant(RobotInterface):
 
     def _tip_depth(self) -> float:
         """Depth of the plug's tip beyond the board's front surface [m] (negative in front of it)."""
-        return self._depth0 - float(self._v_plug_pos @ self._z_board)
+        x, y, z = self._v_plug_pos.tolist()
+        return self._depth0 - (x * self._z_board_t[0] + y * self._z_board_t[1] + z * self._z_board_t[2])
 
     def _apply_fins(self) -> None:
         cfg = self.config
@@ -621,8 +620,7 @@ class Plant(RobotInterface):
                     self._max_floor_penetration = max(self._max_floor_penetration, -float(dist[on_floor].min()))
         if ncon or not self._held:
             # the plug's speed only matters where something could fling it: in contact, or free
-            v = self._v_plug_vel
-            speed = math.sqrt(float(v @ v))
+            speed = math.hypot(*self._v_plug_vel.tolist())
             if speed > self._max_plug_speed:
                 self._max_plug_speed = speed
         if not self._retained and ncon and self._tip_depth() > self.config.retention_depth:
@@ -672,25 +670,24 @@ class Plant(RobotInterface):
         return np.array(d.qfrc_actuator[self._arm_v] + d.qfrc_gravcomp[self._arm_v])
 
     def _sample_sensors(self) -> None:
-        # one draw of this tick's joint and torque noise (the same whether or not samples get through)
-        n = self._noise
-        self._rng_joints.standard_normal(out=n)
-        n *= self._noise_scale
+        # one draw of this tick's joint and torque noise (the same whether or not samples get through), taken from
+        # a block drawn ahead (the same numbers, in the same order, as one draw per tick)
+        k = self._noise_row
+        if k == _NOISE_BLOCK:
+            self._rng_joints.standard_normal(out=self._noise_block)
+            k = 0
+        self._noise_row = k + 1
         # external torques: filtered every tick (the estimator runs at 500 Hz whether or not a sample is read)
-        tmp = self._tmp7
-        np.add(self._v_tau_con, self._n_tau, out=tmp)
-        tmp -= self._tau_f
-        tmp *= self._lpf_alpha
-        self._tau_f += tmp
         dropping = self.faults.sensor_drop_prob > 0.0
+        take_torques = not (dropping and self._drop("torques"))
+        take_joints = not (dropping and self._drop("joints"))
+        _k.sample_arm(self._noise_block[k], self._noise_scale, self._v_q, self._v_qd, self._v_tau_con,
+                      self._v_tau_act, self._v_tau_grav, self._tau_f, self._lpf_alpha, self._q_meas, self._qd_meas,
+                      self._tau_meas, self._tau_ext_meas, take_torques, take_joints)
         counts = self.sample_counts
-        if not (dropping and self._drop("torques")):
-            self._tau_ext_meas[:] = self._tau_f
-            np.add(self._v_tau_act, self._v_tau_grav, out=self._tau_meas)
+        if take_torques:
             counts["torques"] += 1
-        if not (dropping and self._drop("joints")):
-            np.add(self._v_q, self._n_q, out=self._q_meas)
-            np.add(self._v_qd, self._n_qd, out=self._qd_meas)
+        if take_joints:
             counts["joints"] += 1
         tick = self._tick
         if tick % self._ptu_period_ticks == 0 and not (dropping and self._drop("pan_tilt")):
@@ -715,6 +712,11 @@ class Plant(RobotInterface):
     def _wrench_from_torques(self, tau_ext: np.ndarray, frame: str) -> np.ndarray:
         m, d = self.model, self.data
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._ee_site)
+        if frame == "ee" and self._arm_v0 is not None:
+            out = np.empty(6)
+            _k.wrench_from_torques(self._jacp, self._jacr, self._arm_v0, tau_ext, self._held, self._w_plug_v,
+                                   self._v_plug_com, self._v_ee_pos, self._v_ee_R, self._J, self._L, self._w, out)
+            return out
         J = self._J
         J[:3] = self._jacp[:, self._arm_v]
         J[3:] = self._jacr[:, self._arm_v]
