@@ -251,6 +251,8 @@ class MoveConstraint:
         self.name = str(name) if name is not None else self.describe()
         self._row: MoveConstraintRow | None = None
         self._idx = np.array([AXES.index(a) % 3 for a in self.axes])
+        self._ee_wrench_idx = (tuple(AXES.index(a) for a in self.axes)
+                               if quantity == "force" and frame == "ee" else None)
         if robot is not None:
             self.validate_frame(robot)
 
@@ -353,6 +355,12 @@ class MoveConstraint:
 
     def measure(self, sample: MoveSample) -> float:
         """The scalar this constraint watches: the signed component, or the norm for a magnitude."""
+        if self._ee_wrench_idx is not None:
+            # the common case (forces and torques in the ee's own axes): straight from the sample's wrench
+            w = sample.wrench_ee.tolist()
+            if len(self._ee_wrench_idx) == 1:
+                return w[self._ee_wrench_idx[0]]
+            return math.sqrt(sum(w[i] * w[i] for i in self._ee_wrench_idx))
         c = self.components(sample)[self._idx]
         return math.sqrt(float(c @ c)) if self.magnitude else float(c[0])
 

@@ -103,23 +103,30 @@ class RegulatorSet:
 
     def apply(self, sample: MoveSample, T_ref: np.ndarray, twist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The adjusted (T_ref, twist) (new arrays); updates :attr:`offset`, :attr:`active`, :attr:`velocities`."""
-        T = T_ref.copy()
-        tw = twist.copy()
-        p_prim = T_ref[:3, 3]
-        p = p_prim + self.offset
-        p_meas = sample.T_world_ee[:3, 3]
+        # plain floats: a handful of 3-vector operations per tick, where NumPy's call overhead would dominate
+        p0 = T_ref[:3, 3].tolist()
+        off = self.offset.tolist()
+        p = [p0[0] + off[0], p0[1] + off[1], p0[2] + off[2]]
+        pm = sample.T_world_ee[:3, 3].tolist()
+        tw = twist.tolist()
         for i, reg in enumerate(self.regulators):
             n, v, _ = reg.correction(sample)
             self.velocities[i] = v
-            on = bool(n @ n > 0.0)
+            nx, ny, nz = n.tolist()
+            on = nx != 0.0 or ny != 0.0 or nz != 0.0
             self.active[i] = on
             if not on:
                 continue
             lead = 0.0 if self.feed_forward else v / self.tracking_gain
-            p += n * (float(n @ p_meas) + lead - float(n @ p))
-            tw[:3] -= n * float(n @ tw[:3])
+            d = (nx * pm[0] + ny * pm[1] + nz * pm[2]) + lead - (nx * p[0] + ny * p[1] + nz * p[2])
+            p = [p[0] + nx * d, p[1] + ny * d, p[2] + nz * d]
+            dv = nx * tw[0] + ny * tw[1] + nz * tw[2]
             if self.feed_forward:
-                tw[:3] += n * v
-        self.offset[:] = p - p_prim
-        T[:3, 3] = p
-        return T, tw
+                dv -= v
+            tw[0] -= nx * dv
+            tw[1] -= ny * dv
+            tw[2] -= nz * dv
+        self.offset[:] = (p[0] - p0[0], p[1] - p0[1], p[2] - p0[2])
+        T = T_ref.copy()
+        T[0, 3], T[1, 3], T[2, 3] = p
+        return T, np.array(tw)

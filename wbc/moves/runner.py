@@ -176,13 +176,15 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
 
     def read() -> MoveSample:
         q[arm_idx] = robot.arm_positions()
-        kin = model.kinematics(q)
-        T = kin.T.copy()
         twist = None
         if need_twist:
+            kin = model.kinematics(q)
+            T = kin.T.copy()
             u[:nb] = v_base
             u[nb:] = robot.arm_velocities()
             twist = kin.J @ u
+        else:
+            T = model.fk(q)                 # the pose alone: a fifth of the cost of the Jacobian pass
         frames = {f: model.fk(q, f) for f in named}
         return MoveSample(robot.time(), T, robot.ee_wrench("ee"), twist, T_start, frames, q.copy())
 

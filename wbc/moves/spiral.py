@@ -108,6 +108,9 @@ class Spiral(Primitive):
         ox, oy = self.start_offset()
         self._p0 = start.T_world_ee[:3, 3] - ox * self._ex - oy * self._ey      # the centre
         self._theta = self.theta_start
+        self._ex_t, self._ey_t, self._p0_t = self._ex.tolist(), self._ey.tolist(), self._p0.tolist()
+        self._T_template = np.eye(4)
+        self._T_template[:3, :3] = self._R0
 
     @property
     def center_world(self) -> np.ndarray:
@@ -127,14 +130,16 @@ class Spiral(Primitive):
         r, th = self.point(t)
         a = th + self.phase
         c, s = math.cos(a), math.sin(a)
-        T = np.eye(4)
-        T[:3, :3] = self._R0
-        T[:3, 3] = self._p0 + r * (c * self._ex + s * self._ey)
-        tw = np.zeros(6)
+        (ex, ey, ez), (fx, fy, fz) = self._ex_t, self._ey_t
+        T = self._T_template.copy()
+        T[0, 3] = self._p0_t[0] + r * (c * ex + s * fx)
+        T[1, 3] = self._p0_t[1] + r * (c * ey + s * fy)
+        T[2, 3] = self._p0_t[2] + r * (c * ez + s * fz)
         if self.s_start + t * self.speed < self.length:
             k = self.speed / math.sqrt(1.0 + th * th)
-            tw[:3] = k * ((c - th * s) * self._ex + (s + th * c) * self._ey)
-        return T, tw
+            u, w = c - th * s, s + th * c
+            return T, np.array([k * (u * ex + w * fx), k * (u * ey + w * fy), k * (u * ez + w * fz), 0.0, 0.0, 0.0])
+        return T, np.zeros(6)
 
     def progress(self, t: float, sample: MoveSample) -> float:
         span = self.length - self.s_start
