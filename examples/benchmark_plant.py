@@ -13,12 +13,20 @@ real-time factor = simulated time / wall time of the loop, median and 99th-perce
 plant step, and the physics outcome of each cycle; the run is repeated (``--repeat``, 3) and the median run reported,
 since the machine is shared. ``--quick`` runs one short cycle once (for the test suite).
 
+Insertions (``--insertions N``, default 5; 1 with ``--quick``): the real job, N seeded force insertions
+(wbc.insertion_trial.run_insertion: arm deployment, approach, touch, spiral under the contact hold, insert, check,
+release, each a wbc.moves.run_move over the plant with the same controller kind, base locked), timed whole: simulated
+time over wall time, including each trial's set-up (plant and controller construction). Reported beside the loop's
+figure as ``insertion``: it also pays for the constrained-move runner (reference, regulator, hard limits, forward
+kinematics every tick).
+
 Campaign (``--campaign N``): N seeded straight pushes (random offsets 0-6 mm from the target, tilts up to 2 deg,
 push to -40 N, pull back 30 mm) with RMRC, reporting insertions against offset, the deepest contact penetration, the
 fastest plug speed, the pull force read on inserted and loose plugs, and the force estimate's error against the
 wrist sensor while in contact.
 
-Usage: python examples/benchmark_plant.py [--quick] [--controller qp|rmrc] [--seconds 20] [--repeat 3] [--out PATH]
+Usage: python examples/benchmark_plant.py [--quick] [--controller qp|rmrc] [--seconds 20] [--repeat 3]
+                                         [--insertions 5] [--out PATH]
        python examples/benchmark_plant.py --campaign 100 [--out PATH]
 """
 
@@ -166,6 +174,23 @@ def benchmark(args) -> dict:
     }
 
 
+def insertions(kind: str, n: int) -> dict:
+    """Real-time factor of ``n`` seeded force insertions with controller ``kind`` (see the module docstring)."""
+    from wbc.insertion_trial import run_insertion
+
+    run_insertion(0, controller=kind, record=False)          # warm up (compiled kernels, caches, the scene)
+    sim = wall = 0.0
+    ok = 0
+    for seed in range(n):
+        t0 = time.perf_counter()
+        r = run_insertion(seed, controller=kind, record=False)
+        wall += time.perf_counter() - t0
+        sim += r.deploy_time_s + r.sim_time_s + r.release_time_s
+        ok += bool(r.success)
+    return {"n": n, "controller": kind, "sim_time_s": sim, "wall_s": wall, "real_time_factor": sim / wall,
+            "successes": ok}
+
+
 def _load() -> float | None:
     import os
     return os.getloadavg()[0] if hasattr(os, "getloadavg") else None
@@ -246,11 +271,14 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeat", type=int, default=3, help="benchmark runs; the median one is reported")
     ap.add_argument("--campaign", type=int, default=0, metavar="N", help="run the N-seed physics campaign instead")
+    ap.add_argument("--insertions", type=int, default=5, metavar="N",
+                    help="seeded force insertions timed as well (default 5; 0: none)")
     ap.add_argument("--out", type=pathlib.Path, default=None, help="JSON output (default: examples/results/...)")
     args = ap.parse_args(argv)
     if args.quick:
         args.seconds = min(args.seconds, 1.0)
         args.repeat = 1
+        args.insertions = min(args.insertions, 1)
     if args.campaign:
         res = campaign(args)
         out = args.out or RESULTS / "plant_campaign.json"
@@ -279,6 +307,11 @@ def main(argv=None) -> int:
               f"{res['controller_us']['median']:.0f} us (load average {res['load_average_1min']})")
         print(f"cycles {len(ok)}, inserted {sum(ok)}, max penetration "
               f"{max(c['max_penetration_m'] for c in res['cycles']) * 1e6:.1f} um")
+        if args.insertions > 0:
+            ins = insertions(args.controller, args.insertions)
+            res["insertion"] = ins
+            print(f"force insertions ({ins['n']}, {ins['successes']} succeeded): {ins['sim_time_s']:.1f} s simulated "
+                  f"in {ins['wall_s']:.2f} s -> real-time factor {ins['real_time_factor']:.1f}x (with set-up)")
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=1) + "\n")
     print(f"wrote {out}")

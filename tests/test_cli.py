@@ -1,4 +1,4 @@
-"""The ``wbc`` command: help, the demo's table and JSON line, one-line errors."""
+"""The ``wbc`` command: help, the force-insertion demo's phases and JSON line, the reach's table, one-line errors."""
 
 from __future__ import annotations
 
@@ -19,16 +19,26 @@ def _last_json(text: str) -> dict:
     return json.loads(lines[-1])
 
 
-def test_help_names_the_demo(capsys):
+def test_help_names_the_commands(capsys):
     with pytest.raises(SystemExit) as info:
         main(["--help"])
     assert info.value.code == 0
-    assert "demo" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "demo" in out and "reach" in out and "force insertion" in out
 
 
 def test_demo_help_names_its_flags(capsys):
     with pytest.raises(SystemExit) as info:
         main(["demo", "--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    for flag in ("--seed", "--controller", "--max-offset", "--json", "qp", "rmrc"):
+        assert flag in out
+
+
+def test_reach_help_names_its_flags(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["reach", "--help"])
     assert info.value.code == 0
     out = capsys.readouterr().out
     for flag in ("--seed", "--base", "--json", "differential", "holonomic", "locked"):
@@ -40,8 +50,37 @@ def test_no_command_prints_help(capsys):
     assert "usage: wbc" in capsys.readouterr().out
 
 
-def test_demo_json_in_process(capsys):
-    assert main(["demo", "--seed", "3", "--json"]) == 0
+def test_demo_runs_the_force_insertion_and_its_json_agrees(capsys):
+    assert main(["demo", "--seed", "0", "--json"]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    # the human summary came first: every phase of the attempt, with its result and the force that ended it
+    for phase, result in (("approach", "at the stand-off"), ("touch", "board found"), ("find hole", "hole found"),
+                          ("insert", "plug inserted"), ("check", "plug held"), ("release", "gripper let go")):
+        assert any(line.strip().startswith(phase) and result in line for line in lines), (phase, out)
+    assert any("F_z -12." in line for line in lines if "board found" in line)
+    fig = _last_json(out)
+    assert isinstance(fig["success"], bool) and isinstance(fig["attempts"], int)
+    assert isinstance(fig["sim_time_s"], float) and math.isfinite(fig["sim_time_s"]) and fig["seed"] == 0
+    assert "trace" not in fig
+    # seed 0 succeeds (as do all 100 seeds of the committed campaign), and the verdict line says the same
+    assert fig["success"] and fig["hole"] == "target" and fig["attempts"] == 1 and fig["sim_time_s"] < 15.0
+    verdict = [line for line in lines if line.startswith(("SUCCESS", "FAILURE"))]
+    assert verdict == [f"SUCCESS: check passed, the plug is in the target hole (ground truth); 1 attempt, "
+                       f"{fig['sim_time_s']:.2f} s simulated"]
+    phases = fig["attempt_results"][0]["phases"]
+    assert [p["name"] for p in phases] == ["approach", "touch", "find_hole", "insert", "check", "release"]
+
+
+def test_demo_with_rmrc(capsys):
+    assert main(["demo", "--seed", "1", "--controller", "rmrc", "--max-offset", "10", "--json"]) == 0
+    fig = _last_json(capsys.readouterr().out)
+    assert fig["controller"] == "rmrc" and fig["seed"] == 1 and fig["offset_mm"] <= 10.0
+    assert isinstance(fig["success"], bool)
+
+
+def test_reach_json_in_process(capsys):
+    assert main(["reach", "--seed", "3", "--json"]) == 0
     out = capsys.readouterr().out
     assert "pos err [mm]" in out and "M arm" in out          # the table came first
     fig = _last_json(out)
@@ -55,8 +94,8 @@ def test_demo_json_in_process(capsys):
     assert fig["final_arm_manipulability"] > locked["final_arm_manipulability"]
 
 
-def test_demo_table_rows_every_half_second(capsys):
-    assert main(["demo", "--base", "holonomic", "--duration", "2", "--no-compare"]) == 0
+def test_reach_table_rows_every_half_second(capsys):
+    assert main(["reach", "--base", "holonomic", "--duration", "2", "--no-compare"]) == 0
     out = capsys.readouterr().out
     times = [float(line.split()[0]) for line in out.splitlines() if line[:6].strip().replace(".", "").isdigit()]
     assert times == [0.0, 0.5, 1.0, 1.5, 2.0]
@@ -64,31 +103,42 @@ def test_demo_table_rows_every_half_second(capsys):
 
 
 def test_locked_base_json_has_no_comparison(capsys):
-    assert main(["demo", "--base", "locked", "--duration", "1", "--json"]) == 0
+    assert main(["reach", "--base", "locked", "--duration", "1", "--json"]) == 0
     fig = _last_json(capsys.readouterr().out)
     assert fig["base"] == "locked" and "locked_base" not in fig
     assert fig["base_travel_m"] == 0.0
 
 
 def test_package_error_is_one_line_and_exit_2(capsys):
-    assert main(["demo", "--duration", "-1"]) == 2
+    assert main(["reach", "--duration", "-1"]) == 2
     captured = capsys.readouterr()
     err = captured.err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("wbc: error: ") and "duration" in err[0]
     assert "Traceback" not in captured.err + captured.out
 
 
-def test_negative_seed_is_a_package_error(capsys):
-    assert main(["demo", "--seed", "-1"]) == 2
+@pytest.mark.parametrize("command", [["demo"], ["reach"]])
+def test_negative_seed_is_a_package_error(capsys, command):
+    assert main([*command, "--seed", "-1"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("wbc: error: ") and "seed" in err and "Traceback" not in err
 
 
+def test_negative_offset_is_a_package_error(capsys):
+    assert main(["demo", "--max-offset", "-5"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("wbc: error: ") and "max_offset" in err
+
+
 def test_bad_choice_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as info:
-        main(["demo", "--base", "tracked"])
+        main(["reach", "--base", "tracked"])
     assert info.value.code == 2
     assert "differential" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        main(["demo", "--controller", "placo"])
+    assert info.value.code == 2
+    assert "rmrc" in capsys.readouterr().err
 
 
 def test_console_script_in_a_subprocess(tmp_path):
@@ -96,16 +146,16 @@ def test_console_script_in_a_subprocess(tmp_path):
     if not script.exists():
         script = shutil.which("wbc")
     cmd = [str(script)] if script else [sys.executable, "-m", "wbc.cli"]
-    proc = subprocess.run([*cmd, "demo", "--seed", "3", "--json"], capture_output=True, text=True, cwd=tmp_path,
-                          timeout=120)
+    proc = subprocess.run([*cmd, "demo", "--seed", "2", "--json"], capture_output=True, text=True, cwd=tmp_path,
+                          timeout=300)
     assert proc.returncode == 0, proc.stderr
     fig = _last_json(proc.stdout)
-    assert fig["seed"] == 3
-    assert math.isfinite(fig["final_position_error_mm"]) and math.isfinite(fig["final_orientation_error_deg"])
+    assert fig["seed"] == 2 and isinstance(fig["success"], bool) and isinstance(fig["attempts"], int)
+    assert math.isfinite(fig["sim_time_s"])
 
 
 def test_module_entry_point(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "wbc.cli", "demo", "--duration", "0.5", "--no-compare", "--json"],
+    proc = subprocess.run([sys.executable, "-m", "wbc.cli", "reach", "--duration", "0.5", "--no-compare", "--json"],
                           capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert _last_json(proc.stdout)["duration_s"] == pytest.approx(0.5)

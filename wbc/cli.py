@@ -1,9 +1,16 @@
 """The ``wbc`` command.
 
-``wbc demo`` runs :func:`wbc.demo.reach_demo` (an RMRC reach of the mobile WAM to the edge of the arm's reach), prints
-the tracking errors and manipulabilities about every 0.5 s and a summary, and, unless the base is already locked,
-the same reach with the base locked (arm-only) for comparison. ``--json`` makes the last line printed one JSON object
-with the run's figures (no per-tick samples). Errors raised by the package print one line and exit with status 2.
+``wbc demo`` runs one force insertion (SPEC 8 "FI", :func:`wbc.insertion_trial.run_insertion`) over the MuJoCo plant:
+the base parked in front of the task board, the arm deployed, a rough alignment with a seeded error of up to 20 mm,
+then touch, spiral search, insert and check, retried up to 3 times. It prints each attempt's phases with their times
+and the forces that ended them, and the verdict (judged with the plant's ground truth: a plug in a neighbouring hole
+is a failure). ``--json`` makes the last line printed one JSON object: ``success`` (bool), ``attempts`` (int),
+``sim_time_s`` (float), ``seed`` and the rest of the result (no force trace).
+
+``wbc reach`` runs :func:`wbc.demo.reach_demo` (an RMRC reach of the mobile WAM to the edge of the arm's reach, the
+demo before the insertion existed), prints the tracking errors and manipulabilities about every 0.5 s and a summary,
+and, unless the base is already locked, the same reach with the base locked (arm-only) for comparison; ``--json``
+as above. Errors raised by the package print one line and exit with status 2.
 """
 
 from __future__ import annotations
@@ -16,25 +23,40 @@ from collections.abc import Sequence
 from . import __version__
 from .demo import BASES, ORIENTATION_TOL_DEG, POSITION_TOL_MM, reach_demo
 from .errors import WbcError
+from .insertion_trial import CONTROLLERS, MAX_OFFSET
 
 _TABLE_PERIOD = 0.5  # [s] between printed rows
 
 
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="wbc", description="Whole-body control of a mobile manipulator (the mobile WAM): RMRC baseline demo.")
+        prog="wbc", description="Whole-body control of a mobile manipulator (the mobile WAM): force insertion demo, "
+                                "RMRC reach.")
     parser.add_argument("--version", action="version", version=f"wbc {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     demo = sub.add_parser(
-        "demo", help="RMRC reach of the mobile WAM to a target at the edge of the arm's reach",
+        "demo", help="force insertion of the plug into the task board's target hole (MuJoCo plant)",
+        description="Insert the Christmas-tree plug into the target hole by force (SPEC 8 FI): touch the board, spiral "
+                    "for the hole under a -14 N contact hold, push to -40 N, pull back to check, retried up to 3 "
+                    "times; the rough alignment is the true hole pose plus a seeded error of up to 20 mm.")
+    demo.add_argument("--seed", type=int, default=0, help="seed of the alignment error and the plant's noise "
+                                                          "(default: 0)")
+    demo.add_argument("--controller", choices=CONTROLLERS, default="qp",
+                      help="controller of the arm-only moves (default: qp)")
+    demo.add_argument("--max-offset", type=float, default=1e3 * MAX_OFFSET, metavar="MM",
+                      help=f"radius of the alignment error disc [mm] (default: {1e3 * MAX_OFFSET:g})")
+    demo.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
+    reach = sub.add_parser(
+        "reach", help="RMRC reach of the mobile WAM to a target at the edge of the arm's reach",
         description="Drive the mobile WAM's plug tip with RMRC to a seeded random target about 1 m from the shoulder, "
                     "printing tracking error and manipulability over time; compares with the base locked.")
-    demo.add_argument("--seed", type=int, default=0, help="seed of the target's random direction (default: 0)")
-    demo.add_argument("--base", choices=BASES, default="differential",
-                      help="base model; 'locked' is the differential base held still (default: differential)")
-    demo.add_argument("--duration", type=float, default=6.0, help="simulated time [s] (default: 6)")
-    demo.add_argument("--no-compare", action="store_true", help="skip the comparison run with the base locked")
-    demo.add_argument("--json", action="store_true", help="print the run's figures as one JSON object on the last line")
+    reach.add_argument("--seed", type=int, default=0, help="seed of the target's random direction (default: 0)")
+    reach.add_argument("--base", choices=BASES, default="differential",
+                       help="base model; 'locked' is the differential base held still (default: differential)")
+    reach.add_argument("--duration", type=float, default=6.0, help="simulated time [s] (default: 6)")
+    reach.add_argument("--no-compare", action="store_true", help="skip the comparison run with the base locked")
+    reach.add_argument("--json", action="store_true",
+                       help="print the run's figures as one JSON object on the last line")
     return parser
 
 
@@ -74,7 +96,7 @@ def _figures(result: dict) -> dict:
     return {k: v for k, v in result.items() if k != "samples"}
 
 
-def _demo(args: argparse.Namespace) -> int:
+def _reach(args: argparse.Namespace) -> int:
     result = reach_demo(seed=args.seed, base=args.base, duration=args.duration)
     print(f"RMRC reach, mobile WAM, {args.base} base, seed {args.seed}, dt {result['dt_s'] * 1e3:g} ms")
     _print_table(result)
@@ -96,6 +118,44 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+_PHASE_NAMES = {"approach": "approach", "touch": "touch", "find_hole": "find hole", "insert": "insert",
+                "check": "check", "release": "release"}
+_ENDING = {"touch": "F_z", "find_hole": "|F_xy|", "insert": "F_z", "check": "F_z"}
+
+
+def print_insertion(res) -> None:
+    """The human summary of a force insertion: set-up, each attempt's phases, the verdict."""
+    print(f"Force insertion (SPEC 8 FI), mobile WAM on the MuJoCo plant, {res.controller.upper()} controller, "
+          f"seed {res.seed}")
+    ox, oy = (1e3 * v for v in res.offset)
+    print(f"base parked in front of the board, arm deployed in {res.deploy_time_s:.2f} s; rough alignment = the "
+          f"target hole + ({ox:+.1f}, {oy:+.1f}) mm ({res.offset_mm:.1f} mm)")
+    t0 = res.attempt_results[0].t_start if res.attempt_results else 0.0
+    for a in res.attempt_results:
+        print(f"attempt {a.index}: {a.outcome}" + (f" (spiral from r = {a.spiral['start_radius'] * 1e3:.1f} mm, "
+                                                   f"turned {a.spiral['phase']:.2f} rad)" if a.index > 1 else ""))
+        print(f"  {'phase':10s} {'result':22s} {'from [s]':>8s} {'to [s]':>7s}  ended by")
+        for p in a.phases:
+            ended = "" if p.value is None else (f"|F_xy| {p.value:.1f} N" if p.name == "find_hole" else
+                                                f"{_ENDING.get(p.name, 'F')} {p.value:+.1f} N")
+            print(f"  {_PHASE_NAMES.get(p.name, p.name):10s} {p.label:22s} {p.t_start - t0:8.2f} {p.t_end - t0:7.2f}"
+                  f"  {ended}")
+    verdict = "SUCCESS" if res.success else "FAILURE"
+    where = f"the plug is in the {res.hole} hole" if res.hole else "no plug in the board"
+    print(f"{verdict}: check {'passed' if res.check_passed else 'failed'}, {where} (ground truth); {res.attempts} "
+          f"attempt{'s' if res.attempts != 1 else ''}, {res.sim_time_s:.2f} s simulated")
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from .insertion_trial import run_insertion
+
+    res = run_insertion(seed=args.seed, controller=args.controller, max_offset=args.max_offset * 1e-3, record=False)
+    print_insertion(res)
+    if args.json:
+        print(json.dumps(res.to_dict(), allow_nan=False))
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``wbc`` console script; returns the exit status."""
     parser = _build_parser()
@@ -104,7 +164,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 0
     try:
-        return _demo(args)
+        return _demo(args) if args.command == "demo" else _reach(args)
     except WbcError as e:
         print(f"wbc: error: {e}", file=sys.stderr)
         return 2

@@ -197,8 +197,9 @@ def _stats(xs: list[float]) -> dict:
 def summarize(records: list[dict], time_limit: float = 15.0) -> dict:
     """Figures of a force-insertion campaign (SPEC 10's per-strategy figures and the issue's bar): trials,
     successes and success %, successes within ``time_limit`` [s] of simulated time, attempts (mean, max, histogram),
-    failed attempts, time per attempt / per trial / per successful trial (mean, std, max) [s], wrong-hole trials, the
-    deepest contact penetration [m], the fastest plug, and each failure's seed, offset and reason."""
+    failed attempts, time per attempt / per trial / per successful trial (mean, std, max) [s], wrong-hole trials,
+    plugs dropped, the deepest contact penetration [m], the fastest plug, and each failure's (or slow trial's) seed,
+    offset and reason."""
     n = len(records)
     ok = [r for r in records if r.get("success")]
     fast = [r for r in ok if r["sim_time_s"] < time_limit]
@@ -229,6 +230,7 @@ def summarize(records: list[dict], time_limit: float = 15.0) -> dict:
         "time_per_successful_trial_s": _stats([r["sim_time_s"] for r in ok]),
         "phase_time_s": {k: _stats(v) for k, v in phase_times.items()},
         "wrong_hole": len(wrong), "not_inserted": sum(1 for r in records if r.get("hole") is None),
+        "plugs_dropped": sum(1 for r in records if r.get("plug_dropped")),
         "max_penetration_m": max(pen) if pen else None, "max_plug_speed_m_s": max(speed) if speed else None,
         "max_offset_mm": max((r["offset_mm"] for r in records if r.get("offset_mm") is not None), default=None),
         "wall_time_s": _stats([r["wall_time_s"] for r in records if r.get("wall_time_s") is not None]),
@@ -260,6 +262,7 @@ def summary_markdown(summary: dict, title: str = "Force insertion campaign") -> 
         ("time per successful trial [s]: mean / std / max", ms(s["time_per_successful_trial_s"])),
         ("wrong hole", s["wrong_hole"]),
         ("no plug retained", s["not_inserted"]),
+        ("plugs dropped (neither held nor retained)", s["plugs_dropped"]),
         ("largest alignment offset [mm]", f"{s['max_offset_mm']:.1f}" if s["max_offset_mm"] is not None else "-"),
         ("max contact penetration [mm]", f"{s['max_penetration_m'] * 1e3:.3f}" if s["max_penetration_m"] else "-"),
         ("max plug speed [m/s]", f"{s['max_plug_speed_m_s']:.3f}" if s["max_plug_speed_m_s"] else "-"),
