@@ -66,14 +66,16 @@ def plot(res, out: pathlib.Path) -> None:
         ax.axvspan(t[a], t[b], ymin=0.0, ymax=0.035, color=f"C{int(tr.phase[a]) + 2}", alpha=0.5, lw=0)
         if t[b] - t[a] > 0.35:
             ax.text((t[a] + t[b]) / 2, ylo + 1.0, ph.replace("_", " "), ha="center", va="bottom", fontsize=7)
+    fmax = float(np.max(tr.true_force[:, 2])) if tr.true_force is not None else float(np.max(fz))
+    top = max(30.0, fmax + 3.0)
     for time_s, name, attempt in res.events:
         x = time_s - t0
         ax.axvline(x, color=EVENT_COLORS[name], lw=1.2, ls="--")
         lab = EVENT_LABELS[name] + (f" ({attempt})" if res.attempts > 1 else "")
         # the check follows the bottom-out within a tenth of a second: its label goes on the other side of its line
-        ax.text(x, 27.0, " " + lab, rotation=90, va="top", ha="left" if name == "check" else "right", fontsize=8,
+        ax.text(x, top - 3.0, " " + lab, rotation=90, va="top", ha="left" if name == "check" else "right", fontsize=8,
                 color=EVENT_COLORS[name])
-    ax.set_ylim(ylo, 30.0)
+    ax.set_ylim(ylo, top)
     ax.set_xlabel("time since the start of the insertion [s] (simulated)")
     ax.set_ylabel("force on the gripper, gripper frame [N]")
     verdict = "success" if res.success else "FAILED"

@@ -59,15 +59,34 @@ def test_no_machine_specific_paths():
             assert marker not in text, f"{path.name} mentions {marker}"
 
 
-def test_readme_shows_the_demo_as_it_runs_now():
-    """The pasted `wbc demo` output is real: its closing comparison line matches a fresh run (seed 0)."""
-    from wbc.demo import reach_demo
+_NUMBER = re.compile(r"[-+]?\d+\.\d+|[-+]?\d+")
+
+
+def _same_within(a: str, b: str, tol: float) -> bool:
+    """Two output lines agree: the same words, and numbers within ``tol`` (a change in the last printed digit from
+    floating-point rounding elsewhere is not a different run)."""
+    if _NUMBER.sub("#", a) != _NUMBER.sub("#", b):
+        return False
+    return all(abs(float(x) - float(y)) <= tol for x, y in zip(_NUMBER.findall(a), _NUMBER.findall(b), strict=True))
+
+
+def test_readme_shows_the_demo_as_it_runs_now(capsys):
+    """The pasted `wbc demo` output is real: a fresh run (seed 0) prints the same lines."""
+    from wbc.cli import print_insertion
+    from wbc.insertion_trial import run_insertion
 
     text = README.read_text()
-    match = re.search(r"arm-alone manipulability, base unlocked vs locked: min ([\d.]+) vs ([\d.]+), "
-                      r"final ([\d.]+) vs ([\d.]+)", text)
-    assert match, "README lacks the demo's closing line"
-    free, locked = reach_demo(seed=0, base="differential"), reach_demo(seed=0, base="locked")
-    now = (free["min_arm_manipulability"], locked["min_arm_manipulability"], free["final_arm_manipulability"],
-           locked["final_arm_manipulability"])
-    assert [float(x) for x in match.groups()] == [round(x, 4) for x in now], "re-paste `wbc demo` into the README"
+    match = re.search(r"^\$ wbc demo\n(.*?)^```", text, re.M | re.S)
+    assert match, "README lacks the pasted `wbc demo` output"
+    pasted = [line.rstrip() for line in match.group(1).splitlines()]
+    print_insertion(run_insertion(0, record=False))
+    now = [line.rstrip() for line in capsys.readouterr().out.splitlines()]
+    assert len(pasted) == len(now), "re-paste `wbc demo` into the README"
+    for a, b in zip(pasted, now, strict=True):
+        assert _same_within(a, b, 0.02), f"re-paste `wbc demo` into the README: {a!r} is now {b!r}"
+    assert any(line.startswith("SUCCESS") for line in pasted)
+
+
+def test_readme_names_the_reach_command():
+    text = README.read_text()
+    assert "`wbc reach`" in text and "--base" in text

@@ -139,7 +139,7 @@ def print_insertion(res) -> None:
             ended = "" if p.value is None else (f"|F_xy| {p.value:.1f} N" if p.name == "find_hole" else
                                                 f"{_ENDING.get(p.name, 'F')} {p.value:+.1f} N")
             print(f"  {_PHASE_NAMES.get(p.name, p.name):10s} {p.label:22s} {p.t_start - t0:8.2f} {p.t_end - t0:7.2f}"
-                  f"  {ended}")
+                  f"  {ended}".rstrip())
     verdict = "SUCCESS" if res.success else "FAILURE"
     where = f"the plug is in the {res.hole} hole" if res.hole else "no plug in the board"
     print(f"{verdict}: check {'passed' if res.check_passed else 'failed'}, {where} (ground truth); {res.attempts} "
