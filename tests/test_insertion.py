@@ -258,3 +258,20 @@ def test_bad_trial_arguments_name_the_choices():
         run_insertion(0, offset=(0.0, math.inf))
     with pytest.raises(wbc.ModelError, match="frame"):
         ForceInsertion(default_model(), None, InsertionConfig(alignment_frame="nowhere"))
+
+
+def test_the_example_plots_one_insertion(tmp_path):
+    import os
+    import pathlib
+    import subprocess
+    import sys
+
+    script = pathlib.Path(__file__).resolve().parent.parent / "examples" / "force_insertion.py"
+    out = tmp_path / "fi.png"
+    proc = subprocess.run([sys.executable, str(script), "--quick", "--out", str(out)], capture_output=True, text=True,
+                          cwd=tmp_path, env=dict(os.environ, MPLBACKEND="Agg"), timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 30_000
+    res = json.loads(out.with_suffix(".json").read_text())
+    assert res["success"] and res["offset_mm"] == pytest.approx(4.95, abs=0.01)
+    assert "hole found" in proc.stdout and "plug held" in proc.stdout
