@@ -51,6 +51,12 @@ lost with a probability (a lost command leaves the previous one in force); heart
 heartbeat has been received, a gap longer than ``heartbeat_timeout`` (100 ms) halts the arm (it holds the position it
 had, ignores velocity commands) until :meth:`Plant.clear_halt`.
 
+Cost (no rendering): the physics of one control period (two 1 ms steps) takes about 27 us in free space and 30-40 us
+with the plug in contact; the plant's own bookkeeping adds about 6 us, most of it in compiled kernels
+(:mod:`wbc.sim.plant_kernels`: the servo reference, the sensor samples with their noise drawn in blocks, the wrench
+map). :meth:`Plant.ee_wrench` maps the torques at most once per control period and frame (about 2 us; later calls
+in the same period return the cached wrench). examples/benchmark_plant.py measures the loop with a controller.
+
 Determinism: every random draw comes from generators spawned from ``numpy.random.SeedSequence(seed)``, one per
 stream (joints, torques, odometry, pan-tilt, cameras, sensor faults, command faults), so the same seed gives the same
 run and switching one stream's faults on does not change another's noise; MuJoCo itself is deterministic.

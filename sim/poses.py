@@ -21,15 +21,11 @@ def approach_pose(scene: Scene, hole: str = "target", standoff: float = 0.02,
                   offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """T_world_ee with the plug's axis along the hole's (ee z into the board), ee x pointing down the board (-y of the
     board), the tip ``standoff`` [m] in front of the surface and ``offset`` (board x, board y) [m] from the hole's
-    centre. A negative stand-off puts the tip behind the surface."""
-    T_h = scene.hole_pose(hole)
-    R_b = T_h[:3, :3]
-    T = np.eye(4)
-    T[:3, 0] = -R_b[:, 1]
-    T[:3, 1] = -R_b[:, 0]
-    T[:3, 2] = -R_b[:, 2]
-    T[:3, 3] = T_h[:3, 3] + R_b @ np.array([offset[0], offset[1], standoff])
-    return T
+    centre. A negative stand-off puts the tip behind the surface. (:func:`wbc.insertion.tool_pose_at` on the hole's
+    true pose.)"""
+    from ..insertion import tool_pose_at
+
+    return tool_pose_at(scene.hole_pose(hole), standoff, offset)
 
 
 def solve_arm(robot: RobotModel, T_world_ee: np.ndarray, base_pose=(0.0, 0.0, 0.0), seed: np.ndarray | None = None,

@@ -17,7 +17,9 @@
   under 0.05 mm at 40 N. The fins that need force to pass are a detent force law the plant applies (see
   :mod:`wbc.sim.plant`), not geoms. Measured capture range: the rounded nose centres itself and inserts from up to
   about the hole's radius off the axis (2.7-3.6 mm over 100 seeded pushes, by direction and tilt); from 4 mm on it
-  stops on the surface. A search (SPEC 8's spiral) can therefore use a pitch of about 5 mm.
+  stops on the surface. Sliding over the hole under the -14 N contact hold is another matter: the nose drops in
+  and catches only where it passes within about 1.5-2 mm of the axis, so SPEC 8's spiral needs a pitch of about
+  3 mm (:mod:`wbc.insertion` has the measurements).
 * **Contact** (NOTES' measured settings): plug-vs-board and plug-vs-floor only through explicit ``<pair>`` elements,
   ``solref`` 0.002 1, ``solimp`` 0.95 0.99 0.0005 0.5 2, friction 0.3, ``condim`` 3, ``solreffriction`` 0.02 1,
   margin 0; physics at 1 ms, implicitfast, elliptic cone, Newton, 100 iterations. Nose and shank are paired with

@@ -57,9 +57,9 @@ class Spiral(Primitive):
     second); progress = (s - s_0) / (s(R / b) - s_0).
 
     NOTES: pitch 1 mm at 20 mm/s found a 3 mm hole from up to 20 mm away in 13.5 s on average; slower spirals timed
-    out. The pitch must stay below the width the plug's nose can drop into (hole diameter minus nose); in this
-    scene the nose centres itself from about 3 mm off the hole's axis, so pitches up to about 5 mm cannot step over
-    the hole (wbc.insertion measures the choice).
+    out. The pitch must keep every point of the disc close enough to the path for the nose to drop in as it slides
+    past: in this scene within about 1.5-2 mm of the hole's axis (a pitch of 3 mm; 4-5 mm stepped over the hole in
+    some trials), although a straight push centres the nose from about 3 mm (wbc.insertion has the measurements).
     """
 
     def __init__(self, pitch: float = 0.001, speed: float = 0.02, max_radius: float = 0.025,
