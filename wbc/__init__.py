@@ -5,7 +5,10 @@ the robot through :class:`RobotModel` (Pinocchio kinematics of an arm on an opti
 """
 
 from .base_model import BASE_MODELS, BaseModel
+from .campaign import run_campaign
 from .errors import ConfigError, ConstraintSpecError, ModelError, SolverError, TargetError, WbcError
+from .insertion import ForceInsertion, InsertionConfig, InsertionResult
+from .insertion_trial import run_insertion
 from .manipulability import manipulability_gradient_of, manipulability_of
 from .moves import GoToPose, JointPose, MoveResult, MoveStatus, Spiral, Velocity, make_controller, run_move
 from .placo_controller import PlacoController
@@ -23,10 +26,13 @@ __version__ = "0.1.0"
 __all__ = [
     "BASE_MODELS",
     "BaseModel",
-    "GoToPose",
-    "JointPose",
     "ConfigError",
     "ConstraintSpecError",
+    "ForceInsertion",
+    "GoToPose",
+    "InsertionConfig",
+    "InsertionResult",
+    "JointPose",
     "Kinematics",
     "ModelError",
     "MoveResult",
@@ -49,5 +55,7 @@ __all__ = [
     "orientation_error",
     "pose_error",
     "quat_from_matrix",
+    "run_campaign",
+    "run_insertion",
     "run_move",
 ]
