@@ -50,3 +50,17 @@ def any_robot(request) -> wbc.RobotModel:
 @pytest.fixture(params=["differential", "holonomic"])
 def mobile_robot(request) -> wbc.RobotModel:
     return mobile_wam(request.param)
+
+
+@pytest.fixture(scope="module")
+def robot() -> wbc.RobotModel:
+    """The mobile WAM with its differential base (test modules may override this fixture)."""
+    return mobile_wam("differential")
+
+
+@pytest.fixture(scope="module")
+def scene():
+    """The default MuJoCo scene (board in front of the robot), built once per module."""
+    from wbc.sim import build_scene
+
+    return build_scene()

@@ -8,17 +8,7 @@ import pytest
 import wbc
 
 pytest.importorskip("wbc.sim.plant")
-from wbc.sim import Plant, PlantConfig, approach_pose, build_scene, solve_arm  # noqa: E402
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return wbc.RobotModel.mobile_wam()
-
-
-@pytest.fixture(scope="module")
-def scene():
-    return build_scene()
+from wbc.sim import Plant, PlantConfig, approach_pose, solve_arm  # noqa: E402
 
 
 def _static_push(robot, scene, seed, force, offset=(0.015, 0.0)):

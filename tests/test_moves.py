@@ -202,20 +202,10 @@ def test_joint_pose_quintic_reference_peaks_at_the_speed_limit():
 
 # ================================================================================ the runner on the plant
 pytest.importorskip("wbc.sim.plant")
-from wbc.sim import Plant, approach_pose, build_scene, solve_arm  # noqa: E402
+from wbc.sim import Plant, approach_pose, solve_arm  # noqa: E402
 
 #: board (x, y) [m] of the contact point: between the target and the right hole, above the row (no hole under it)
 CLEAR = (0.025, 0.02)
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return wbc.RobotModel.mobile_wam()
-
-
-@pytest.fixture(scope="module")
-def scene():
-    return build_scene()
 
 
 @pytest.fixture(scope="module")

@@ -101,11 +101,11 @@ def test_console_script_is_installed(installed, tmp_path):
 
 def test_every_name_in_all_exists_in_the_source_tree():
     import wbc.constraints
-    import wbc.moves
     import wbc.sim
     import wbc.tasks
 
     import wbc
+    import wbc.moves
 
     for module in (wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim):
         assert len(set(module.__all__)) == len(module.__all__), f"{module.__name__}.__all__ has duplicates"

@@ -12,18 +12,8 @@ import pytest
 import wbc
 
 pytest.importorskip("wbc.sim.plant")
-from wbc.sim import Plant, approach_pose, build_scene, solve_arm  # noqa: E402
+from wbc.sim import Plant, approach_pose, solve_arm  # noqa: E402
 from wbc.sim.exercise import push_and_pull  # noqa: E402
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return wbc.RobotModel.mobile_wam()
-
-
-@pytest.fixture(scope="module")
-def scene():
-    return build_scene()
 
 
 def _run(robot, scene, seed=0, hole="target", offset=(0.0, 0.0), tilt=(0.0, 0.0), stop_force=40.0,

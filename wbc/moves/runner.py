@@ -27,7 +27,6 @@ terms (``spec.row()``; :func:`make_controller` puts them there); the runner arms
 from __future__ import annotations
 
 import inspect
-import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -40,7 +39,7 @@ from wbc.rmrc import RMRC
 from wbc.robot_interface import RobotInterface
 from wbc.robot_model import RobotModel
 
-from .primitive import MoveStart, Primitive
+from .primitive import MoveStart, Primitive, check_positive
 from .regulator import RegulatorSet
 from .result import ConstraintEvent, MoveResult, MoveStatus, MoveTrace
 
@@ -94,16 +93,6 @@ def tracking_gain_of(controller) -> float | None:
     return float(k) if isinstance(k, (int, float)) else None
 
 
-def _positive(name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a positive number; got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ConfigError(f"{name} must be a positive finite number; got {value!r}")
-    return v
-
-
 def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Primitive,
              constraints: Sequence[MoveConstraint] = (), *, timeout: float = 30.0,
              safety_force: float = SAFETY_FORCE, arm_only: bool = True, tracking_gain: float | None = None,
@@ -124,13 +113,13 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
         raise ConfigError(f"model must be a wbc.RobotModel; got {type(model).__name__}")
     if not isinstance(primitive, Primitive):
         raise ConfigError(f"primitive must be a wbc.moves.Primitive; got {type(primitive).__name__}")
-    timeout = _positive("timeout [s]", timeout)
+    timeout = check_positive("timeout [s]", timeout)
     cons = list(constraints)
     for c in cons:
         if not isinstance(c, MoveConstraint):
             raise ConfigError(f"constraints must be wbc.constraints.MoveConstraint; got {type(c).__name__}")
         c.validate_frame(model)
-    safety = safety_constraint(_positive("safety_force [N]", safety_force))
+    safety = safety_constraint(check_positive("safety_force [N]", safety_force))
     hard = [safety] + [c for c in cons if c.mode == "hard"]
     regs = [c for c in cons if c.mode == "regulator"]
     rows = [c for c in cons if c.mode == "row"]
