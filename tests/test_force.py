@@ -72,11 +72,11 @@ def test_free_arm_reads_no_force(robot, scene):
     np.testing.assert_allclose(p.truth.wrench(), 0.0, atol=0.05)
 
 
-def test_noise_free_estimate_is_exact_in_any_frame(robot, scene):
-    """With no torque noise the estimate equals the ground truth during a push, in the ee and base frames, and the
-    world-frame estimate is the base-frame one turned by the odometry's yaw."""
+def _noise_free_push(robot, scene, offset):
+    """A plant with noise-free torques and no filtering, the arm pushed into the board for 0.8 s at 1 cm/s (world x)
+    from 3 mm away at ``offset`` on the board, then held for 0.1 s."""
     cfg = PlantConfig(torque_noise=(0.0,) * 7, force_cutoff=1000.0)
-    T0 = approach_pose(scene, standoff=0.003, offset=(0.0, 0.02))
+    T0 = approach_pose(scene, standoff=0.003, offset=offset)
     p = Plant.from_scene(scene, seed=0, arm_q=solve_arm(robot, T0), config=cfg)
     qdot = np.linalg.pinv(robot.arm_jacobian(np.concatenate([[0, 0, 0], p.arm_positions()]))) @ [0.01, 0, 0, 0, 0, 0]
     for _ in range(400):
@@ -84,6 +84,13 @@ def test_noise_free_estimate_is_exact_in_any_frame(robot, scene):
         p.step()
     p.command_arm_velocity(np.zeros(7))
     p.run(0.1)
+    return p
+
+
+def test_noise_free_estimate_is_exact_in_any_frame(robot, scene):
+    """With no torque noise the estimate equals the ground truth during a push, in the ee and base frames, and the
+    world-frame estimate is the base-frame one turned by the odometry's yaw."""
+    p = _noise_free_push(robot, scene, offset=(0.0, 0.02))
     for frame in ("ee", "base"):
         est, true = p.ee_wrench(frame), p.truth.wrench(frame)
         assert np.abs(true[:3]).max() > 5.0
@@ -97,15 +104,7 @@ def test_noise_free_estimate_is_exact_in_any_frame(robot, scene):
 
 def test_external_torques_are_the_arm_jacobian_transpose_of_the_wrench(robot, scene):
     """tau_ext (noise-free) = J_arm^T F for the true contact wrench F at the ee (world axes), the WAM's relation."""
-    cfg = PlantConfig(torque_noise=(0.0,) * 7, force_cutoff=1000.0)
-    T0 = approach_pose(scene, standoff=0.003, offset=(0.02, 0.0))
-    p = Plant.from_scene(scene, seed=0, arm_q=solve_arm(robot, T0), config=cfg)
-    qdot = np.linalg.pinv(robot.arm_jacobian(np.concatenate([[0, 0, 0], p.arm_positions()]))) @ [0.01, 0, 0, 0, 0, 0]
-    for _ in range(400):
-        p.command_arm_velocity(qdot)
-        p.step()
-    p.command_arm_velocity(np.zeros(7))
-    p.run(0.1)
+    p = _noise_free_push(robot, scene, offset=(0.02, 0.0))
     q = np.concatenate([[0, 0, 0], p.truth.arm_positions()])
     J = robot.arm_jacobian(q)
     F = p.truth.wrench("world")

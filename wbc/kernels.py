@@ -366,41 +366,21 @@ def add_projected(J: np.ndarray, W: np.ndarray, H2: np.ndarray, c2: np.ndarray, 
         if not _cholesky(W, Lw):
             return False
         _cho_solve(Lw, np.ascontiguousarray(J.T), X)
-    A = np.empty((r, r))
-    for i in range(r):
-        for j in range(r):
-            s = 0.0
-            for k in range(n):
-                s += J[i, k] * X[k, j]
-            A[i, j] = s
     L = np.zeros((r, r))
-    if not _cholesky(A, L):
+    if not _cholesky(_matmul(J, X), L):
         return False
     Y = np.empty((r, n))
     _cho_solve(L, np.ascontiguousarray(J), Y)             # Y = (J W^-1 J^T)^-1 J
-    N = np.empty((n, n))
+    N = _matmul(X, Y)
     for i in range(n):
         for j in range(n):
-            s = 0.0
-            for k in range(r):
-                s += X[i, k] * Y[k, j]
-            N[i, j] = (1.0 if i == j else 0.0) - s
-    T = np.empty((n, n))                                   # T = H2 N
+            N[i, j] = (1.0 if i == j else 0.0) - N[i, j]
+    NtH2N = _matmul(N.T, _matmul(H2, N))
     for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += H2[i, k] * N[k, j]
-            T[i, j] = s
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += N[k, i] * T[k, j]
-            H[i, j] += s
         s = 0.0
         for k in range(n):
             s += N[k, i] * c2[k]
+            H[i, k] += NtH2N[i, k]
         c[i] += s
     return True
 
