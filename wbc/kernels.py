@@ -275,21 +275,19 @@ def damped_pinv_step(J: np.ndarray, xdot: np.ndarray, g: np.ndarray, k_null: flo
     lam2 = lam_max2 (1 - (M_J / m0)^2) when M_J < m0, else 0 (damping only near singularities).
     """
     r, n = J.shape
-    A = J @ J.T
     L = np.zeros((r, r))
-    M = 0.0
-    if _cholesky(A, L):
-        M = 1.0
-        for i in range(r):
-            M *= L[i, i]
+    M = _sqrt_det_gram(J, L)
     lam2 = lam_max2 * (1.0 - (M / m0) ** 2) if M < m0 else 0.0
+    A = _gram(J)
     for i in range(r):
         A[i, i] += lam2 + 1e-12
     rhs = np.empty((r, 2))
-    Jg = J @ g
     for i in range(r):
+        s = 0.0
+        for k in range(n):
+            s += J[i, k] * g[k]
         rhs[i, 0] = xdot[i]
-        rhs[i, 1] = Jg[i]
+        rhs[i, 1] = s
     X = np.empty((r, 2))
     if not _cholesky(A, L):
         out[:] = 0.0
