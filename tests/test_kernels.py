@@ -62,3 +62,18 @@ def test_merge_box_gives_the_earlier_term_priority():
     lb, ub = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
     kernels.merge_box(lb, ub, np.array([2.0, -0.5]), np.array([3.0, 0.5]))
     assert lb.tolist() == [1.0, -0.5] and ub.tolist() == [1.0, 0.5]
+
+
+@pytest.mark.parametrize("kind", ["differential", "holonomic"])
+def test_integrate_kernel_matches_the_base_model(kind):
+    robot = wbc.RobotModel.mobile_wam(kind)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q = robot.random_configuration(rng)
+        v = rng.uniform(-robot.v_max, robot.v_max)
+        q1 = robot.integrate(q, v, 0.3)
+        ix, iy, iyaw = robot.base_idx
+        ref = robot.base.integrate(q[ix], q[iy], q[iyaw], v[: robot.n_base], 0.3)
+        assert np.abs(q1[robot.base_idx] - q[robot.base_idx]).max() > 1e-3
+        assert np.allclose(q1[robot.base_idx], ref, atol=1e-12)
+        assert np.allclose(q1[robot.arm_idx], q[robot.arm_idx] + 0.3 * v[robot.n_base:], atol=1e-12)
