@@ -27,21 +27,16 @@ def test_help_names_the_commands(capsys):
     assert "demo" in out and "reach" in out and "force insertion" in out
 
 
-def test_demo_help_names_its_flags(capsys):
+@pytest.mark.parametrize("command,flags", [
+    ("demo", ("--seed", "--controller", "--max-offset", "--json", "qp", "rmrc")),
+    ("reach", ("--seed", "--base", "--json", "differential", "holonomic", "locked")),
+])
+def test_subcommand_help_names_its_flags(capsys, command, flags):
     with pytest.raises(SystemExit) as info:
-        main(["demo", "--help"])
+        main([command, "--help"])
     assert info.value.code == 0
     out = capsys.readouterr().out
-    for flag in ("--seed", "--controller", "--max-offset", "--json", "qp", "rmrc"):
-        assert flag in out
-
-
-def test_reach_help_names_its_flags(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["reach", "--help"])
-    assert info.value.code == 0
-    out = capsys.readouterr().out
-    for flag in ("--seed", "--base", "--json", "differential", "holonomic", "locked"):
+    for flag in flags:
         assert flag in out
 
 

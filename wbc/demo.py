@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ConfigError, positive
 from .rmrc import RMRC
 from .robot_model import RobotModel
 from .rotations import matrix_from_rpy, rotation_angle
@@ -44,13 +44,7 @@ ORIENTATION_TOL_DEG = 0.5
 
 
 def _check_positive(name: str, value: float) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a positive number; got {value!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise ConfigError(f"{name} must be a finite positive number; got {value}")
-    return value
+    return positive(name, value)
 
 
 def deployed_configuration(robot: RobotModel) -> np.ndarray:

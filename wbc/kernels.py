@@ -56,17 +56,23 @@ def _cho_solve(L: np.ndarray, Bm: np.ndarray, X: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def _matmul(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """X @ Y by explicit loops (tiny matrices, any memory layout)."""
+def _matmul_into(X: np.ndarray, Y: np.ndarray, out: np.ndarray) -> None:
+    """out = X @ Y by explicit loops (tiny matrices, any memory layout)."""
     n, k = X.shape
     m = Y.shape[1]
-    out = np.zeros((n, m))
     for i in range(n):
         for j in range(m):
             s = 0.0
             for t in range(k):
                 s += X[i, t] * Y[t, j]
             out[i, j] = s
+
+
+@njit(cache=True)
+def _matmul(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """X @ Y into a new array."""
+    out = np.empty((X.shape[0], Y.shape[1]))
+    _matmul_into(X, Y, out)
     return out
 
 
@@ -601,13 +607,7 @@ def whole_body(Jpin: np.ndarray, yaw: float, base_rows: np.ndarray, n_base: int,
             B[ix, 1] = -s
             B[iy, 1] = c
             B[iyaw, 2] = 1.0
-    nv = B.shape[1]
-    for i in range(r):
-        for j in range(nv):
-            acc = 0.0
-            for k in range(nq):
-                acc += Jq[i, k] * B[k, j]
-            J[i, j] = acc
+    _matmul_into(Jq, B, J)
 
 
 @njit(cache=True)

@@ -52,9 +52,9 @@ import tempfile
 import numpy as np
 import pinocchio as pin
 
-from .errors import ConfigError, ModelError, SolverError
+from .errors import ConfigError, ModelError, SolverError, positive
 from .pose_error import check_target, check_twist, fast_pose_error
-from .rmrc import _positive, pose_law_gains, scale_to_limits
+from .rmrc import pose_law_gains, scale_to_limits
 from .robot_model import RobotModel
 
 _NONHOLONOMIC_SLACK = 1e-12  # [m] per tick: the two opposite half-spaces of the no-slip equality
@@ -100,7 +100,7 @@ class PlacoController:
         self.robot = robot
         self.dt, self.k_lin, self.k_ang, self.max_lin_speed, self.k_null = pose_law_gains(dt, k_lin, k_ang,
                                                                                           max_lin_speed, k_null)
-        self.damping = _positive("damping", damping)
+        self.damping = positive("damping", damping)
         self.lock_base = bool(lock_base)
         self.strict = bool(strict)
 

@@ -22,23 +22,16 @@ from __future__ import annotations
 import numpy as np
 
 from . import kernels
-from .errors import ConfigError
+from .errors import ConfigError, positive
 from .pose_error import check_target, check_twist
 from .robot_model import RobotModel
-
-
-def _positive(name: str, value: float, allow_zero: bool = False) -> float:
-    value = float(value)
-    if not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        raise ConfigError(f"{name} must be a finite {'non-negative' if allow_zero else 'positive'} number; got {value}")
-    return value
 
 
 def pose_law_gains(dt: float, k_lin: float, k_ang: float, max_lin_speed: float, k_null: float
                    ) -> tuple[float, float, float, float, float]:
     """Validated (dt [s], k_lin [1/s], k_ang [1/s], max_lin_speed [m/s], k_null) of the RMRC pose law."""
-    return (_positive("dt", dt), _positive("k_lin", k_lin), _positive("k_ang", k_ang),
-            _positive("max_lin_speed", max_lin_speed), _positive("k_null", k_null, allow_zero=True))
+    return (positive("dt", dt), positive("k_lin", k_lin), positive("k_ang", k_ang),
+            positive("max_lin_speed", max_lin_speed), positive("k_null", k_null, allow_zero=True))
 
 
 def scale_to_limits(v: np.ndarray, v_max: np.ndarray) -> np.ndarray:
@@ -65,8 +58,8 @@ class RMRC:
         self.robot = robot
         self.dt, self.k_lin, self.k_ang, self.max_lin_speed, self.k_null = pose_law_gains(dt, k_lin, k_ang,
                                                                                           max_lin_speed, k_null)
-        self.damping = _positive("damping", damping, allow_zero=True)
-        self.m_threshold = _positive("m_threshold", m_threshold)
+        self.damping = positive("damping", damping, allow_zero=True)
+        self.m_threshold = positive("m_threshold", m_threshold)
         self.lock_base = bool(lock_base)
         if manipulability not in ("arm", "whole_body"):
             raise ConfigError(f"unknown manipulability measure {manipulability!r}; valid: arm, whole_body")

@@ -13,14 +13,13 @@ ones (:class:`wbc.moves.JointPose`), which give joint velocities directly (:meth
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 
 from wbc.constraints.move_constraint import MoveSample
-from wbc.errors import ConfigError, ModelError, TargetError
+from wbc.errors import ConfigError, ModelError, TargetError, positive
 from wbc.robot_model import RobotModel
 
 
@@ -50,13 +49,7 @@ class MoveStart:
 
 def check_positive(name: str, value: float) -> float:
     """A positive finite float, or :class:`wbc.ConfigError`."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a positive number; got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ConfigError(f"{name} must be a positive finite number; got {value!r}")
-    return v
+    return positive(name, value)
 
 
 def check_frame(frame) -> str:
