@@ -180,7 +180,11 @@ def manipulability_gradient(Jq: np.ndarray, B: np.ndarray, yaw_i: int, dB: np.nd
 
 @njit(cache=True)
 def pose_error(T: np.ndarray, Td: np.ndarray, out: np.ndarray) -> None:
-    """out = [p_d - p; vee(skew(R_d R^T))]: the compiled twin of wbc.pose_error.fast_pose_error."""
+    """out = [p_d - p; vee(skew(R_d R^T))], the control tick's pose error (no quaternions).
+
+    With R_e = R_d R^T (the world-frame rotation taking the current orientation to the desired one), the skew part
+    (R_e - R_e^T) / 2 = sin(theta) [a]x, so its vee is sin(theta) a: exactly the world-frame quaternion error of
+    wbc.rotations.orientation_error (tests/test_kernels.py checks they agree)."""
     for i in range(3):
         out[i] = Td[i, 3] - T[i, 3]
     # Re = Rd R^T, only the off-diagonal entries the vee needs
@@ -307,27 +311,6 @@ def damped_pinv_step(J: np.ndarray, xdot: np.ndarray, g: np.ndarray, k_null: flo
             s1 += J[k, i] * X[k, 1]
         out[i] = s0 + k_null * (g[i] - s1)
     return M
-
-
-@njit(cache=True)
-def damper_bounds(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, rho_i: float, rho_s: float, eta: float,
-                  offset: int, lb: np.ndarray, ub: np.ndarray) -> bool:
-    """Velocity-damper bounds of the joints q (see constraints.JointLimitDamper) written into lb/ub from ``offset``;
-    returns whether any joint is inside its influence distance."""
-    k = eta / (rho_i - rho_s)
-    active = False
-    for i in range(q.shape[0]):
-        d_lo = q[i] - q_min[i]
-        d_hi = q_max[i] - q[i]
-        lb[offset + i] = -math.inf
-        ub[offset + i] = math.inf
-        if d_lo <= rho_i:
-            lb[offset + i] = -k * (d_lo - rho_s)
-            active = True
-        if d_hi <= rho_i:
-            ub[offset + i] = k * (d_hi - rho_s)
-            active = True
-    return active
 
 
 @njit(cache=True)
@@ -563,11 +546,16 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
             ub[i] = lo
     aux[A_DAMPER] = 0.0
     if p[P_DAMPER] > 0.0:
-        dlb = np.full(nv, -math.inf)
-        dub = np.full(nv, math.inf)
-        if damper_bounds(q[a0:a0 + na], lim[0, nb:], lim[1, nb:], p[P_RHO_I], p[P_RHO_S], p[P_ETA], nb, dlb, dub):
+        lo_i = np.empty(na, dtype=np.int64)
+        hi_i = np.empty(na, dtype=np.int64)
+        lo_v = np.empty(na)
+        hi_v = np.empty(na)
+        counts = np.zeros(2, dtype=np.int64)
+        damper_bounds_sparse(q[a0:a0 + na], lim[0, nb:], lim[1, nb:], p[P_RHO_I], p[P_RHO_S], p[P_ETA], nb, lo_i,
+                             lo_v, hi_i, hi_v, counts)
+        if counts[0] + counts[1] > 0:
             aux[A_DAMPER] = 1.0
-            merge_box(lb, ub, dlb, dub)
+            merge_bounds(lb, ub, lo_i[:counts[0]], lo_v[:counts[0]], hi_i[:counts[1]], hi_v[:counts[1]])
 
 
 @njit(cache=True)
@@ -614,8 +602,9 @@ def whole_body(Jpin: np.ndarray, yaw: float, base_rows: np.ndarray, n_base: int,
 def damper_bounds_sparse(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, rho_i: float, rho_s: float,
                          eta: float, offset: int, lo_idx: np.ndarray, lo_val: np.ndarray, hi_idx: np.ndarray,
                          hi_val: np.ndarray, counts: np.ndarray) -> None:
-    """The velocity-damper bounds of :func:`damper_bounds`, only for the joints within their influence distance:
-    input indices (offset + joint) and values of the active lower and upper bounds; counts = (n_lower, n_upper)."""
+    """Velocity-damper bounds of the joints q (see constraints.JointLimitDamper), only for the joints within their
+    influence distance: input indices (offset + joint) and values of the active lower and upper bounds;
+    counts = (n_lower, n_upper)."""
     k = eta / (rho_i - rho_s)
     n_lo = 0
     n_hi = 0

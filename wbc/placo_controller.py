@@ -6,7 +6,7 @@ joint of the URDF), minimising sum_i w_i |A_i dq - b_i|^2 of its soft tasks subj
 closed-loop behaviour as RMRC, each tick hands it an intermediate target a rate-limited step away from the current
 pose, so that its frame task asks for exactly the end-effector twist RMRC commands::
 
-    e      = [p_d - p; e_o]                                  (wbc.pose_error.fast_pose_error; world axes)
+    e      = [p_d - p; e_o]                                  (wbc.kernels.pose_error; world axes)
     dp     = k_lin dt (p_d - p), capped at max_lin_speed dt  [m]
     p_sub  = p + dp,   R_sub = exp(k_ang dt e_o) R           (placo's error is log(R_sub R^T) = k_ang dt e_o)
 
@@ -52,8 +52,9 @@ import tempfile
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .errors import ConfigError, ModelError, SolverError, positive
-from .pose_error import check_target, check_twist, fast_pose_error
+from .pose_error import check_target, check_twist
 from .rmrc import pose_law_gains, scale_to_limits
 from .robot_model import RobotModel
 
@@ -208,7 +209,8 @@ class PlacoController:
         pr.state.q = qf
         pr.update_kinematics()
         T = pr.get_T_world_frame(robot.ee_frame)
-        e = fast_pose_error(T, T_d, self._e)
+        e = self._e
+        kernels.pose_error(np.ascontiguousarray(T), T_d, e)
         dt = self.dt
         dp = self.k_lin * dt * e[:3]
         step = float(np.linalg.norm(dp))

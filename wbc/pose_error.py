@@ -43,20 +43,3 @@ def pose_error(T: np.ndarray, T_d: np.ndarray, out: np.ndarray | None = None) ->
     e[:3] = T_d[:3, 3] - T[:3, 3]
     e[3:] = orientation_error(T[:3, :3], T_d[:3, :3])
     return e
-
-
-def fast_pose_error(T: np.ndarray, T_d: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """:func:`pose_error` without quaternions, for the control tick.
-
-    With R_e = R_d R^T (the world-frame rotation taking the current orientation to the desired one), the skew part
-    (R_e - R_e^T) / 2 = sin(theta) [a]x, so its vee is sin(theta) a: exactly the world-frame quaternion error of
-    wbc.rotations.orientation_error (a test checks they agree), at the cost of one 3x3 product.
-    """
-    Re = T_d[:3, :3] @ T[:3, :3].T
-    out[0] = T_d[0, 3] - T[0, 3]
-    out[1] = T_d[1, 3] - T[1, 3]
-    out[2] = T_d[2, 3] - T[2, 3]
-    out[3] = 0.5 * (Re[2, 1] - Re[1, 2])
-    out[4] = 0.5 * (Re[0, 2] - Re[2, 0])
-    out[5] = 0.5 * (Re[1, 0] - Re[0, 1])
-    return out

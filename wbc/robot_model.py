@@ -218,14 +218,7 @@ class RobotModel:
         The returned array is the model's own buffer, rewritten by the next call: copy it to keep it.
         """
         if self.base is not None:
-            B = self._B
-            c, s = math.cos(q[self._yaw_i]), math.sin(q[self._yaw_i])
-            ix, iy, iyaw = self._base_rows
-            B[ix, 0], B[iy, 0] = c, s               # forward speed (v or vx) along the heading
-            if self.n_base == 2:                    # differential: (v, omega)
-                B[iyaw, 1] = 1.0
-            else:                                   # holonomic: (vx, vy, wz) in the base frame
-                B[ix, 1], B[iy, 1], B[iyaw, 2] = -s, c, 1.0
+            self._B[self.base_idx, : self.n_base] = self.base.S(q[self._yaw_i])
         return self._B
 
     def kinematics(self, q: np.ndarray, frame_id: int | None = None) -> Kinematics:
