@@ -6,9 +6,17 @@ import numpy as np
 
 from wbc import kernels
 from wbc.errors import ConfigError
-from wbc.robot_model import Kinematics, RobotModel
+from wbc.robot_model import Kinematics, RobotModel, _joint_kind
 
 from .constraint import Constraint, ConstraintTerm, TickContext
+
+
+def _check(name: str, rho_i: float, rho_s: float, eta: float, unit: str) -> tuple[float, float, float]:
+    if not (np.isfinite(rho_i) and np.isfinite(rho_s) and 0.0 <= rho_s < rho_i):
+        raise ConfigError(f"need 0 <= rho_s < rho_i [{unit}] for {name} joints; got rho_s={rho_s}, rho_i={rho_i}")
+    if not (np.isfinite(eta) and eta > 0):
+        raise ConfigError(f"eta [{unit}/s] for {name} joints must be positive and finite; got {eta}")
+    return float(rho_i), float(rho_s), float(eta)
 
 
 class JointLimitDamper(ConstraintTerm):
@@ -18,29 +26,47 @@ class JointLimitDamper(ConstraintTerm):
 
         -qdot <= eta (d - rho_s) / (rho_i - rho_s)
 
-    so the joint may approach the limit at eta [rad/s] at the edge of the influence zone, at zero speed at the
-    safety distance rho_s, and is pushed back out inside it. The same holds at the upper limit with
-    d = q_max - q. Defaults: rho_i = 0.15 rad, rho_s = 0.02 rad, eta = 1.0 rad/s. The largest step towards a limit
-    in one tick is eta dt (d - rho_s) / (rho_i - rho_s) < d - rho_s for any dt < (rho_i - rho_s) / eta, so one tick
-    never crosses a limit (checked against the control period when rows are computed).
-    Joints farther than rho_i from both limits produce no bound (inactive).
+    so the joint may approach the limit at eta at the edge of the influence zone, at zero speed at the safety
+    distance rho_s, and is pushed back out inside it. The same holds at the upper limit with d = q_max - q.
+    The distances and the speed are in each joint's own units: for revolute joints ``rho_i`` [rad] (default 0.15),
+    ``rho_s`` [rad] (0.02) and ``eta`` [rad/s] (1.0); for prismatic joints ``rho_i_linear`` [m] (0.03),
+    ``rho_s_linear`` [m] (0.004) and ``eta_linear`` [m/s] (0.2), about what the revolute values give at the tip of
+    a 0.2 m lever. The largest step towards a limit in one tick is eta dt (d - rho_s) / (rho_i - rho_s) < d - rho_s
+    for any dt < (rho_i - rho_s) / eta, so one tick never crosses a limit (checked against the control period).
+    Joints farther than rho_i from both limits, and joints without finite limits, produce no bound (inactive).
     """
 
     priority = 2
 
-    def __init__(self, rho_i: float = 0.15, rho_s: float = 0.02, eta: float = 1.0) -> None:
-        if not (np.isfinite(rho_i) and np.isfinite(rho_s) and 0.0 <= rho_s < rho_i):
-            raise ConfigError(f"need 0 <= rho_s < rho_i [rad]; got rho_s={rho_s}, rho_i={rho_i}")
-        if not (np.isfinite(eta) and eta > 0):
-            raise ConfigError(f"eta [rad/s] must be positive and finite; got {eta}")
-        self.rho_i, self.rho_s, self.eta = float(rho_i), float(rho_s), float(eta)
+    def __init__(self, rho_i: float = 0.15, rho_s: float = 0.02, eta: float = 1.0, rho_i_linear: float = 0.03,
+                 rho_s_linear: float = 0.004, eta_linear: float = 0.2) -> None:
+        self.rho_i, self.rho_s, self.eta = _check("revolute", rho_i, rho_s, eta, "rad")
+        self.rho_i_linear, self.rho_s_linear, self.eta_linear = _check("prismatic", rho_i_linear, rho_s_linear,
+                                                                       eta_linear, "m")
         self._cache: tuple | None = None
+        self._params: tuple | None = None
         self._inactive = Constraint("joint_limit_damper", 0)
 
+    def per_joint(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rho_i, rho_s, eta) for each arm joint of ``robot`` in its own units; the same arrays while neither the
+        robot nor the settings change (the fast path compares them by identity)."""
+        key = (id(robot), self.rho_i, self.rho_s, self.eta, self.rho_i_linear, self.rho_s_linear, self.eta_linear)
+        if self._params is None or self._params[0] != key:
+            model = robot.model
+            linear = np.array([_joint_kind(model.joints[model.getJointId(n)]) == "prismatic"
+                               for n in robot.arm_joints], dtype=bool)
+            arrays = tuple(np.where(linear, lin, rot) for lin, rot in
+                           ((self.rho_i_linear, self.rho_i), (self.rho_s_linear, self.rho_s),
+                            (self.eta_linear, self.eta)))
+            self._params = (key, arrays)
+        return self._params[1]
+
     def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
-        if ctx.dt * self.eta >= self.rho_i - self.rho_s:
+        rho_i, rho_s, eta = self.per_joint(robot)
+        worst = float(np.min((rho_i - rho_s) / eta)) if len(eta) else np.inf
+        if ctx.dt >= worst:
             raise ConfigError(f"dt={ctx.dt} s is too long for the damper: need dt < (rho_i - rho_s) / eta = "
-                              f"{(self.rho_i - self.rho_s) / self.eta} s")
+                              f"{worst} s")
         key = id(robot)
         if self._cache is None or self._cache[0] != key:
             n = len(robot.arm_idx)
@@ -50,8 +76,8 @@ class JointLimitDamper(ConstraintTerm):
                            np.zeros(2, dtype=np.int64))
         _, q_min, q_max, lo_i, lo_v, hi_i, hi_v, counts = self._cache
         q_arm = kin.q[robot.arm_idx]
-        kernels.damper_bounds_sparse(q_arm, q_min, q_max, self.rho_i, self.rho_s, self.eta, robot.n_base, lo_i, lo_v,
-                                     hi_i, hi_v, counts)
+        kernels.damper_bounds_sparse(q_arm, q_min, q_max, rho_i, rho_s, eta, robot.n_base, lo_i, lo_v, hi_i, hi_v,
+                                     counts)
         n_lo, n_hi = int(counts[0]), int(counts[1])
         if n_lo == 0 and n_hi == 0:
             return self._inactive

@@ -42,8 +42,8 @@ DT = 0.002
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 ARM_NOMINAL = np.array([0.0, 0.5, 0.0, 1.7, 0.0, 0.6, 0.0])  # elbow bent, tool in front of the base
 RMRC_TERMS = "damped pseudo-inverse pose law, null-space manipulability climb, uniform scaling into velocity limits"
-PLACO_TERMS = ("frame task, ManipulabilityTask, joint limits, velocity limits, base rows (no-slip equality, "
-               "forward-speed bound)")
+PLACO_TERMS = ("frame task, arm-manipulability climb (JointsTask pull), joint limits, velocity limits, base rows "
+               "(no-slip equality, forward-speed bound)")
 TARGETS = {"qp_median_us": 30.0, "qp_speedup_vs_fastest_peer": 3.0, "rmrc_median_us": 15.0}
 
 

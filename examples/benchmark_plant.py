@@ -41,7 +41,7 @@ import sys
 import time
 
 import numpy as np
-from wbc.sim import Plant, approach_pose, build_scene, solve_arm
+from wbc.sim import Plant, approach_pose, build_scene, mobile_wam, solve_arm
 from wbc.sim.exercise import push_and_pull
 
 import wbc
@@ -52,10 +52,10 @@ RESULTS = pathlib.Path(__file__).resolve().parent / "results"
 def make_controller(kind: str):
     """(robot model the controller uses, controller) for arm-only moves with the base parked at the origin."""
     if kind == "qp":
-        robot = wbc.RobotModel.mobile_wam(base=None)
+        robot = mobile_wam(base=None)
         return robot, wbc.QPController(robot, dt=0.002)
     if kind == "rmrc":
-        robot = wbc.RobotModel.mobile_wam()
+        robot = mobile_wam()
         return robot, wbc.RMRC(robot, dt=0.002, lock_base=True, k_null=0.0)
     raise SystemExit(f"unknown controller {kind!r}; choose qp or rmrc")
 
@@ -136,7 +136,7 @@ def run_cycle(plant: Plant, robot: wbc.RobotModel, ctrl, rng: np.random.Generato
 
 def benchmark(args) -> dict:
     robot, ctrl = make_controller(args.controller)
-    model_for_ik = wbc.RobotModel.mobile_wam()
+    model_for_ik = mobile_wam()
     scene = build_scene()
     q0 = solve_arm(model_for_ik, approach_pose(scene, standoff=0.008))
     plant = Plant.from_scene(scene, seed=0, arm_q=q0)
@@ -160,7 +160,7 @@ def benchmark(args) -> dict:
     loop_wall = float(tick.sum() / 1e6)
     return {
         "kind": "benchmark", "controller": args.controller, "quick": args.quick,
-        "controller_detail": ("wbc.QPController over RobotModel.mobile_wam(base=None) (arm only, default terms)"
+        "controller_detail": ("wbc.QPController over wbc.sim.mobile_wam(base=None) (arm only, default terms)"
                               if args.controller == "qp" else "wbc.RMRC(lock_base=True)"),
         "sim_time_s": sim, "loop_wall_s": loop_wall, "total_wall_s": wall,
         "real_time_factor": sim / loop_wall, "real_time_factor_including_resets": sim / wall,
@@ -202,7 +202,7 @@ def _cpus() -> int:
 
 
 def campaign(args) -> dict:
-    robot = wbc.RobotModel.mobile_wam()
+    robot = mobile_wam()
     scene = build_scene()
     runs = []
     wall0 = time.perf_counter()

@@ -8,14 +8,21 @@ Scenarios (base at the origin facing +x, arm deployed; shoulder 0.846 m above th
   elbow 0.4 rad past its lower limit;
 * ``pitch_90``: the plug pointing straight down (90 deg pitch: gimbal lock of roll-pitch-yaw);
 * ``far_target``: a pose 2 m ahead, out of the arm's reach: the base must drive;
-* ``figure_eight``: a 0.5 m x 0.3 m figure-eight in front of the robot, one loop per 8 s.
+* ``figure_eight``: a 0.5 m x 0.3 m figure-eight in front of the robot, one loop per 8 s;
+* ``far_reach_<k>``: seeded far reaches with the base free: a pose 0.9 m from the shoulder in a direction drawn
+  uniformly within +-90 deg of azimuth and +-30 deg of elevation, the tool pointing along the azimuth; run on the
+  mobile WAM and on a held-out robot the controllers were not tuned on (examples/robots/mobile_panda.urdf, a Franka
+  Panda on a differential base, written from its published kinematics and limits).
 
 The moving targets (near_singularity, figure_eight) come with their twist, which every controller feeds forward.
 Per controller: tracking error over time, final error, minimum arm manipulability, joint-limit violations (ticks
 outside the limits and the worst excess), base travel and time to converge (1 mm and 0.5 deg). Writes a markdown
 table, a JSON file and one PNG of error curves into --out (examples/results by default).
 
-Run: python examples/compare_rmrc_qp.py [--quick] [--out DIR]
+A summary table counts, per robot, the far reaches where the QP keeps a minimum arm manipulability at least RMRC's,
+moves the base no more than RMRC, ends under 0.1 mm and crosses no joint limit.
+
+Run: python examples/compare_rmrc_qp.py [--quick] [--reaches N] [--seed S] [--out DIR]
 """
 
 from __future__ import annotations
@@ -78,6 +85,53 @@ def scenarios(robot: wbc.RobotModel, quick: bool) -> dict:
         "far_target": (q0, lambda t: far, 12.0 * s, True, False),
         "figure_eight": (q0, eight, 16.0 * s, False, False),
     }
+
+
+PANDA_URDF = pathlib.Path(__file__).resolve().parent / "robots" / "mobile_panda.urdf"
+PANDA_HOME = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.7, math.pi / 4])
+
+
+def robots() -> dict:
+    """name -> (robot, arm home posture, shoulder frame) for the mobile WAM and the held-out mobile Panda."""
+    from wbc.sim import mobile_wam
+
+    panda = wbc.RobotModel.from_urdf(PANDA_URDF, ee_frame="ee", base_joints=("base_x", "base_y", "base_yaw"),
+                                     base="differential")
+    return {"mobile WAM": (mobile_wam("differential"), HOME_ARM, "wam_link1"),
+            "mobile Panda (held out)": (panda, PANDA_HOME, "panda_link2")}
+
+
+def far_reaches(robot: wbc.RobotModel, home: np.ndarray, shoulder_frame: str, n: int, seed: int,
+                reach: float = 0.9) -> dict:
+    """``n`` seeded far-reach scenarios (see the module docstring) from the home posture, base at the origin."""
+    q0 = robot.neutral()
+    q0[robot.arm_idx] = home
+    shoulder = robot.fk(q0, frame=shoulder_frame)[:3, 3]
+    rng = np.random.default_rng(seed)
+    out = {}
+    for k in range(n):
+        az, el = rng.uniform(-math.pi / 2, math.pi / 2), rng.uniform(-math.pi / 6, math.pi / 6)
+        d = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+        T = pose(exp_so3(np.array([0.0, 0.0, az])) @ FORWARD, shoulder + reach * d)
+        out[f"far_reach_{k}"] = (q0, lambda t, T=T: T, 4.0, True, False)
+    return out
+
+
+def dominance(per_scenario: dict) -> dict:
+    """Over the far reaches: counts where the QP's min arm M >= RMRC's, base travel <= RMRC's, final error
+    < 0.1 mm, no joint-limit crossing; and the worst ratios."""
+    rows = [r for s, r in per_scenario.items() if s.startswith("far_reach_")]
+    out = {"reaches": len(rows), "m_at_least_rmrc": 0, "base_at_most_rmrc": 0, "error_under_0.1mm": 0,
+           "no_crossing": 0, "worst_m_ratio": math.inf, "worst_base_ratio": 0.0}
+    for r in rows:
+        qp, rm = r["QP"], r["RMRC"]
+        out["m_at_least_rmrc"] += qp["min_arm_manipulability"] >= rm["min_arm_manipulability"]
+        out["base_at_most_rmrc"] += qp["base_travel_m"] <= rm["base_travel_m"]
+        out["error_under_0.1mm"] += qp["final_pos_mm"] < 0.1
+        out["no_crossing"] += qp["limit_violation_ticks"] == 0
+        out["worst_m_ratio"] = min(out["worst_m_ratio"], qp["min_arm_manipulability"] / rm["min_arm_manipulability"])
+        out["worst_base_ratio"] = max(out["worst_base_ratio"], qp["base_travel_m"] / max(rm["base_travel_m"], 1e-9))
+    return out
 
 
 def controllers(robot: wbc.RobotModel) -> dict:
@@ -197,30 +251,50 @@ def plot(results: dict, path: pathlib.Path) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="three-quarter-length scenarios (for tests)")
+    ap.add_argument("--quick", action="store_true", help="three-quarter-length scenarios, 3 far reaches (for tests)")
+    ap.add_argument("--reaches", type=int, default=8, help="seeded far reaches per robot (default 8)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the far-reach directions")
     ap.add_argument("--out", default=str(pathlib.Path(__file__).parent / "results"), help="output folder")
     ap.add_argument("--only", nargs="*", help="run only these scenarios")
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    robot = wbc.RobotModel.mobile_wam("differential")
-    results: dict = {}
     from tqdm import tqdm
 
-    todo = [(s, c) for s in scenarios(robot, args.quick) for c in controllers(robot)
-            if not args.only or s in args.only]
-    scen = scenarios(robot, args.quick)
-    makers = controllers(robot)
-    for s, c in tqdm(todo, desc="scenarios x controllers"):
-        q0, target_at, duration, static, arm_only = scen[s]
-        results.setdefault(s, {})[c] = run(robot, makers[c], q0, target_at, duration, static, arm_only)
-    md = table(results)
+    n_reach = min(args.reaches, 3) if args.quick else args.reaches
+    results: dict = {}
+    todo = []
+    for name, (robot, home, shoulder) in robots().items():
+        scen = far_reaches(robot, home, shoulder, n_reach, args.seed)
+        if name.startswith("mobile WAM"):
+            scen = {**scenarios(robot, args.quick), **scen}
+        makers = controllers(robot)
+        todo += [(name, robot, s, spec, c, makers[c]) for s, spec in scen.items() for c in makers
+                 if not args.only or s in args.only]
+    for name, robot, s, (q0, target_at, duration, static, arm_only), c, make in tqdm(todo, desc="runs"):
+        results.setdefault(name, {}).setdefault(s, {})[c] = run(robot, make, q0, target_at, duration, static,
+                                                                arm_only)
+    parts, summary = [], {}
+    for name, per in results.items():
+        summary[name] = dominance(per)
+        parts.append(f"### {name}\n\n" + table(per))
+    head = ("| robot | far reaches | QP min arm M >= RMRC's | QP base travel <= RMRC's | QP final error < 0.1 mm | "
+            "QP crosses no limit | worst QP/RMRC min M | worst QP/RMRC base travel |")
+    lines = [head, "|" + "---|" * 8]
+    for name, d in summary.items():
+        if d["reaches"]:
+            lines.append(f"| {name} | {d['reaches']} | {d['m_at_least_rmrc']} | {d['base_at_most_rmrc']} | "
+                         f"{d['error_under_0.1mm']} | {d['no_crossing']} | {d['worst_m_ratio']:.3f} | "
+                         f"{d['worst_base_ratio']:.3f} |")
+    md = "\n\n".join(parts + ["### Far reaches, QP against RMRC\n\n" + "\n".join(lines)])
     print(md)
     (out / "compare_rmrc_qp.md").write_text(md + "\n")
-    slim = {s: {c: {k: v for k, v in r.items() if k != "series"} for c, r in per.items()}
-            for s, per in results.items()}
-    (out / "compare_rmrc_qp.json").write_text(json.dumps({"quick": args.quick, "results": slim}, indent=1))
-    plot(results, out / "compare_rmrc_qp.png")
+    slim = {n: {s: {c: {k: v for k, v in r.items() if k != "series"} for c, r in sc.items()} for s, sc in per.items()}
+            for n, per in results.items()}
+    (out / "compare_rmrc_qp.json").write_text(json.dumps({"quick": args.quick, "seed": args.seed, "results": slim,
+                                                          "far_reach_summary": summary}, indent=1))
+    wam = next(iter(results.values()))
+    plot({s: r for s, r in wam.items() if not s.startswith("far_reach_")} or wam, out / "compare_rmrc_qp.png")
     print(f"wrote {out / 'compare_rmrc_qp.md'}, .json and .png")
     return 0
 

@@ -27,9 +27,8 @@ import sys
 import time
 
 import numpy as np
-from wbc.sim import Plant, approach_pose, build_scene, solve_arm
+from wbc.sim import Plant, approach_pose, build_scene, mobile_wam, solve_arm
 
-import wbc
 from wbc.force_servo import SOURCE_GAINS, force_step
 from wbc.moves import make_controller
 
@@ -43,7 +42,7 @@ OFFSET = (0.025, 0.02)  # [m] board (x, y) of the contact point: between two hol
 def run_study(scale: float = SCALE, duration: float = 2.0, seed: int = 0, controller: str = "qp",
               gap: float = GAP) -> dict:
     """The three step responses: {"results": [...], ...} with traces (t, f estimated, f true) per gain."""
-    model = wbc.RobotModel.mobile_wam()
+    model = mobile_wam()
     scene = build_scene()
     q_arm = solve_arm(model, approach_pose(scene, standoff=gap, offset=OFFSET))
     results = []

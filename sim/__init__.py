@@ -4,7 +4,7 @@ Only this subpackage touches MuJoCo state; the controller sees the robot through
 (:class:`wbc.robot_interface.RobotInterface`), which :class:`Plant` implements.
 
 The plant and scene names load lazily (``wbc.sim.Plant`` imports mujoco on first use), so that importing the paths
-(as ``wbc.RobotModel.mobile_wam`` does) stays free of MuJoCo.
+and the robot factories (``wbc.sim.mobile_wam``, Pinocchio only) stays free of MuJoCo.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ _LAZY = {
     "Scene": "scene", "SceneConfig": "scene", "ContactParams": "scene", "build_scene": "scene", "build_spec": "scene",
     "default_board_pose": "scene", "HOLES": "scene", "SCENE_XML": "scene",
     "approach_pose": "poses", "solve_arm": "poses",
+    "mobile_wam": "robots",
     "TagSpec": "tags", "BOARD_TAG": "tags", "WRIST_TAG": "tags", "tag_corners": "tags", "tag_image": "tags",
 }
 

@@ -23,7 +23,7 @@ def approach_pose(scene: Scene, hole: str = "target", standoff: float = 0.02,
     board), the tip ``standoff`` [m] in front of the surface and ``offset`` (board x, board y) [m] from the hole's
     centre. A negative stand-off puts the tip behind the surface. (:func:`wbc.insertion.tool_pose_at` on the hole's
     true pose.)"""
-    from ..insertion import tool_pose_at
+    from ..tool_pose import tool_pose_at
 
     return tool_pose_at(scene.hole_pose(hole), standoff, offset)
 

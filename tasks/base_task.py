@@ -1,4 +1,4 @@
-"""BaseTask: weigh base motion against arm motion, so the arm makes small corrections and the base large reaches."""
+"""BaseTask: the weight of base motion against arm motion in the controller's metric."""
 
 from __future__ import annotations
 
@@ -14,68 +14,78 @@ from .task import Task, as_nonnegative
 
 
 class BaseTask(Task):
-    """e = 0, J = the selection of the base inputs, with a cost that falls as the target gets far or the arm gets
-    badly conditioned:
+    """e = 0, J = the selection of the base inputs, with a cost that may fall as the target gets far:
 
-        cost = cost_far + (cost_near - cost_far) exp(-(d / distance)^2) min(1, M / m_good)^sharpness
+        cost = cost_far + (cost_near - cost_far) exp(-(d / distance)^2)
 
-    d [m] is the position error of the linked frame task (0 when none is linked); M the arm manipulability last
-    computed by the linked manipulability task (the factor is 1 when none is linked). Near the target (d << distance)
-    with a well-conditioned arm, moving the base is expensive, so fine corrections are made by the arm alone (the
-    base's odometry is too coarse for millimetre work, SPEC 2); for a far target, or when the arm nears a singularity
-    (stretched at the edge of its reach), the base becomes cheap and carries the reach. Units of the cost:
-    1/(m/s)^2 for v, 1/(rad/s)^2 for omega. Defaults for the mobile WAM: m_good = 0.1 (its deployed pose has
-    M = 0.103) and sharpness 16, so the base turns cheap as soon as the arm loses a tenth of its conditioning
-    (factor 0.19 at M = 0.09, 0.03 at 0.08); measured on examples/compare_rmrc_qp.py, this kept the arm's minimum
-    manipulability at 0.066 on the edge-of-reach scenario against 0.007 with the distance term alone, while a
-    5 mm correction moves the base at 0.14 mm/s.
+    d [m] is the position error of the linked frame task at this tick (0 when none is linked); nothing else is read,
+    so the cost does not depend on which task was evaluated first. Units of the cost: 1/(m/s)^2 for v,
+    1/(rad/s)^2 for omega. As a regulariser it is part of the metric of the null-space projection
+    (QPController(hierarchy="projected")): it decides how the pose task shares the motion between base and arm.
+
+    The default (cost_near = cost_far = 2e-5, the order of the DampingTask's 1e-5) weighs base and arm inputs alike,
+    as RMRC's pseudo-inverse does, which lets the base carry the reach and keeps the arm well-conditioned.
+    A heavy near-target cost (cost_near 0.5 over distance 0.15 m) makes fine corrections arm-only without locking
+    the base, but the arm then stretches through the last 15 cm: on examples/compare_rmrc_qp.py's far reaches it
+    lowered the minimum arm manipulability from about RMRC's 0.10 to 0.065. The package makes its fine moves
+    arm-only by locking the base instead (LockedJoints), as the source system did.
     """
 
     role = "regularizer"
 
-    def __init__(self, robot: RobotModel, frame_task: FrameTask | None = None, cost_near: float = 1.0,
-                 cost_far: float = 1e-3, distance: float = 0.15, manipulability_task=None,
-                 m_good: float = 0.1, sharpness: float = 16.0) -> None:
+    def __init__(self, robot: RobotModel, frame_task: FrameTask | None = None, cost_near: float = 2e-5,
+                 cost_far: float = 2e-5, distance: float = 0.15) -> None:
         if robot.base is None:
             raise ConfigError("BaseTask needs a robot with a mobile base (base='differential' or 'holonomic')")
         self.size = robot.n_base
-        super().__init__(1.0, gain=0.0)
+        self.cost_near = self.cost_far = 0.0
+        super().__init__(cost_far, gain=0.0)
         self.cost_near = as_nonnegative("cost_near", cost_near)
         self.cost_far = as_nonnegative("cost_far", cost_far)
         self.distance = as_nonnegative("distance", distance)
         if self.distance == 0.0:
             raise ConfigError("distance must be positive")
         self.frame_task = frame_task
-        self.manipulability_task = manipulability_task
-        self.m_good = as_nonnegative("m_good", m_good)
-        if self.m_good == 0.0:
-            raise ConfigError("m_good must be positive")
-        self.sharpness = as_nonnegative("sharpness", sharpness)
         self._J = np.zeros((self.size, robot.nv))
         self._J[:, : self.size] = np.eye(self.size)
         self._e = np.zeros(self.size)
 
+    @property
+    def cost(self) -> np.ndarray:
+        """(n_base,) uniform weight, when cost_near == cost_far; otherwise the weight depends on the distance and
+        :meth:`weights` gives it for a tick."""
+        if self.cost_near != self.cost_far:
+            raise ConfigError("BaseTask's weight depends on the target distance (cost_near != cost_far): read "
+                              "cost_near and cost_far, or weights(kin) for one tick")
+        return np.full(self.size, self.cost_far)
+
+    @cost.setter
+    def cost(self, value: float) -> None:
+        """Setting ``cost`` sets a uniform weight: cost_near = cost_far = value."""
+        self.cost_near = self.cost_far = as_nonnegative("BaseTask.cost", float(np.max(value)) if np.ndim(value)
+                                                        else value)
+
     def current_cost(self, kin: Kinematics) -> float:
+        """The cost of this tick (see the class docstring); a pure function of the kinematics and the target."""
         d = 0.0
         ft = self.frame_task
         if ft is not None and ft.target is not None:
             Td, T = ft.target, kin.T
             d = math.sqrt((Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2)
         near = math.exp(-((d / self.distance) ** 2))
-        mt = self.manipulability_task
-        if mt is not None and mt.value > 0.0:
-            near *= min(1.0, mt.value / self.m_good) ** self.sharpness
         return self.cost_far + (self.cost_near - self.cost_far) * near
+
+    def weights(self, kin: Kinematics) -> np.ndarray:
+        """(n_base,) diagonal weights of this tick (the template's W, here all equal to :meth:`current_cost`)."""
+        return np.full(self.size, self.current_cost(kin))
 
     def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
         """H[base, base] += cost (J is the base inputs' selection; the error is zero, so c is unchanged)."""
         w = self.current_cost(kin)
-        self.cost.fill(w)
         for i in range(self.size):
             H[i, i] += w
 
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
-        self.cost.fill(self.current_cost(kin))
         return self._e
 
     def jacobian(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:

@@ -40,7 +40,7 @@ class ManipulabilityTask(Task):
 
     MEASURES = ("arm", "whole_body")
 
-    def __init__(self, cost: float = 2e-4, measure: str = "arm", refresh: int = 1) -> None:
+    def __init__(self, cost: float = 4e-4, measure: str = "arm", refresh: int = 1) -> None:
         super().__init__(cost, gain=1.0)
         if measure not in self.MEASURES:
             raise ConfigError(f"unknown manipulability measure {measure!r}; valid: {', '.join(self.MEASURES)}")

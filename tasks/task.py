@@ -28,15 +28,22 @@ from .objective import Objective
 
 def as_cost(name: str, value: float | np.ndarray, size: int) -> np.ndarray:
     """A (size,) non-negative finite cost vector from a scalar or a vector, or :class:`ConfigError`."""
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy() if np.ndim(value) == 0 else \
-        np.asarray(value, dtype=float)
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy() if np.ndim(value) == 0 else \
+            np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a non-negative finite scalar or a vector of length {size}; "
+                          f"got {value!r}") from None
     if arr.shape != (size,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
         raise ConfigError(f"{name} must be a non-negative finite scalar or a vector of length {size}; got {value!r}")
     return arr
 
 
 def as_nonnegative(name: str, value: float) -> float:
-    value = float(value)
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a finite non-negative number; got {value!r}") from None
     if not (np.isfinite(value) and value >= 0.0):
         raise ConfigError(f"{name} must be a finite non-negative number; got {value}")
     return value
@@ -53,9 +60,38 @@ class Task(ABC):
     role: str = "primary"
 
     def __init__(self, cost: float | np.ndarray = 1.0, gain: float = 1.0, lm_damping: float = 0.0) -> None:
-        self.cost = as_cost(f"{type(self).__name__}.cost", cost, self.size)
-        self.gain = as_nonnegative(f"{type(self).__name__}.gain", gain)
-        self.lm_damping = as_nonnegative(f"{type(self).__name__}.lm_damping", lm_damping)
+        self.cost = cost
+        self.gain = gain
+        self.lm_damping = lm_damping
+
+    # The public settings are validated whenever they are set, so that they can be changed between ticks (a scalar
+    # cost becomes a vector of the task's size; the compiled fast path reads these attributes every tick).
+    @property
+    def cost(self) -> np.ndarray:
+        """(size,) non-negative row weights W = diag(cost); set a scalar or a vector of the task's size."""
+        return self._cost
+
+    @cost.setter
+    def cost(self, value: float | np.ndarray) -> None:
+        self._cost = as_cost(f"{type(self).__name__}.cost", value, self.size)
+
+    @property
+    def gain(self) -> float:
+        """Rate gain [1/s] of r(e) = gain e."""
+        return self._gain
+
+    @gain.setter
+    def gain(self, value: float) -> None:
+        self._gain = as_nonnegative(f"{type(self).__name__}.gain", value)
+
+    @property
+    def lm_damping(self) -> float:
+        """Levenberg-Marquardt factor of mu = lm_damping e^T W e (0: none)."""
+        return self._lm_damping
+
+    @lm_damping.setter
+    def lm_damping(self, value: float) -> None:
+        self._lm_damping = as_nonnegative(f"{type(self).__name__}.lm_damping", value)
 
     @abstractmethod
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:

@@ -1,13 +1,29 @@
-"""Shared fixtures and helpers: the mobile WAM models (built once per session), its deployed pose, SO(3) log."""
+"""Shared fixtures and helpers: the mobile WAM models (built once per session), its deployed pose, SO(3) log.
+
+Also the skip policy (tests/skip_policy.py): a skip fails the run unless its reason starts with "optional hardware:".
+"""
 
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
+import wbc.sim
+from skip_policy import (  # noqa: F401  (pytest hooks, re-exported so that pytest finds them here)
+    pytest_collectreport,
+    pytest_runtest_logreport,
+    pytest_sessionfinish,
+    pytest_sessionstart,
+    pytest_terminal_summary,
+)
 
 import wbc
+
+# Offscreen rendering through EGL, set before any test module imports mujoco (wbc.sim.plant and wbc.sim.scene set the
+# same default when imported, but a test module may import mujoco first).
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 #: Arm joints wam_j1..wam_j7 [rad] of the deployed pose used as "home" by the tests.
 HOME_ARM = np.array([0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0])
@@ -38,7 +54,7 @@ _ROBOTS: dict = {}
 def mobile_wam(kind: str | None) -> wbc.RobotModel:
     """One RobotModel per base kind for the whole session (building one parses the MJCF)."""
     if kind not in _ROBOTS:
-        _ROBOTS[kind] = wbc.RobotModel.mobile_wam(kind)
+        _ROBOTS[kind] = wbc.sim.mobile_wam(kind)
     return _ROBOTS[kind]
 
 

@@ -7,7 +7,10 @@ import pathlib
 import subprocess
 import sys
 
-import pytest
+import mink  # noqa: F401  (the benchmark runs the peers: a missing one must fail, not skip)
+import pink  # noqa: F401
+import placo  # noqa: F401
+import qpsolvers
 
 import wbc
 
@@ -20,16 +23,12 @@ def _expected_rows() -> set[tuple[str, str]]:
     if hasattr(wbc, "QPController"):
         backends = wbc.available_backends() if hasattr(wbc, "available_backends") else ["proxsuite"]
         rows |= {("wbc.QPController", b) for b in backends}
-    qpsolvers = pytest.importorskip("qpsolvers")
     for peer in ("pink", "mink"):
         rows |= {(peer, b) for b in qpsolvers.available_solvers}
     return rows
 
 
 def test_benchmark_quick_writes_every_row(tmp_path):
-    pytest.importorskip("pink")
-    pytest.importorskip("mink")
-    pytest.importorskip("placo")
     proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--ticks", "120", "--warmup", "20", "--seed", "1",
                            "--out", str(tmp_path)], capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr[-3000:]

@@ -87,7 +87,6 @@ def test_markdown_table():
 
 
 # ================================================================================ the force insertion campaign
-pytest.importorskip("wbc.sim.plant")
 from wbc.insertion_trial import InsertionTrial, summarize, summary_markdown  # noqa: E402
 
 

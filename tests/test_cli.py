@@ -53,7 +53,8 @@ def test_demo_runs_the_force_insertion_and_its_json_agrees(capsys):
     for phase, result in (("approach", "at the stand-off"), ("touch", "board found"), ("find hole", "hole found"),
                           ("insert", "plug inserted"), ("check", "plug held"), ("release", "gripper let go")):
         assert any(line.strip().startswith(phase) and result in line for line in lines), (phase, out)
-    assert any("F_z -12." in line for line in lines if "board found" in line)
+    touch = [float(line.split("F_z")[1].split("N")[0]) for line in lines if line.strip().startswith("touch")]
+    assert touch and -14.0 < touch[0] <= -12.0     # stopped at the first reading past the -12 N threshold
     fig = _last_json(out)
     assert isinstance(fig["success"], bool) and isinstance(fig["attempts"], int)
     assert isinstance(fig["sim_time_s"], float) and math.isfinite(fig["sim_time_s"]) and fig["seed"] == 0
@@ -175,11 +176,11 @@ def test_reach_demo_is_reproducible_from_its_seed():
     assert a["target_position_m"] == b["target_position_m"] and a["samples"] == b["samples"]
     assert a["target_position_m"] != c["target_position_m"]
     import numpy as np
+    from wbc.sim import mobile_wam
 
-    import wbc
     from wbc.demo import deployed_configuration
 
-    robot = wbc.RobotModel.mobile_wam("differential")
+    robot = mobile_wam("differential")
     shoulder = robot.fk(deployed_configuration(robot), frame="wam_link1")[:3, 3]
     assert np.linalg.norm(np.array(a["target_position_m"]) - shoulder) == pytest.approx(1.0, abs=1e-12)
     assert a["target_position_m"][0] > shoulder[0] + 0.8   # ahead of the base

@@ -33,10 +33,13 @@ def test_orientation_laws_quick(tmp_path):
 def test_compare_rmrc_qp_quick(tmp_path):
     import json
 
-    proc = _run("compare_rmrc_qp.py", "--quick", "--only", "joint_limits", "edge_reach", "--out", str(tmp_path),
-                cwd=tmp_path)
+    proc = _run("compare_rmrc_qp.py", "--quick", "--only", "joint_limits", "edge_reach", "far_reach_0", "--out",
+                str(tmp_path), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    res = json.loads((tmp_path / "compare_rmrc_qp.json").read_text())["results"]
+    out = json.loads((tmp_path / "compare_rmrc_qp.json").read_text())
+    res = out["results"]["mobile WAM"]
+    assert set(out["results"]) == {"mobile WAM", "mobile Panda (held out)"}
+    assert out["far_reach_summary"]["mobile Panda (held out)"]["reaches"] == 1
     limits = res["joint_limits"]
     assert limits["RMRC"]["limit_violation_ticks"] > 0, "the scenario must drive RMRC past a limit"
     assert limits["QP"]["limit_violation_ticks"] == 0

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import wbc.sim
 from wbc.constraints import LockedJoints
 
 import wbc
@@ -12,7 +13,7 @@ from wbc.rotations import exp_so3
 @pytest.mark.parametrize("kind,locked", [("differential", False), ("holonomic", False), (None, False),
                                          ("differential", True), ("holonomic", True)])
 def test_fast_and_modular_builds_agree(kind, locked):
-    robot = wbc.RobotModel.mobile_wam(kind)
+    robot = wbc.sim.mobile_wam(kind)
     cons = (lambda: default_constraints(robot) + [LockedJoints(["base", "wam_j3"])]) if locked else (lambda: None)
     fast = wbc.QPController(robot, constraints=cons())
     slow = wbc.QPController(robot, constraints=cons(), fast_path=False)
@@ -45,22 +46,28 @@ def test_fast_and_modular_builds_agree(kind, locked):
 
 
 def test_parameters_changed_on_the_tasks_take_effect_on_the_fast_path():
-    robot = wbc.RobotModel.mobile_wam("differential")
+    robot = wbc.sim.mobile_wam("differential")
     ctrl = wbc.QPController(robot)
     q = robot.neutral()
     q[robot.arm_idx] = [0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0]
     T = robot.fk(q)
     T[:3, 3] += 0.01
+    J = robot.jacobian(q)
     v1 = ctrl.velocity(q, T)
     ctrl.frame_task.gain *= 2
     v2 = ctrl.velocity(q, T)
-    assert np.linalg.norm(v2) > 1.5 * np.linalg.norm(v1)
+    assert np.linalg.norm(J @ v2) > 1.5 * np.linalg.norm(J @ v1)     # the pose rate follows the gain
+    ctrl.tasks[1].cost = 1e-3          # a scalar set between ticks: validated, read by the next tick
+    v3 = ctrl.velocity(q, T)
+    assert np.all(np.isfinite(v3)) and not np.allclose(v3, v2)
+    with pytest.raises(wbc.ConfigError, match="cost"):
+        ctrl.tasks[1].cost = -1.0
 
 
 def test_other_terms_use_the_modular_build():
     from wbc.constraints import AccelerationLimit
 
-    robot = wbc.RobotModel.mobile_wam("differential")
+    robot = wbc.sim.mobile_wam("differential")
     ctrl = wbc.QPController(robot, constraints=default_constraints(robot) + [AccelerationLimit(5.0)])
     assert ctrl._fast is None
     assert wbc.QPController(robot, hierarchy="weighted")._fast is None

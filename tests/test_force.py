@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from wbc.sim import Plant, PlantConfig, approach_pose, solve_arm
 
 import wbc
-
-pytest.importorskip("wbc.sim.plant")
-from wbc.sim import Plant, PlantConfig, approach_pose, solve_arm  # noqa: E402
 
 
 def _static_push(robot, scene, seed, force, offset=(0.015, 0.0)):

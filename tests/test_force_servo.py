@@ -55,7 +55,6 @@ def test_metrics_count_oscillation_not_noise():
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
-    pytest.importorskip("wbc.sim.plant")
     out = tmp_path_factory.mktemp("gain_study") / "force_gain_study.png"
     env = dict(os.environ, MPLBACKEND="Agg")
     proc = subprocess.run([sys.executable, str(EXAMPLES / "force_gain_study.py"), "--quick", "--out", str(out)],

@@ -12,9 +12,7 @@ import numpy as np
 import pytest
 
 import wbc
-
-pytest.importorskip("wbc.sim.plant")
-from wbc.insertion import (  # noqa: E402
+from wbc.insertion import (
     PHASES,
     AttemptResult,
     ForceInsertion,

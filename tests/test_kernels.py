@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import wbc.sim
 
 import wbc
 from wbc import kernels
@@ -12,7 +13,7 @@ from wbc.rotations import exp_so3
 
 @pytest.mark.parametrize("kind", ["differential", "holonomic", None])
 def test_manipulability_kernel_matches_numpy_reference(kind):
-    robot = wbc.RobotModel.mobile_wam(kind)
+    robot = wbc.sim.mobile_wam(kind)
     rng = np.random.default_rng(5)
     for _ in range(10):
         q = robot.random_configuration(rng, 0.05)
@@ -25,7 +26,7 @@ def test_manipulability_kernel_matches_numpy_reference(kind):
 
 
 def test_manipulability_kernel_at_a_singularity_is_zero_not_nan():
-    robot = wbc.RobotModel.mobile_wam(None)
+    robot = wbc.sim.mobile_wam(None)
     q = robot.neutral()        # arm straight up: elbow and wrist singular
     M, g = robot.manipulability_and_gradient(robot.kinematics(q), arm_only=True)
     assert M == 0.0 and np.all(g == 0.0)
@@ -66,7 +67,7 @@ def test_merge_box_gives_the_earlier_term_priority():
 
 @pytest.mark.parametrize("kind", ["differential", "holonomic"])
 def test_integrate_kernel_matches_the_base_model(kind):
-    robot = wbc.RobotModel.mobile_wam(kind)
+    robot = wbc.sim.mobile_wam(kind)
     rng = np.random.default_rng(1)
     for _ in range(20):
         q = robot.random_configuration(rng)

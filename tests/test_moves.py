@@ -201,7 +201,6 @@ def test_joint_pose_quintic_reference_peaks_at_the_speed_limit():
 
 
 # ================================================================================ the runner on the plant
-pytest.importorskip("wbc.sim.plant")
 from wbc.sim import Plant, approach_pose, solve_arm  # noqa: E402
 
 #: board (x, y) [m] of the contact point: between the target and the right hole, above the row (no hole under it)

@@ -5,15 +5,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
+import placo
 import pytest
+from conftest import ARM_JOINTS, BASE_JOINTS, home, mobile_wam
+from wbc.sim.urdf import MOBILE_WAM_URDF
 
 import wbc
-
-pytest.importorskip("placo")
-
-from wbc.sim.urdf import MOBILE_WAM_URDF  # noqa: E402
-
-from wbc.placo_controller import PlacoController  # noqa: E402
+import wbc.placo_controller as placo_controller
+from wbc.placo_controller import PlacoController
+from wbc.rotations import rotation_angle
+from wbc.urdf_export import urdf_from_model
 
 DT = 0.002
 BASES = ["differential", "holonomic", None]
@@ -21,7 +23,7 @@ BASES = ["differential", "holonomic", None]
 
 @pytest.fixture(scope="module", params=BASES, ids=lambda b: str(b))
 def robot(request):
-    return wbc.RobotModel.mobile_wam(base=request.param)
+    return mobile_wam(request.param)
 
 
 def _reachable_target(robot, rng):
@@ -67,8 +69,7 @@ def test_converges_to_reachable_targets(robot, seed):
 
 
 def test_works_from_a_urdf_model():
-    robot = wbc.RobotModel.from_urdf(MOBILE_WAM_URDF, ee_frame="ee", base_joints=("base_x", "base_y", "base_yaw"),
-                                     base="differential")
+    robot = wbc.RobotModel.from_urdf(MOBILE_WAM_URDF, ee_frame="ee", base_joints=BASE_JOINTS, base="differential")
     q0, T_d = _reachable_target(robot, np.random.default_rng(7))
     _, pos, ang, _ = _run(robot, PlacoController(robot, dt=DT), q0, T_d, 3000)
     assert pos < 1e-3 and ang < math.radians(0.5)
@@ -76,7 +77,7 @@ def test_works_from_a_urdf_model():
 
 def test_matches_rmrc_first_command_on_the_arm():
     """With no manipulability term, placo's first command is RMRC's damped least-squares step (same gains)."""
-    robot = wbc.RobotModel.mobile_wam(base=None)
+    robot = mobile_wam(None)
     q0, T_d = _reachable_target(robot, np.random.default_rng(11))
     v_placo = PlacoController(robot, dt=DT, k_null=0.0, damping=1e-9).velocity(q0, T_d)
     v_rmrc = wbc.RMRC(robot, dt=DT, k_null=0.0, damping=0.0).velocity(q0, T_d)
@@ -98,7 +99,7 @@ def test_far_target_saturates_but_respects_velocity_limits(robot):
 
 
 def test_differential_base_does_not_slip():
-    robot = wbc.RobotModel.mobile_wam(base="differential")
+    robot = mobile_wam("differential")
     ctrl = PlacoController(robot, dt=DT)
     q = robot.neutral()
     q[robot.arm_idx[3]] = 1.5
@@ -118,7 +119,7 @@ def test_differential_base_does_not_slip():
 
 
 def test_holonomic_limits_hold_in_the_base_frame():
-    robot = wbc.RobotModel.mobile_wam(base="holonomic")
+    robot = mobile_wam("holonomic")
     ctrl = PlacoController(robot, dt=DT, max_lin_speed=5.0)  # ask for more than the base can give
     q = robot.neutral()
     q[robot.arm_idx[3]] = 1.5
@@ -149,15 +150,13 @@ def test_never_crosses_joint_limits(robot):
 
 
 def _fk_unlimited(robot, q):
-    import pinocchio as pin
-
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q)
     return np.array(data.oMf[robot.ee_frame_id].homogeneous)
 
 
 def test_joint_limit_is_reached_not_crossed():
-    robot = wbc.RobotModel.mobile_wam(base=None)
+    robot = mobile_wam(None)
     q = np.zeros(robot.nq)
     q[3] = robot.q_max[3] - 0.05  # elbow near its upper limit
     q_beyond = q.copy()
@@ -173,7 +172,7 @@ def test_joint_limit_is_reached_not_crossed():
 
 
 def test_start_past_a_limit_leads_back():
-    robot = wbc.RobotModel.mobile_wam(base=None)
+    robot = mobile_wam(None)
     q = np.zeros(robot.nq)
     q[1] = robot.q_max[1] + 0.01
     T_d = robot.fk(np.zeros(robot.nq))
@@ -188,7 +187,7 @@ def test_satisfied_task_gives_zero_velocity_without_manipulability(robot):
 
 
 def test_lock_base_gives_zero_base_inputs():
-    robot = wbc.RobotModel.mobile_wam(base="differential")
+    robot = mobile_wam("differential")
     q0, T_d = _reachable_target(robot, np.random.default_rng(3))
     v = PlacoController(robot, dt=DT, lock_base=True).velocity(q0, T_d)
     assert np.all(v[: robot.n_base] == 0.0)
@@ -196,7 +195,7 @@ def test_lock_base_gives_zero_base_inputs():
 
 
 def test_nan_target_raises_target_error():
-    robot = wbc.RobotModel.mobile_wam()
+    robot = mobile_wam("differential")
     ctrl = PlacoController(robot, dt=DT)
     T = robot.fk(robot.neutral())
     T[0, 3] = np.nan
@@ -209,15 +208,140 @@ def test_nan_target_raises_target_error():
 
 
 def test_bad_configuration_raises_config_error():
-    robot = wbc.RobotModel.mobile_wam()
+    robot = mobile_wam("differential")
     with pytest.raises(wbc.ConfigError):
         PlacoController(robot, dt=0.0)
     with pytest.raises(wbc.ConfigError):
         PlacoController(robot, k_lin=-1.0)
     with pytest.raises(wbc.ConfigError):
+        PlacoController(robot, damping=0.0)
+    with pytest.raises(wbc.ConfigError):
         PlacoController("not a robot")
-    import pinocchio as pin
 
-    bare = wbc.RobotModel(pin.buildModelFromUrdf(MOBILE_WAM_URDF), "ee", arm_joints=[f"wam_j{i}" for i in range(1, 8)])
-    with pytest.raises(wbc.ConfigError, match="URDF or MJCF"):
-        PlacoController(bare)
+
+def test_works_from_a_model_without_a_file():
+    """placo's model comes from robot.model, not from a file: a RobotModel built straight from Pinocchio works."""
+    robot = wbc.RobotModel(pin.buildModelFromUrdf(MOBILE_WAM_URDF), "ee", arm_joints=ARM_JOINTS)
+    assert robot.source == ""
+    q0, T_d = _reachable_target(robot, np.random.default_rng(8))
+    _, pos, ang, _ = _run(robot, PlacoController(robot, dt=DT), q0, T_d, 3000)
+    assert pos < 1e-3 and ang < math.radians(0.5)
+
+
+def test_placo_model_is_the_robot_model(robot):
+    """placo holds exactly the controlled joints (the pan-tilt unit, locked in the RobotModel, is not a joint) and
+    its end-effector pose matches robot.fk everywhere within the limits, not only at the construction's checks."""
+    ctrl = PlacoController(robot, dt=DT)
+    pr = ctrl.placo_robot
+    assert sorted(pr.joint_names()) == sorted(robot.joint_names)
+    rng = np.random.default_rng(9)
+    for _ in range(20):
+        q = robot.random_configuration(rng, base_range=2.0)
+        ctrl._set_state(q)
+        for frame in (robot.ee_frame, "flange", "wam_link3"):
+            T_placo = np.asarray(pr.get_T_world_frame(frame))
+            T = robot.fk(q, frame)
+            assert np.linalg.norm(T_placo[:3, 3] - T[:3, 3]) < 1e-12
+            assert rotation_angle(T_placo[:3, :3], T[:3, :3]) < 1e-12
+
+
+def _shifted_model_urdf(shift: float):
+    """An exporter whose model has the last joint moved by ``shift`` [m] along x (placo then disagrees)."""
+    def export(model, name="robot", **kw):
+        bad = pin.Model(model)
+        j = bad.njoints - 1
+        placement = pin.SE3(bad.jointPlacements[j])
+        placement.translation = placement.translation + np.array([shift, 0.0, 0.0])
+        bad.jointPlacements[j] = placement
+        return urdf_from_model(bad, name, **kw)
+    return export
+
+
+def test_refuses_a_placo_model_that_disagrees(monkeypatch):
+    robot = mobile_wam("differential")
+    monkeypatch.setattr(placo_controller, "urdf_from_model", _shifted_model_urdf(1e-8))
+    PlacoController(robot, dt=DT)  # within the 1e-6 m tolerance: accepted
+    monkeypatch.setattr(placo_controller, "urdf_from_model", _shifted_model_urdf(1e-5))
+    with pytest.raises(wbc.ModelError, match="disagree with the RobotModel's by 1e-05 m"):
+        PlacoController(robot, dt=DT)
+
+
+def test_construction_prints_nothing(capfd):
+    """No output at construction, at the file-descriptor level (placo and Pinocchio print from C++)."""
+    capfd.readouterr()
+    for kind in BASES:
+        PlacoController(mobile_wam(kind), dt=DT)
+    PlacoController(wbc.RobotModel.from_urdf(MOBILE_WAM_URDF, ee_frame="ee", base_joints=BASE_JOINTS,
+                                             base="differential"), dt=DT)
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_capfd_sees_placo_warnings(capfd, tmp_path):
+    """The check above can fail: capfd does capture placo's C++ self-collision warning (std::cerr), printed for a
+    model with overlapping collision geometry."""
+    box = '<collision><geometry><box size="0.2 0.2 0.2"/></geometry></collision>'
+    inertial = ('<inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>'
+                '</inertial>')
+    path = tmp_path / "robot.urdf"
+    path.write_text(f'<robot name="r"><link name="a">{inertial}{box}</link><link name="b">{inertial}{box}</link>'
+                    '<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>'
+                    '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>')
+    capfd.readouterr()
+    placo.RobotWrapper(str(path))
+    _, err = capfd.readouterr()
+    assert "self collisions" in err
+
+
+def test_null_space_motion_is_rmrcs_climb():
+    """At a satisfied task the command is the null-space climb of the arm's manipulability, RMRC's (damping off)."""
+    for kind in ("differential", "holonomic"):
+        robot = mobile_wam(kind)
+        q = home(robot)
+        q[robot.arm_idx] += np.random.default_rng(10).uniform(-0.3, 0.3, len(robot.arm_idx))
+        T = robot.fk(q)
+        ctrl = PlacoController(robot, dt=DT)
+        v_placo = ctrl.velocity(q, T)
+        v_rmrc = wbc.RMRC(robot, dt=DT, damping=0.0).velocity(q, T)
+        assert np.linalg.norm(v_rmrc) > 1e-2
+        assert np.linalg.norm(v_placo - v_rmrc) < 0.01 * np.linalg.norm(v_rmrc)
+        assert ctrl.last_manipulability == pytest.approx(robot.manipulability(q, arm_only=True), rel=1e-12)
+
+
+FORWARD = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # plug axis (ee z) along world +x
+
+
+def _far_reach_targets(robot):
+    q0 = home(robot)
+    shoulder = robot.fk(q0, frame="wam_link1")[:3, 3]
+    d = np.array([0.9, 0.3, -0.3])
+    far, edge = np.eye(4), np.eye(4)
+    far[:3, :3] = edge[:3, :3] = FORWARD
+    far[:3, 3] = [2.0 + shoulder[0], 0.3, shoulder[2] - 0.1]   # 2 m ahead: the base must drive
+    edge[:3, 3] = shoulder + 0.98 * d / np.linalg.norm(d)      # at the edge of the arm's reach
+    return q0, {"far": (far, 2500), "edge": (edge, 1500)}
+
+
+@pytest.mark.parametrize("reach", ["far", "edge"])
+def test_keeps_the_arm_as_well_conditioned_as_rmrc(reach):
+    """On a far reach with the base free, placo's minimum arm manipulability over the run is at least 0.7 x RMRC's
+    over the same ticks, it ends where RMRC ends (both climb M_arm), and it converges under 1 mm."""
+    robot = mobile_wam("differential")
+    q0, targets = _far_reach_targets(robot)
+    T_d, ticks = targets[reach]
+    assert np.linalg.norm(robot.fk(q0)[:3, 3] - T_d[:3, 3]) > 0.3
+    m = {}
+    for name, ctrl in (("rmrc", wbc.RMRC(robot, dt=DT)), ("placo", PlacoController(robot, dt=DT))):
+        q = q0.copy()
+        series = []
+        for _ in range(ticks):
+            series.append(robot.manipulability(q, arm_only=True))
+            q = robot.integrate(q, ctrl.velocity(q, T_d), DT)
+        series.append(robot.manipulability(q, arm_only=True))
+        m[name] = np.array(series)
+        e = wbc.pose_error(robot.fk(q), T_d)
+        assert np.linalg.norm(e[:3]) < 1e-3, name
+        assert math.asin(min(1.0, float(np.linalg.norm(e[3:])))) < math.radians(0.5), name
+    assert m["placo"].min() >= 0.7 * m["rmrc"].min()
+    assert m["placo"][-1] >= 0.9 * m["rmrc"][-1]
+    assert m["placo"][-1] > m["placo"][0]  # it climbed

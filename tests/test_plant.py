@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import wbc.sim
+from wbc.sim import Faults, Plant, PlantConfig
 
 import wbc
 from wbc.robot_interface import RobotInterface
-
-pytest.importorskip("wbc.sim.plant")      # sets MUJOCO_GL=egl before mujoco's first import
-from wbc.sim import Faults, Plant, PlantConfig  # noqa: E402
 
 UPRIGHT = np.zeros(7)
 READY = np.array([0.0, 0.7, 0.0, 1.9, 0.0, -1.0, 0.0])
@@ -91,7 +90,7 @@ def test_arm_tracks_a_velocity_command_within_torque_limits():
 def test_torque_limits_hold_against_an_immovable_board():
     """Driving the plug into the flat board far past contact saturates the servo at its limits, never beyond."""
     from wbc.sim import approach_pose, solve_arm
-    robot = wbc.RobotModel.mobile_wam()
+    robot = wbc.sim.mobile_wam()
     p = Plant(seed=2)
     q = solve_arm(robot, approach_pose(p.scene, standoff=0.002, offset=(0.02, 0.0)))
     p.reset(arm_q=q)

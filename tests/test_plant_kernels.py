@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
-
-pytest.importorskip("wbc.sim.plant")
-import mujoco  # noqa: E402
-from wbc.sim import plant_kernels as k  # noqa: E402
+from wbc.sim import plant_kernels as k
 
 
 def test_servo_reference_integrates_and_clips():

@@ -8,12 +8,10 @@ import math
 
 import numpy as np
 import pytest
+from wbc.sim import Plant, approach_pose, solve_arm
+from wbc.sim.exercise import push_and_pull
 
 import wbc
-
-pytest.importorskip("wbc.sim.plant")
-from wbc.sim import Plant, approach_pose, solve_arm  # noqa: E402
-from wbc.sim.exercise import push_and_pull  # noqa: E402
 
 
 def _run(robot, scene, seed=0, hole="target", offset=(0.0, 0.0), tilt=(0.0, 0.0), stop_force=40.0,

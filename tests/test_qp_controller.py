@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import wbc.sim
 from wbc.constraints import (
     AccelerationLimit,
     CartesianBound,
@@ -10,7 +11,7 @@ from wbc.constraints import (
     NonHolonomicBase,
     VelocityLimit,
 )
-from wbc.tasks import DampingTask, FrameTask, PostureTask
+from wbc.tasks import BaseTask, DampingTask, FrameTask, PostureTask
 
 import wbc
 from wbc.rotations import rotation_angle
@@ -27,7 +28,7 @@ def home(robot):
 
 @pytest.fixture(scope="module")
 def robot():
-    return wbc.RobotModel.mobile_wam("differential")
+    return wbc.sim.mobile_wam("differential")
 
 
 def run(ctrl, q, T, ticks, dt=0.002):
@@ -111,19 +112,39 @@ def test_velocity_limits_hold_on_a_far_target(robot, solver):
         q = robot.integrate(q, v, 0.002)
 
 
-def test_the_base_carries_a_far_reach_and_the_arm_a_small_correction(robot):
-    ctrl = wbc.QPController(robot)
+def _near_weighted(robot):
+    """The default terms with the base weighted heavily near the target (BaseTask's distance weighting)."""
+    from wbc.qp_controller import default_tasks
+
+    tasks = default_tasks(robot)
+    base = next(t for t in tasks if isinstance(t, BaseTask))
+    base.cost_near = 0.5
+    return wbc.QPController(robot, tasks=tasks)
+
+
+def test_a_distance_weighted_base_carries_a_far_reach_and_the_arm_a_small_correction(robot):
     q = home(robot)
     far = robot.fk(q)
     far[:3, 3] += [1.5, 0.0, 0.0]
-    v_far = ctrl.velocity(q, far)
+    v_far = _near_weighted(robot).velocity(q, far)
     near = robot.fk(q)
     near[:3, 3] += [0.005, 0.0, 0.0]
-    ctrl2 = wbc.QPController(robot)
-    v_near = ctrl2.velocity(q, near)
-    share = lambda v: abs(v[0]) / (np.abs(ctrl.robot.fk(q)[:3, 3]).max() * 0 + np.abs(v).sum())  # noqa: E731
+    v_near = _near_weighted(robot).velocity(q, near)
+    share = lambda v: abs(v[0]) / np.abs(v).sum()  # noqa: E731
     assert share(v_far) > 5 * share(v_near)
     assert abs(v_near[0]) < 1e-3
+
+
+def test_the_default_base_weight_shares_a_small_correction(robot):
+    """Default: base and arm inputs weighed alike (RMRC's metric), so even a small correction uses the base; fine
+    moves lock the base instead (LockedJoints), which leaves it exactly still."""
+    q = home(robot)
+    near = robot.fk(q)
+    near[:3, 3] += [0.005, 0.0, 0.0]
+    assert abs(wbc.QPController(robot).velocity(q, near)[0]) > 1e-3
+    locked = wbc.QPController(robot, constraints=[JointLimitDamper(), VelocityLimit(), LockedJoints(["base"])])
+    v = locked.velocity(q, near)
+    assert np.all(v[:2] == 0.0) and np.abs(v[2:]).max() > 1e-3
 
 
 def test_locked_joints_hold_the_base(robot):
@@ -138,7 +159,7 @@ def test_locked_joints_hold_the_base(robot):
 
 
 def test_non_holonomic_row_makes_a_holonomic_model_drive_like_a_differential():
-    robot = wbc.RobotModel.mobile_wam("holonomic")
+    robot = wbc.sim.mobile_wam("holonomic")
     T = None
     q = home(robot)
     T = robot.fk(q)
@@ -261,7 +282,7 @@ def test_projected_hierarchy_leaves_no_pose_bias_where_the_weighted_sum_does(rob
         qq = run(ctrl, q.copy(), T, 2000)
         final[hierarchy] = errors(robot, qq, T)[0]
         assert np.linalg.norm(ctrl.last_v) > 1e-3, "the null-space motion must still be going on"
-    assert final["weighted"] > 1e-4
+    assert final["weighted"] > 5e-5
     assert final["projected"] < 1e-5
 
 

@@ -3,12 +3,13 @@ command is finite, within velocity limits, and never takes a joint past its limi
 
 import numpy as np
 import pytest
+import wbc.sim
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import wbc
 
-ROBOTS = {kind: wbc.RobotModel.mobile_wam(kind) for kind in ("differential", "holonomic", None)}
+ROBOTS = {kind: wbc.sim.mobile_wam(kind) for kind in ("differential", "holonomic", None)}
 CONTROLLERS = {(kind, solver): wbc.QPController(robot, solver=solver)
                for kind, robot in ROBOTS.items() for solver in wbc.available_backends()}
 DT = 0.002

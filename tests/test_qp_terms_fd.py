@@ -7,6 +7,7 @@ by comparing zero with zero.
 
 import numpy as np
 import pytest
+import wbc.sim
 from wbc.constraints import (
     AccelerationLimit,
     CartesianBound,
@@ -26,7 +27,7 @@ HOME = np.array([0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0])
 
 @pytest.fixture(scope="module", params=["differential", "holonomic", None])
 def robot(request):
-    return wbc.RobotModel.mobile_wam(request.param)
+    return wbc.sim.mobile_wam(request.param)
 
 
 def configuration(robot, rng):
@@ -103,7 +104,7 @@ def test_every_task_objective_is_the_gradient_of_its_cost(robot):
         J = task.jacobian(robot, kin).copy()
         r = task.rate(e.copy())
 
-        w = task.cost.copy()
+        w = task.weights(kin) if isinstance(task, BaseTask) else task.cost.copy()
 
         def cost(v, J=J, r=r, w=w):
             res = J @ v - r
@@ -173,7 +174,7 @@ def test_every_constraint_rows_match_finite_differences(robot):
 
 
 def test_damper_bound_is_exactly_the_velocity_damper_law():
-    robot = wbc.RobotModel.mobile_wam("differential")
+    robot = wbc.sim.mobile_wam("differential")
     damper = JointLimitDamper(rho_i=0.15, rho_s=0.02, eta=1.0)
     q = robot.neutral()
     q[robot.arm_idx] = HOME

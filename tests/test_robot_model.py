@@ -7,6 +7,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+import wbc.sim
 from conftest import ARM_JOINTS, BASE_JOINTS, home, log_so3, mobile_wam
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -65,7 +66,7 @@ def test_unknown_base_kind_lists_choices():
     msg = str(info.value)
     assert "skid" in msg and "differential" in msg and "holonomic" in msg
     with pytest.raises(wbc.ModelError):
-        wbc.RobotModel.mobile_wam("tracked")
+        wbc.sim.mobile_wam("tracked")
 
 
 def test_missing_file_is_a_model_error(tmp_path):
@@ -221,7 +222,7 @@ def test_bad_v_shape_raises_target_error():
 
 
 def test_integrate_rejects_non_finite_inputs():
-    robot = wbc.RobotModel.mobile_wam("differential")
+    robot = wbc.sim.mobile_wam("differential")
     v = np.zeros(robot.nv)
     v[3] = np.nan
     with pytest.raises(wbc.TargetError, match="not finite"):

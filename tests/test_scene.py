@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import math
 
+import cv2
+import mujoco
 import numpy as np
 import pytest
+import wbc.sim
 from wbc.sim import scene as S
 from wbc.sim.tags import BOARD_TAG, WRIST_TAG, tag_corners, tag_image
 
 import wbc
-
-mujoco = pytest.importorskip("mujoco")
 
 
 @pytest.fixture(scope="module")
@@ -27,8 +28,8 @@ def _site_pose(m, d, name):
 
 
 def test_scene_robot_is_the_controllers_robot(scene):
-    """FK of the scene's ee (and flange) equals wbc.RobotModel.mobile_wam's, for random configurations."""
-    robot = wbc.RobotModel.mobile_wam()
+    """FK of the scene's ee (and flange) equals wbc.sim.mobile_wam's, for random configurations."""
+    robot = wbc.sim.mobile_wam()
     m = scene.model
     d = mujoco.MjData(m)
     rng = np.random.default_rng(7)
@@ -144,7 +145,6 @@ def test_unknown_scene_parameter_names_the_valid_ones():
 
 
 def test_tag_images_decode_as_36h11():
-    cv2 = pytest.importorskip("cv2")
     det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11))
     for tag in (BOARD_TAG, WRIST_TAG):
         png = cv2.imread(str(S.ASSETS_DIR / tag.png_name), cv2.IMREAD_GRAYSCALE)
@@ -159,7 +159,6 @@ def test_tag_images_decode_as_36h11():
 def test_rendered_tags_decode_with_the_projected_corner_order():
     """Both cameras see the board tag as id 0 with OpenCV's corner order at the projected true corners; with the
     arm deployed the left camera sees the wrist tag (id 1). Clean images (no degradation)."""
-    cv2 = pytest.importorskip("cv2")
     from wbc.sim import Plant, PlantConfig, approach_pose, solve_arm
 
     det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11))
@@ -184,16 +183,16 @@ def test_rendered_tags_decode_with_the_projected_corner_order():
     plant = wbc.sim.Plant(seed=0, pan_tilt=(-0.3, -0.25), config=clean)
     try:
         plant.camera_images()
-    except wbc.ConfigError as e:  # no OpenGL on this machine
+    except wbc.ConfigError as e:
         plant.close()
-        pytest.skip(str(e))
+        pytest.skip(f"optional hardware: no OpenGL for offscreen rendering ({e})")
     try:
         check(plant, BOARD_TAG, ("left", "right"))
         left, right = plant.camera_images()
         assert not np.array_equal(left, right)
     finally:
         plant.close()
-    robot = wbc.RobotModel.mobile_wam()
+    robot = wbc.sim.mobile_wam()
     sc = S.build_scene()
     q = solve_arm(robot, approach_pose(sc, standoff=0.05))
     plant = Plant.from_scene(sc, seed=0, arm_q=q, pan_tilt=(-0.3, -0.25), config=clean)

@@ -79,7 +79,8 @@ def test_committed_urdf_is_current():
 
 
 def test_placo_loads_it():
-    placo = pytest.importorskip("placo")
+    import placo
+
     robot = placo.RobotWrapper(MOBILE_WAM_URDF)
     assert set(BASE + ARM) <= set(robot.joint_names())
     for frame in ("ee", "flange", "stereo_center"):

@@ -6,7 +6,7 @@ the robot through :class:`RobotModel` (Pinocchio kinematics of an arm on an opti
 
 from .base_model import BASE_MODELS, BaseModel
 from .campaign import run_campaign
-from .errors import ConfigError, ConstraintSpecError, ModelError, SolverError, TargetError, WbcError
+from .errors import ConfigError, ConstraintSpecError, ModelError, ModelWarning, SolverError, TargetError, WbcError
 from .insertion import ForceInsertion, InsertionConfig, InsertionResult
 from .insertion_trial import run_insertion
 from .manipulability import manipulability_gradient_of, manipulability_of
@@ -18,10 +18,20 @@ from .qp_controller import QPController
 from .qp_solvers import available_backends
 from .rmrc import RMRC
 from .robot_interface import RobotInterface
-from .robot_model import Kinematics, RobotModel
+from .robot_model import Kinematics, RobotModel, set_mjcf_reference
 from .rotations import orientation_error, quat_from_matrix
 
 __version__ = "0.1.0"
+
+
+def _mjcf_reference(path: str):
+    """MuJoCo's reading of an MJCF file, for RobotModel.from_mjcf (imports mujoco on the first MJCF load only)."""
+    from wbc.sim.mjcf_reference import MjcfReference
+
+    return MjcfReference(path)
+
+
+set_mjcf_reference(_mjcf_reference)
 
 __all__ = [
     "BASE_MODELS",
@@ -35,6 +45,7 @@ __all__ = [
     "JointPose",
     "Kinematics",
     "ModelError",
+    "ModelWarning",
     "MoveResult",
     "MoveStatus",
     "PlacoController",

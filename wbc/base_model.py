@@ -59,7 +59,7 @@ class BaseModel:
         if abs(w) < 1e-9:  # second-order series of sin(w)/w and (1 - cos(w))/w
             a, b = 1.0 - w * w / 6.0, w / 2.0
         else:
-            a, b = math.sin(w) / w, (1.0 - math.cos(w)) / w
+            a, b = math.sin(w) / w, 2.0 * math.sin(0.5 * w) ** 2 / w   # (1 - cos w) / w without the cancellation
         dx_body, dy_body = a * vx - b * vy, b * vx + a * vy
         c, s = math.cos(yaw), math.sin(yaw)
         return x + c * dx_body - s * dy_body, y + s * dx_body + c * dy_body, yaw + w

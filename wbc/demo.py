@@ -96,7 +96,9 @@ def reach_demo(seed: int = 0, base: str = "differential", duration: float = 6.0,
     duration = _check_positive("duration", duration)
     dt = _check_positive("dt", dt)
     locked = base == "locked"
-    robot = RobotModel.mobile_wam("differential" if locked else base)
+    from .sim import mobile_wam
+
+    robot = mobile_wam("differential" if locked else base)
     ctrl = RMRC(robot, dt, lock_base=locked)
     rng = np.random.default_rng(int(seed))
     q = deployed_configuration(robot)

@@ -1,4 +1,5 @@
-"""The package's exceptions: one root, :class:`WbcError`, and a subclass per kind of failure."""
+"""The package's exceptions (one root, :class:`WbcError`, and a subclass per kind of failure) and its warning
+(:class:`ModelWarning`)."""
 
 from __future__ import annotations
 
@@ -24,6 +25,10 @@ class TargetError(WbcError):
 
 class ConstraintSpecError(WbcError):
     """A constrained-move constraint specification is invalid."""
+
+
+class ModelWarning(UserWarning):
+    """A robot description was loaded with a stated assumption (a default limit, say) in place of a missing value."""
 
 
 class SolverError(WbcError):

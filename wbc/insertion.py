@@ -73,6 +73,7 @@ from .moves import GoToPose, MoveResult, MoveStatus, Spiral, Velocity, run_move
 from .pose_error import check_target
 from .robot_interface import RobotInterface
 from .robot_model import RobotModel
+from .tool_pose import tool_pose_at  # noqa: F401 (re-exported: the strategies' public helper)
 
 #: phases of one attempt, in order (a failed phase ends the attempt), and the release after a passed check
 PHASES = ("approach", "touch", "find_hole", "insert", "check")
@@ -286,19 +287,6 @@ class InsertionResult:
 
 
 # ================================================================================ geometry
-def tool_pose_at(T_ref_hole: np.ndarray, standoff: float, offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
-    """T_ref_ee with the plug's axis along the hole's (ee z into the board = -z of the hole), ee x down the board
-    (-y of the hole), the tip ``standoff`` [m] in front of the surface and ``offset`` (hole x, hole y) [m] from its
-    centre; ``T_ref_hole`` in board axes (z out of the surface), in any reference frame."""
-    R_h = T_ref_hole[:3, :3]
-    T = np.eye(4)
-    T[:3, 0] = -R_h[:, 1]
-    T[:3, 1] = -R_h[:, 0]
-    T[:3, 2] = -R_h[:, 2]
-    T[:3, 3] = T_ref_hole[:3, 3] + R_h @ np.array([offset[0], offset[1], standoff])
-    return T
-
-
 @dataclass
 class SearchPlan:
     """Where an attempt's spiral starts: ``start_radius`` [m] and ``phase`` [rad] of a spiral about the alignment's

@@ -51,7 +51,9 @@ def default_scene():
 def default_model() -> RobotModel:
     """The controller's model of the mobile WAM (differential base), built once per process."""
     if "model" not in _CACHE:
-        _CACHE["model"] = RobotModel.mobile_wam()
+        from .sim import mobile_wam
+
+        _CACHE["model"] = mobile_wam()
     return _CACHE["model"]
 
 

@@ -277,6 +277,22 @@ def violation(G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np
 
 
 @njit(cache=True)
+def any_active(G: np.ndarray, h: np.ndarray, lb: np.ndarray, ub: np.ndarray, v: np.ndarray, tol: float) -> bool:
+    """Whether v lies on a bound of the box (one that leaves the input free, lb < ub) or on a row of G v <= h,
+    within tol."""
+    for i in range(v.shape[0]):
+        if lb[i] < ub[i] and (v[i] - lb[i] <= tol or ub[i] - v[i] <= tol):
+            return True
+    for r in range(h.shape[0]):
+        s = -h[r]
+        for i in range(v.shape[0]):
+            s += G[r, i] * v[i]
+        if s >= -tol:
+            return True
+    return False
+
+
+@njit(cache=True)
 def damped_pinv_step(J: np.ndarray, xdot: np.ndarray, g: np.ndarray, k_null: float, lam_max2: float, m0: float,
                      out: np.ndarray) -> float:
     """RMRC's damped solve; returns M_J = sqrt(det(J J^T)) of the Jacobian being inverted.
@@ -325,6 +341,49 @@ def accumulate_linear(B: np.ndarray, g: np.ndarray, scale: float, out: np.ndarra
 
 
 @njit(cache=True)
+def add_projected_ws(J: np.ndarray, W: np.ndarray, H2: np.ndarray, c2: np.ndarray, H: np.ndarray, c: np.ndarray,
+                     X: np.ndarray, Y: np.ndarray, L: np.ndarray, JX: np.ndarray, N: np.ndarray, T1: np.ndarray,
+                     Lw: np.ndarray) -> bool:
+    """:func:`add_projected` writing only into the given work arrays: X (n, r), Y (r, n), L and JX (r, r),
+    N, T1 and Lw (n, n). The control tick's form (it allocates nothing)."""
+    r, n = J.shape
+    diagonal = True
+    for i in range(n):
+        for j in range(n):
+            if i != j and W[i, j] != 0.0:
+                diagonal = False
+    if diagonal:                                           # X = W^-1 J^T
+        for i in range(n):
+            if W[i, i] <= 0.0:
+                return False
+            for k in range(r):
+                X[i, k] = J[k, i] / W[i, i]
+    else:
+        if not _cholesky(W, Lw):
+            return False
+        _cho_solve(Lw, np.ascontiguousarray(J.T), X)
+    _matmul_into(J, X, JX)
+    if not _cholesky(JX, L):
+        return False
+    _cho_solve(L, J, Y)                                    # Y = (J W^-1 J^T)^-1 J
+    _matmul_into(X, Y, N)
+    for i in range(n):
+        for j in range(n):
+            N[i, j] = (1.0 if i == j else 0.0) - N[i, j]
+    _matmul_into(H2, N, T1)                                # T1 = H2 N
+    for i in range(n):
+        s = 0.0
+        for k in range(n):
+            s += N[k, i] * c2[k]
+            t = 0.0
+            for m in range(n):
+                t += N[m, i] * T1[m, k]
+            H[i, k] += t
+        c[i] += s
+    return True
+
+
+@njit(cache=True)
 def add_projected(J: np.ndarray, W: np.ndarray, H2: np.ndarray, c2: np.ndarray, H: np.ndarray,
                   c: np.ndarray) -> bool:
     """H += N^T H2 N and c += N^T c2, with N = I - W^-1 J^T (J W^-1 J^T)^-1 J the W-weighted null-space projector.
@@ -332,44 +391,56 @@ def add_projected(J: np.ndarray, W: np.ndarray, H2: np.ndarray, c2: np.ndarray, 
     W (n, n) is the regularisation metric (the damping and base weights, positive definite). With secondary
     objectives projected by this N, the QP's stationarity condition premultiplied by the weighted pseudo-inverse
     gives J v = (I + (J W^-1 J^T)^-1)^-1 r for the primary rate r: the primary task cannot be biased at
-    convergence, whatever the secondary tasks ask for. Returns False (and adds nothing) if W or J W^-1 J^T is not
+    convergence, whatever the secondary tasks ask for, as long as no constraint is active (QPController resolves
+    the hierarchy with two solves when one is). Returns False (and adds nothing) if W or J W^-1 J^T is not
     positive definite. Explicit loops: the matrices are tiny, so BLAS calls would cost more than the arithmetic.
     """
     r, n = J.shape
-    X = np.empty((n, r))                                   # X = W^-1 J^T
-    diagonal = True
+    return add_projected_ws(J, W, H2, c2, H, c, np.empty((n, r)), np.empty((r, n)), np.zeros((r, r)),
+                            np.empty((r, r)), np.empty((n, n)), np.empty((n, n)), np.zeros((n, n)))
+
+
+@njit(cache=True)
+def uniform_scale(H: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray, v_max: np.ndarray,
+                  Hf: np.ndarray, Lf: np.ndarray, x: np.ndarray, idx: np.ndarray) -> float:
+    """ratio = max_i |v_i| / v_max_i of the unconstrained minimiser v = -H^-1 c over the free inputs (lb_i < ub_i;
+    the locked ones held at zero); when ratio > 1, c is divided by it (in place), which divides that minimiser by
+    it: RMRC's uniform scaling into the velocity limits, applied to the objective, so that a saturated input slows
+    the whole motion instead of making the other inputs distort it. Returns the ratio (0 when H is not positive
+    definite on the free inputs: then c is left alone). Work arrays Hf, Lf (n, n), x (n,), idx (n,) int64.
+    """
+    n = c.shape[0]
+    nf = 0
     for i in range(n):
-        for j in range(n):
-            if i != j and W[i, j] != 0.0:
-                diagonal = False
-    if diagonal:
+        if lb[i] < ub[i]:
+            idx[nf] = i
+            nf += 1
+    if nf == 0:
+        return 0.0
+    for a in range(nf):
+        for b in range(nf):
+            Hf[a, b] = H[idx[a], idx[b]]
+    if not _cholesky(Hf[:nf, :nf], Lf[:nf, :nf]):
+        return 0.0
+    for a in range(nf):                       # forward substitution, L y = -c_f
+        t = -c[idx[a]]
+        for k in range(a):
+            t -= Lf[a, k] * x[k]
+        x[a] = t / Lf[a, a]
+    for a in range(nf - 1, -1, -1):           # back substitution, L^T v = y
+        t = x[a]
+        for k in range(a + 1, nf):
+            t -= Lf[k, a] * x[k]
+        x[a] = t / Lf[a, a]
+    ratio = 0.0
+    for a in range(nf):
+        vm = v_max[idx[a]]
+        if vm > 0.0 and math.isfinite(vm):
+            ratio = max(ratio, abs(x[a]) / vm)
+    if ratio > 1.0:
         for i in range(n):
-            if W[i, i] <= 0.0:
-                return False
-            for k in range(r):
-                X[i, k] = J[k, i] / W[i, i]
-    else:
-        Lw = np.zeros((n, n))
-        if not _cholesky(W, Lw):
-            return False
-        _cho_solve(Lw, np.ascontiguousarray(J.T), X)
-    L = np.zeros((r, r))
-    if not _cholesky(_matmul(J, X), L):
-        return False
-    Y = np.empty((r, n))
-    _cho_solve(L, np.ascontiguousarray(J), Y)             # Y = (J W^-1 J^T)^-1 J
-    N = _matmul(X, Y)
-    for i in range(n):
-        for j in range(n):
-            N[i, j] = (1.0 if i == j else 0.0) - N[i, j]
-    NtH2N = _matmul(N.T, _matmul(H2, N))
-    for i in range(n):
-        s = 0.0
-        for k in range(n):
-            s += N[k, i] * c2[k]
-            H[i, k] += NtH2N[i, k]
-        c[i] += s
-    return True
+            c[i] /= ratio
+    return ratio
 
 
 @njit(cache=True)
@@ -398,7 +469,7 @@ def integrate(q: np.ndarray, v: np.ndarray, dt: float, base_rows: np.ndarray, n_
         if abs(w) < 1e-9:
             a, b = 1.0 - w * w / 6.0, w / 2.0
         else:
-            a, b = math.sin(w) / w, (1.0 - math.cos(w)) / w
+            a, b = math.sin(w) / w, 2.0 * math.sin(0.5 * w) ** 2 / w   # (1 - cos w) / w without the cancellation
         dxb, dyb = a * vx - b * vy, b * vx + a * vy
         yaw = q[iyaw]
         c, s = math.cos(yaw), math.sin(yaw)
@@ -448,41 +519,58 @@ def rmrc_command(T: np.ndarray, Td: np.ndarray, ff: np.ndarray, J: np.ndarray, g
 
 # layout of the scalar parameter vector of default_qp (filled by wbc.fast_path each tick)
 P_GAIN, P_MAX_LIN, P_MANIP_COST, P_RECOMPUTE, P_ARM_ONLY, P_ARM0, P_NARM, P_YAW, P_POSTURE_GAIN, P_NBASE, \
-    P_COST_NEAR, P_COST_FAR, P_DISTANCE, P_M_GOOD, P_SHARPNESS, P_RHO_I, P_RHO_S, P_ETA, P_HAS_BASE, \
-    P_DAMPER = range(20)
-N_PARAMS = 20
-# layout of the auxiliary output vector: pose error (6), manipulability, base cost, damper active, spare
-A_E, A_M, A_BASE_COST, A_DAMPER = 0, 6, 7, 8
+    P_COST_NEAR, P_COST_FAR, P_DISTANCE, P_HAS_BASE, P_DAMPER, P_SCALE = range(16)
+N_PARAMS = 16
+# layout of the auxiliary output vector: pose error (6), manipulability, base cost, damper active, scaling ratio
+A_E, A_M, A_BASE_COST, A_DAMPER, A_RATIO = 0, 6, 7, 8, 9
 N_AUX = 10
+# rows of default_qp's limits array lim (nv columns): q_min, q_max (arm inputs), velocity limit, loose box,
+# locked-input mask, damper rho_i, rho_s, eta (arm inputs, each joint's own units)
+L_QMIN, L_QMAX, L_VMAX, L_LOOSE, L_LOCKED, L_RHO_I, L_RHO_S, L_ETA = range(8)
+N_LIM = 8
+# work matrices (nv, nv) of default_qp: secondary H2, metric W, projector N, product, Cholesky scratch (2),
+# primary-only Hessian Hp; work vectors (nv,): secondary c2, primary-only cp, solve scratch
+M_H2, M_W, M_N, M_T1, M_LW, M_HF, M_HP = range(7)
+N_WORK_M = 7
+V_C2, V_CP, V_X = range(3)
+N_WORK_V = 3
 
 
 @njit(cache=True)
 def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: np.ndarray, Td: np.ndarray,
                ff: np.ndarray, q: np.ndarray, frame_cost: np.ndarray, posture_cost: np.ndarray, q_ref: np.ndarray,
                damping_cost: np.ndarray, lim: np.ndarray, p: np.ndarray, c_manip: np.ndarray, g: np.ndarray,
-               H: np.ndarray, cbox: np.ndarray, aux: np.ndarray) -> None:
+               H: np.ndarray, cbox: np.ndarray, aux: np.ndarray, wm: np.ndarray, wv: np.ndarray, X: np.ndarray,
+               Y: np.ndarray, L6: np.ndarray, JX: np.ndarray, ga: np.ndarray, iw: np.ndarray,
+               fv: np.ndarray) -> None:
     """The QP of QPController's default terms in one compiled pass, from the same kernels the terms use.
 
     Terms: FrameTask (primary), ManipulabilityTask and PostureTask (secondary, projected), BaseTask and DampingTask
-    (the projection's metric), VelocityLimit and LockedJoints (lim[4] masks the locked inputs) then JointLimitDamper
-    (box, in priority order). Writes H, and c, lb, ub
-    as the rows of cbox; aux receives the pose error, the manipulability, the base cost and the damper flag.
-    wbc.fast_path packs the arguments from the task objects; a test checks the result equals the modular build.
+    (the projection's metric), VelocityLimit and LockedJoints (lim[L_LOCKED] masks the locked inputs) then
+    JointLimitDamper (box, in priority order), then the uniform scaling into the velocity limits (p[P_SCALE]).
+    Writes H, and c, lb, ub as the rows of cbox; the primary-only objective (pose task and metric, scaled alike)
+    into wm[M_HP] and wv[V_CP] for the two-stage solve; aux receives the pose error, the manipulability, the base
+    cost, the damper flag and the scaling ratio. Allocates nothing: wm, wv, X (nv, 6), Y (6, nv), L6, JX (6, 6),
+    ga (n_arm,), iw (nv,) int64 and fv (n_arm, 4) are work arrays. wbc.fast_path packs the arguments from the task
+    objects; a test checks the result equals the modular build.
     """
     nv = J.shape[1]
     nb = int(p[P_NBASE])
-    H[:, :] = 0.0
+    H2, W, Hp = wm[M_H2], wm[M_W], wm[M_HP]
+    c2, cp = wv[V_C2], wv[V_CP]
     c = cbox[0]
-    c[:] = 0.0
-    H2 = np.zeros((nv, nv))
-    c2 = np.zeros(nv)
-    W = np.zeros((nv, nv))
     for i in range(nv):
+        c[i] = 0.0
+        c2[i] = 0.0
+        for j in range(nv):
+            H[i, j] = 0.0
+            H2[i, j] = 0.0
+            W[i, j] = 0.0
         W[i, i] = 1e-9
     # primary: the pose task, rate gain e with the linear part capped, plus the feed-forward twist
     e = aux[A_E:A_E + 6]
     pose_error(T, Td, e)
-    r = np.empty(6)
+    r = L6[0]                 # a spare row of the Cholesky scratch, rewritten before it is used as a factor
     for i in range(6):
         r[i] = p[P_GAIN] * e[i]
     speed = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
@@ -493,12 +581,12 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
         r[i] += ff[i]
     accumulate_weighted(J, frame_cost, r, 0.0, H, c)
     # secondary: manipulability climb (linear) and posture (selection)
+    a0, na = int(p[P_ARM0]), int(p[P_NARM])
     if p[P_RECOMPUTE] > 0.0:
         if p[P_ARM_ONLY] > 0.0:
-            a0, na = int(p[P_ARM0]), int(p[P_NARM])
-            ga = np.zeros(na)
             M = manipulability_gradient_chain(Jq[:, a0:a0 + na], ga)
-            g[:] = 0.0
+            for i in range(g.shape[0]):
+                g[i] = 0.0
             for i in range(na):
                 g[a0 + i] = ga[i]
         else:
@@ -507,19 +595,14 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
         aux[A_M] = M
     for i in range(nv):
         c2[i] += c_manip[i]
-    na = q_ref.shape[0]
-    a0 = int(p[P_ARM0])
-    ep = np.empty(na)
+    ep = fv[:, 0]
     for k in range(na):
         ep[k] = q_ref[k] - q[a0 + k]
     accumulate_selection(nb, posture_cost, p[P_POSTURE_GAIN], ep, H2, c2)
     # regularisers: base weight and damping
     if p[P_HAS_BASE] > 0.0:
         d = math.sqrt((Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2)
-        near = math.exp(-((d / p[P_DISTANCE]) ** 2))
-        if aux[A_M] > 0.0:
-            near *= min(1.0, aux[A_M] / p[P_M_GOOD]) ** p[P_SHARPNESS]
-        w = p[P_COST_FAR] + (p[P_COST_NEAR] - p[P_COST_FAR]) * near
+        w = p[P_COST_FAR] + (p[P_COST_NEAR] - p[P_COST_FAR]) * math.exp(-((d / p[P_DISTANCE]) ** 2))
         aux[A_BASE_COST] = w
         for i in range(nb):
             W[i, i] += w
@@ -528,7 +611,11 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
     for i in range(nv):
         for j in range(nv):
             H[i, j] += W[i, j]
-    if not add_projected(J, W, H2, c2, H, c):
+    for i in range(nv):
+        cp[i] = c[i]
+        for j in range(nv):
+            Hp[i, j] = H[i, j]
+    if not add_projected_ws(J, W, H2, c2, H, c, X, Y, L6, JX, wm[M_N], wm[M_T1], wm[M_LW]):
         for i in range(nv):
             c[i] += c2[i]
             for j in range(nv):
@@ -536,26 +623,31 @@ def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: 
     # box: loose, then velocity limits (priority 3), then the joint-limit damper (priority 2)
     lb, ub = cbox[1], cbox[2]
     for i in range(nv):
-        lb[i] = -lim[3, i]
-        ub[i] = lim[3, i]
-    merge_box(lb, ub, -lim[2], lim[2])
+        lb[i] = -lim[L_LOOSE, i]
+        ub[i] = lim[L_LOOSE, i]
+    merge_box(lb, ub, -lim[L_VMAX], lim[L_VMAX])
     for i in range(nv):     # locked inputs (priority 3, with the velocity limits): v_i = 0
-        if lim[4, i] > 0.0:
+        if lim[L_LOCKED, i] > 0.0:
             lo = min(max(0.0, lb[i]), ub[i])
             lb[i] = lo
             ub[i] = lo
     aux[A_DAMPER] = 0.0
     if p[P_DAMPER] > 0.0:
-        lo_i = np.empty(na, dtype=np.int64)
-        hi_i = np.empty(na, dtype=np.int64)
-        lo_v = np.empty(na)
-        hi_v = np.empty(na)
-        counts = np.zeros(2, dtype=np.int64)
-        damper_bounds_sparse(q[a0:a0 + na], lim[0, nb:], lim[1, nb:], p[P_RHO_I], p[P_RHO_S], p[P_ETA], nb, lo_i,
-                             lo_v, hi_i, hi_v, counts)
+        lo_i, hi_i = iw[:na], iw[na:2 * na]
+        lo_v, hi_v = fv[:, 1], fv[:, 2]
+        counts = iw[2 * na:2 * na + 2]
+        damper_bounds_sparse(q[a0:a0 + na], lim[L_QMIN, nb:], lim[L_QMAX, nb:], lim[L_RHO_I, nb:],
+                             lim[L_RHO_S, nb:], lim[L_ETA, nb:], nb, lo_i, lo_v, hi_i, hi_v, counts)
         if counts[0] + counts[1] > 0:
             aux[A_DAMPER] = 1.0
             merge_bounds(lb, ub, lo_i[:counts[0]], lo_v[:counts[0]], hi_i[:counts[1]], hi_v[:counts[1]])
+    aux[A_RATIO] = 0.0
+    if p[P_SCALE] > 0.0:
+        ratio = uniform_scale(H, c, lb, ub, lim[L_VMAX], wm[M_HF], wm[M_LW], wv[V_X], iw[2 * na + 2:])
+        aux[A_RATIO] = ratio
+        if ratio > 1.0:
+            for i in range(nv):
+                cp[i] /= ratio
 
 
 @njit(cache=True)
@@ -599,25 +691,25 @@ def whole_body(Jpin: np.ndarray, yaw: float, base_rows: np.ndarray, n_base: int,
 
 
 @njit(cache=True)
-def damper_bounds_sparse(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, rho_i: float, rho_s: float,
-                         eta: float, offset: int, lo_idx: np.ndarray, lo_val: np.ndarray, hi_idx: np.ndarray,
-                         hi_val: np.ndarray, counts: np.ndarray) -> None:
+def damper_bounds_sparse(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, rho_i: np.ndarray,
+                         rho_s: np.ndarray, eta: np.ndarray, offset: int, lo_idx: np.ndarray, lo_val: np.ndarray,
+                         hi_idx: np.ndarray, hi_val: np.ndarray, counts: np.ndarray) -> None:
     """Velocity-damper bounds of the joints q (see constraints.JointLimitDamper), only for the joints within their
     influence distance: input indices (offset + joint) and values of the active lower and upper bounds;
-    counts = (n_lower, n_upper)."""
-    k = eta / (rho_i - rho_s)
+    counts = (n_lower, n_upper). rho_i, rho_s, eta are per joint, in each joint's own units (rad or m)."""
     n_lo = 0
     n_hi = 0
     for i in range(q.shape[0]):
+        k = eta[i] / (rho_i[i] - rho_s[i])
         d_lo = q[i] - q_min[i]
         d_hi = q_max[i] - q[i]
-        if d_lo <= rho_i:
+        if d_lo <= rho_i[i]:
             lo_idx[n_lo] = offset + i
-            lo_val[n_lo] = -k * (d_lo - rho_s)
+            lo_val[n_lo] = -k * (d_lo - rho_s[i])
             n_lo += 1
-        if d_hi <= rho_i:
+        if d_hi <= rho_i[i]:
             hi_idx[n_hi] = offset + i
-            hi_val[n_hi] = k * (d_hi - rho_s)
+            hi_val[n_hi] = k * (d_hi - rho_s[i])
             n_hi += 1
     counts[0] = n_lo
     counts[1] = n_hi

@@ -10,8 +10,12 @@ from .rotations import orientation_error
 
 
 def check_target(target: np.ndarray) -> np.ndarray:
-    """A (4, 4) finite homogeneous target pose, or :class:`TargetError`."""
-    T = np.asarray(target, dtype=float)
+    """A (4, 4) finite homogeneous target pose [R p; 0 0 0 1], or :class:`TargetError`: R orthonormal with det +1
+    (to 1e-6) and the bottom row 0 0 0 1 (to 1e-9)."""
+    try:
+        T = np.asarray(target, dtype=float)
+    except (TypeError, ValueError):
+        raise TargetError(f"target must be a (4, 4) homogeneous pose T_world_ee of numbers; got {target!r}") from None
     if T.shape != (4, 4):
         raise TargetError(f"target must be a (4, 4) homogeneous pose T_world_ee; got shape {T.shape}")
     problem = kernels.pose_problem(T)
@@ -19,6 +23,9 @@ def check_target(target: np.ndarray) -> np.ndarray:
         raise TargetError("target pose is not finite (NaN or inf)")
     if problem == 2:
         raise TargetError("target rotation is not orthonormal with det +1")
+    a, b, c, d = T[3].tolist()
+    if abs(a) > 1e-9 or abs(b) > 1e-9 or abs(c) > 1e-9 or abs(d - 1.0) > 1e-9:
+        raise TargetError(f"target's bottom row must be 0 0 0 1 (a homogeneous pose [R p; 0 0 0 1]); got {T[3]}")
     return T
 
 

@@ -4,7 +4,9 @@
     subject to  G v <= h,   A v = b,   lb <= v <= ub
 
 over the control inputs v (base inputs first, then arm joints). ``rows`` records which constraint term produced
-which inequality and equality rows, so a failed solve can say what it was asked.
+which inequality and equality rows, so a failed solve can say what it was asked. A controller with a projected
+hierarchy also attaches the primary-only objective (``Hp``, ``cp``: the pose task and the metric, without the
+secondary tasks), which its two-stage solve uses when a constraint is active.
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ class QP:
     ub: np.ndarray
     input_names: tuple[str, ...] = ()
     rows: list[tuple[str, int, int]] = field(default_factory=list)  # (term, inequality rows, equality rows)
+    Hp: np.ndarray | None = None
+    cp: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -35,7 +39,8 @@ class QP:
     def copy(self) -> QP:
         """A deep copy (a controller reuses its QP's arrays from tick to tick)."""
         return QP(self.H.copy(), self.c.copy(), self.G.copy(), self.h.copy(), self.A.copy(), self.b.copy(),
-                  self.lb.copy(), self.ub.copy(), self.input_names, list(self.rows))
+                  self.lb.copy(), self.ub.copy(), self.input_names, list(self.rows),
+                  None if self.Hp is None else self.Hp.copy(), None if self.cp is None else self.cp.copy())
 
     def objective(self, v: np.ndarray) -> float:
         return float(0.5 * v @ self.H @ v + self.c @ v)

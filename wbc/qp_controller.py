@@ -9,6 +9,17 @@ over the control inputs v (base inputs first, then the arm joints; see wbc.Robot
 undamped and unconstrained, gives RMRC's pseudo-inverse; the manipulability task's linear term plays the part of
 the null-space climb; the dampers, limits and the base weight are what RMRC cannot express.
 
+Two steps make the QP keep RMRC's virtues where the one-QP form would trade them away:
+
+* uniform scaling into the velocity limits (``scale_to_limits``, default on): when the unconstrained minimiser of the
+  objective asks an input for more than its limit, the linear term is divided by the largest ratio, which scales
+  that minimiser down uniformly (RMRC scales its command the same way); clipping input by input instead lets the
+  arm stretch to make up for a saturated base, which cost the arm a fifth of its manipulability on far reaches;
+* an exact hierarchy when a constraint is active: the null-space projection keeps the secondary tasks off the pose
+  only while no bound or row is active, so when one is (a joint-limit damper, say) the tick is solved again in two
+  stages, the pose task and the metric alone (v1), then the whole objective under J v = J v1
+  (``last_stages`` is 3 then, 1 otherwise).
+
 Building (:meth:`QPController.build`, returns an inspectable :class:`wbc.qp.QP`) is separate from solving
 (:meth:`QPController.solve`). The solver objects are kept across ticks and warm-started: DAQP's workspace (the
 default) or one proxsuite dense solver per problem shape, updated every tick; any qpsolvers backend can be chosen by
@@ -35,12 +46,12 @@ from .robot_model import RobotModel
 
 
 def default_tasks(robot: RobotModel) -> list[Task]:
-    """The default objective: pose (gain 4 1/s, 0.5 m/s cap), manipulability climb, posture, base weight, damping."""
+    """The default objective: pose (gain 4 1/s, 0.5 m/s cap), manipulability climb (cost 4e-4), posture (1e-4),
+    base weight (2e-5, alike for base and arm), damping (1e-5)."""
     frame = FrameTask()
-    manip = ManipulabilityTask(cost=2e-4)
-    tasks: list[Task] = [frame, manip, PostureTask(robot, cost=1e-4)]
+    tasks: list[Task] = [frame, ManipulabilityTask(cost=4e-4), PostureTask(robot, cost=1e-4)]
     if robot.base is not None:
-        tasks.append(BaseTask(robot, frame, cost_near=0.5, cost_far=1e-5, manipulability_task=manip))
+        tasks.append(BaseTask(robot, frame))
     tasks.append(DampingTask(robot, cost=1e-5))
     return tasks
 
@@ -70,7 +81,9 @@ class QPController:
       which leaves a steady pose error wherever a secondary task keeps the robot moving in the null space
       (measured 0.2-0.6 mm on the mobile WAM at the edge of its reach);
     * ``fast_path`` (default True): build the QP of the default terms in one compiled pass (wbc.fast_path; the same
-      QP, about 15 us less per tick); False forces the modular build.
+      QP, about 15 us less per tick); False forces the modular build;
+    * ``scale_to_limits`` (default True): the uniform scaling described in the module docstring (``last_ratio``
+      holds the ratio of the last build, 0 when not computed).
 
     After each call, ``status`` is "solved" or "fallback: <reason>", ``last_qp`` the problem just solved and
     ``last_v`` the command returned.
@@ -80,7 +93,8 @@ class QPController:
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
                  constraints: Sequence[ConstraintTerm] | None = None, solver: str = "daqp",
-                 strict: bool = False, hierarchy: str = "projected", fast_path: bool = True) -> None:
+                 strict: bool = False, hierarchy: str = "projected", fast_path: bool = True,
+                 scale_to_limits: bool = True) -> None:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
         dt = float(dt)
@@ -106,6 +120,7 @@ class QPController:
             raise ConfigError(f"unknown hierarchy {hierarchy!r}; valid: {', '.join(self.HIERARCHIES)}")
         self.hierarchy = hierarchy
         self._project = hierarchy == "projected" and self.frame_task is not None
+        self.scale_to_limits = bool(scale_to_limits)
         self.backend = make_backend(solver)
         self.solver = solver
         nv = robot.nv
@@ -115,6 +130,13 @@ class QPController:
         self._c2 = np.zeros(nv)
         self._W = np.zeros((nv, nv))
         self._W0 = 1e-9 * np.eye(nv)
+        self._Hp = np.zeros((nv, nv))       # primary-only objective (pose task and metric), for the two-stage solve
+        self._cp = np.zeros(nv)
+        self._scale_work = (np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv, dtype=np.int64))
+        vlim = next((c for c in self.constraints if isinstance(c, VelocityLimit)), None)
+        self._vlim = vlim
+        self.last_ratio = 0.0
+        self.last_stages = 1
         self._primary = [t for t in self.tasks if t.role not in ("secondary", "regularizer")]
         self._secondary = [t for t in self.tasks if t.role == "secondary"]
         self._regularizers = [t for t in self.tasks if t.role == "regularizer"]
@@ -131,7 +153,7 @@ class QPController:
         if self._fast is not None:
             cb = self._fast.cbox
             self._qp_fast = QP(self._H, cb[0], self._no_rows, self._no_vals, self._no_rows, self._no_vals, cb[1],
-                               cb[2], robot.input_names, [])
+                               cb[2], robot.input_names, [], self._fast.Hp, self._fast.cp)
             rows = [("velocity_limit", 0, 0)] + ([("locked_joints", 0, 0)] if terms[7] is not None else [])
             self._fast_rows = rows
             self._fast_rows_damper = rows + [("joint_limit_damper", 0, 0)]
@@ -154,6 +176,7 @@ class QPController:
             self._fast.build(kin, self._H)
             qp = self._qp_fast
             qp.rows = self._fast_rows_damper if self._fast.aux[kernels.A_DAMPER] > 0 else self._fast_rows
+            self.last_ratio = float(self._fast.aux[kernels.A_RATIO])
             self.last_qp = qp
             return qp
         H, c = self._H, self._c
@@ -171,6 +194,8 @@ class QPController:
             for task in self._regularizers:
                 task.accumulate(robot, kin, W, c)
             H += W
+            self._Hp[:] = H
+            self._cp[:] = c
             if not kernels.add_projected(self.frame_task.jacobian(robot, kin), W, H2, c2, H, c):
                 H += H2     # the pose task is singular to the metric: fall back to the plain sum this tick
                 c += c2
@@ -208,6 +233,13 @@ class QPController:
         else:
             qp.A, qp.b = np.vstack([k.A for k in As]), np.concatenate([k.b for k in As])
         qp.rows = rows
+        qp.Hp, qp.cp = (self._Hp, self._cp) if self._project and self._secondary else (None, None)
+        self.last_ratio = 0.0
+        if self.scale_to_limits:
+            v_max = robot.v_max if self._vlim is None else self._vlim.scale * robot.v_max
+            self.last_ratio = kernels.uniform_scale(H, c, lb, ub, v_max, *self._scale_work)
+            if self.last_ratio > 1.0:
+                self._cp /= self.last_ratio
         self.last_qp = qp
         return qp
 
@@ -218,6 +250,10 @@ class QPController:
             v, status = self.backend.solve(qp)
         except (ValueError, RuntimeError) as e:  # a backend rejecting the problem is a failed solve
             v, status = np.zeros(qp.n), f"{self.solver}: {e}"
+        self.last_stages = 1
+        if status == "solved" and qp.Hp is not None and self._kin is not None and \
+                kernels.any_active(qp.G, qp.h, qp.lb, qp.ub, v, 1e-9):
+            v = self._two_stage(qp, v)
         if status == "solved":
             worst = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v)   # clips v when fine
             if worst > 1e-5:
@@ -232,6 +268,31 @@ class QPController:
         self.status = status
         self._ctx.v_prev[:] = v
         return v
+
+    def _two_stage(self, qp: QP, v: np.ndarray) -> np.ndarray:
+        """The hierarchy solved exactly when a constraint is active (the one-QP null-space projection is exact only
+        when none is): stage 1 solves the pose task and the metric alone under every constraint (v1); stage 2
+        solves the whole objective under the same constraints plus J v = J v1, so the secondary tasks keep the
+        pose rate that stage 1 achieved and cannot bias the pose. Falls back to v (the one-QP solution) if a stage
+        fails. Sets ``last_stages`` to 3 (the one-QP solve and both stages) when it ran."""
+        if qp.Hp is None or qp.cp is None:
+            return v
+        stage1 = QP(qp.Hp, qp.cp, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, qp.input_names, qp.rows)
+        try:
+            v1, status = self.backend.solve(stage1)
+        except (ValueError, RuntimeError):
+            return v
+        if status != "solved":
+            return v
+        J = self.frame_task.jacobian(self.robot, self._kin)
+        stage2 = QP(qp.H, qp.c, qp.G, qp.h, np.vstack([qp.A, J]), np.concatenate([qp.b, J @ v1]), qp.lb, qp.ub,
+                    qp.input_names, qp.rows)
+        try:
+            v2, status = self.backend.solve(stage2)
+        except (ValueError, RuntimeError):
+            return v1
+        self.last_stages = 3
+        return v2 if status == "solved" else v1
 
     def _safe_command(self, qp: QP) -> np.ndarray:
         """Damped least squares on the pose task, clipped into the box; zero when the box or the task is unusable."""

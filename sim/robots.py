@@ -1,0 +1,29 @@
+"""Controller models of the robots described in ``wbc.sim``'s assets (Pinocchio only: importing this needs no MuJoCo).
+
+The plant and the controller read the same description (DESIGN.md, boundary 2); these factories name its joints and
+frames once, so that examples and tests do not repeat them.
+"""
+
+from __future__ import annotations
+
+from wbc.robot_model import RobotModel
+
+from .paths import MOBILE_WAM_XML
+
+#: The mobile WAM's planar base joints: slide x [m], slide y [m], hinge yaw [rad].
+MOBILE_WAM_BASE_JOINTS = ("base_x", "base_y", "base_yaw")
+#: The WAM's arm joints, shoulder to wrist.
+MOBILE_WAM_ARM_JOINTS = tuple(f"wam_j{i}" for i in range(1, 8))
+
+
+def mobile_wam(base: str | None = "differential", ee_frame: str = "ee") -> RobotModel:
+    """The controller's model of the mobile WAM of ``sim/assets/mobile_wam.xml``.
+
+    ``base``: "differential" or "holonomic" (the base's control model over joints base_x, base_y, base_yaw), or None
+    for a fixed WAM: the base joints (and the pan-tilt unit) are locked at zero and q, v are the arm joints
+    wam_j1..wam_j7. ``ee_frame``: the controlled frame ("ee", the plug tip, or e.g. "flange").
+    An unknown base kind raises :class:`wbc.ModelError` naming the valid ones.
+    """
+    if base is None:
+        return RobotModel.from_mjcf(MOBILE_WAM_XML, ee_frame, arm_joints=MOBILE_WAM_ARM_JOINTS)
+    return RobotModel.from_mjcf(MOBILE_WAM_XML, ee_frame, base_joints=MOBILE_WAM_BASE_JOINTS, base=base)
