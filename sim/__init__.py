@@ -4,7 +4,7 @@ Only this subpackage touches MuJoCo state; the controller sees the robot through
 (:class:`wbc.robot_interface.RobotInterface`), which :class:`Plant` implements.
 
 The plant and scene names load lazily (``wbc.sim.Plant`` imports mujoco on first use), so that importing the paths
-and the robot factories (``wbc.sim.mobile_wam``, Pinocchio only) stays free of MuJoCo.
+and the robot factories (``wbc.sim.mobile_wam``) stays free of MuJoCo.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Controller models of the robots described in ``wbc.sim``'s assets (Pinocchio only: importing this needs no MuJoCo).
+"""Controller models (wbc.RobotModel) of the robots described in ``wbc.sim``'s assets; importing this needs no MuJoCo.
 
 The plant and the controller read the same description (DESIGN.md, boundary 2); these factories name its joints and
 frames once, so that examples and tests do not repeat them.

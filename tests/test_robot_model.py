@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -67,6 +69,15 @@ def test_unknown_base_kind_lists_choices():
     assert "skid" in msg and "differential" in msg and "holonomic" in msg
     with pytest.raises(wbc.ModelError):
         wbc.sim.mobile_wam("tracked")
+
+
+def test_the_mobile_wam_factory_is_in_sim_and_importing_it_needs_no_mujoco(tmp_path):
+    """wbc.sim.mobile_wam (the core no longer reaches into wbc.sim for it); base=None gives the arm joints alone."""
+    assert not hasattr(wbc.RobotModel, "mobile_wam")
+    assert mobile_wam(None).joint_names == ARM_JOINTS and mobile_wam("holonomic").base_joints == BASE_JOINTS
+    code = "import sys, wbc.sim, wbc.sim.robots; wbc.sim.mobile_wam; assert 'mujoco' not in sys.modules"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0, proc.stderr
 
 
 def test_missing_file_is_a_model_error(tmp_path):
