@@ -38,10 +38,8 @@ class BaseTask(Task):
         if robot.base is None:
             raise ConfigError("BaseTask needs a robot with a mobile base (base='differential' or 'holonomic')")
         self.size = robot.n_base
-        self.cost_near = self.cost_far = 0.0
-        super().__init__(cost_far, gain=0.0)
+        super().__init__(cost_far, gain=0.0)       # the cost setter: a uniform weight, cost_near = cost_far
         self.cost_near = as_nonnegative("cost_near", cost_near)
-        self.cost_far = as_nonnegative("cost_far", cost_far)
         self.distance = as_nonnegative("distance", distance)
         if self.distance == 0.0:
             raise ConfigError("distance must be positive")

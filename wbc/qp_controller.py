@@ -246,10 +246,7 @@ class QPController:
     # ------------------------------------------------------------------ solve
     def solve(self, qp: QP) -> np.ndarray:
         """Solve a built QP; returns a finite command within the box, falling back to a safe one on failure."""
-        try:
-            v, status = self.backend.solve(qp)
-        except (ValueError, RuntimeError) as e:  # a backend rejecting the problem is a failed solve
-            v, status = np.zeros(qp.n), f"{self.solver}: {e}"
+        v, status = self._backend_solve(qp)
         self.last_stages = 1
         if status == "solved" and qp.Hp is not None and self._kin is not None and \
                 kernels.any_active(qp.G, qp.h, qp.lb, qp.ub, v, 1e-9):
@@ -269,6 +266,13 @@ class QPController:
         self._ctx.v_prev[:] = v
         return v
 
+    def _backend_solve(self, qp: QP) -> tuple[np.ndarray, str]:
+        """The backend's (v, status); a backend rejecting the problem is a failed solve, not an exception."""
+        try:
+            return self.backend.solve(qp)
+        except (ValueError, RuntimeError) as e:
+            return np.zeros(qp.n), f"{self.solver}: {e}"
+
     def _two_stage(self, qp: QP, v: np.ndarray) -> np.ndarray:
         """The hierarchy solved exactly when a constraint is active (the one-QP null-space projection is exact only
         when none is): stage 1 solves the pose task and the metric alone under every constraint (v1); stage 2
@@ -277,20 +281,13 @@ class QPController:
         fails. Sets ``last_stages`` to 3 (the one-QP solve and both stages) when it ran."""
         if qp.Hp is None or qp.cp is None:
             return v
-        stage1 = QP(qp.Hp, qp.cp, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, qp.input_names, qp.rows)
-        try:
-            v1, status = self.backend.solve(stage1)
-        except (ValueError, RuntimeError):
-            return v
+        v1, status = self._backend_solve(QP(qp.Hp, qp.cp, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, qp.input_names,
+                                            qp.rows))
         if status != "solved":
             return v
         J = self.frame_task.jacobian(self.robot, self._kin)
-        stage2 = QP(qp.H, qp.c, qp.G, qp.h, np.vstack([qp.A, J]), np.concatenate([qp.b, J @ v1]), qp.lb, qp.ub,
-                    qp.input_names, qp.rows)
-        try:
-            v2, status = self.backend.solve(stage2)
-        except (ValueError, RuntimeError):
-            return v1
+        v2, status = self._backend_solve(QP(qp.H, qp.c, qp.G, qp.h, np.vstack([qp.A, J]),
+                                            np.concatenate([qp.b, J @ v1]), qp.lb, qp.ub, qp.input_names, qp.rows))
         self.last_stages = 3
         return v2 if status == "solved" else v1
 
