@@ -521,11 +521,12 @@ def test_model_warning_is_exported():
     assert callable(wbc.robot_model.set_mjcf_reference)
 
 
-def test_import_wbc_stays_free_of_mujoco_until_an_mjcf_is_loaded():
+def test_import_wbc_stays_free_of_mujoco_until_an_mjcf_is_loaded(tmp_path):
     code = ("import sys, wbc; assert 'mujoco' not in sys.modules, 'import wbc imported mujoco'; "
             f"wbc.RobotModel.from_mjcf({MOBILE_WAM_XML!r}, ee_frame='ee', arm_joints=['wam_j1', 'wam_j2']); "
             "assert 'mujoco' in sys.modules, 'the MJCF was not checked against MuJoCo'")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    # run outside the checkout, so that the installed package (not the source folder) is imported
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
 
 
