@@ -22,11 +22,14 @@ class VelocityLimit(ConstraintTerm):
         if not (np.isfinite(scale) and 0.0 < scale <= 1.0):
             raise ConfigError(f"scale must lie in (0, 1]; got {scale}")
         self.scale = float(scale)
-        self._cache: tuple[int, Constraint] | None = None
+        self._cache: tuple[tuple, Constraint] | None = None
 
     def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
-        if self._cache is None or self._cache[0] != id(robot):  # the bounds are constant: build them once
+        key = (id(robot), self.scale)
+        if self._cache is None or self._cache[0] != key:  # the bounds change only with the robot or the scale
+            if not (np.isfinite(self.scale) and 0.0 < self.scale <= 1.0):
+                raise ConfigError(f"VelocityLimit.scale must lie in (0, 1]; got {self.scale}")
             ub = self.scale * robot.v_max
             idx = np.flatnonzero(np.isfinite(ub))
-            self._cache = (id(robot), Constraint.box("velocity_limit", robot.nv, idx, -ub[idx], ub[idx]))
+            self._cache = (key, Constraint.box("velocity_limit", robot.nv, idx, -ub[idx], ub[idx]))
         return self._cache[1]

@@ -77,6 +77,11 @@ def controller_specs(robot: wbc.RobotModel, q0: np.ndarray) -> list[tuple[str, s
         for b in _qp_backends():
             specs.append(("wbc.QPController", b, lambda b=b: WbcAdapter(wbc.QPController(robot, dt=DT, solver=b),
                                                                          robot, q0, "wbc.QPController", b)))
+        # the same controller calling its solver on every tick (no interior shortcut), so that the solver's own
+        # share of the tick shows
+        specs.append(("wbc.QPController", "daqp, solver every tick",
+                      lambda: WbcAdapter(wbc.QPController(robot, dt=DT, solver="daqp", interior_shortcut=False),
+                                         robot, q0, "wbc.QPController", "daqp, solver every tick")))
     else:
         specs.append(("wbc.QPController", "-", None))
 
@@ -100,6 +105,7 @@ def measure(adapter, targets: list[np.ndarray], warmup: int, robot: wbc.RobotMod
     pos_err = np.zeros(len(targets) - warmup)
     ang_err = np.zeros(len(targets) - warmup)
     fallbacks = 0
+    shortcuts = 0
     error = ""
     gc.collect()
     gc.disable()
@@ -117,13 +123,15 @@ def measure(adapter, targets: list[np.ndarray], warmup: int, robot: wbc.RobotMod
             status = getattr(getattr(adapter, "ctrl", None), "status", "ok")
             if status not in ("ok", "solved"):
                 fallbacks += 1
+            if k >= warmup and getattr(getattr(adapter, "ctrl", None), "last_shortcut", False):
+                shortcuts += 1
     except Exception as exc:  # a peer giving up (no solution, limits) ends its row, not the benchmark
         error = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
         n = max(k - warmup, 0)
         times, pos_err, ang_err = times[:n], pos_err[:n], ang_err[:n]
     finally:
         gc.enable()
-    row = {"ticks_timed": int(len(times)), "fallback_ticks": fallbacks}
+    row = {"ticks_timed": int(len(times)), "fallback_ticks": fallbacks, "shortcut_ticks": shortcuts}
     if len(times):
         us = times / 1e3
         row.update(median_us=float(np.median(us)), p99_us=float(np.percentile(us, 99)), mean_us=float(us.mean()),
@@ -154,6 +162,9 @@ def markdown(rows: list[dict], meta: dict) -> str:
         note = r.get("error", "")
         if r.get("fallback_ticks"):
             note = (note + "; " if note else "") + f"{r['fallback_ticks']} fallback ticks"
+        if r.get("shortcut_ticks"):
+            share = 100.0 * r["shortcut_ticks"] / max(r["ticks_timed"], 1)
+            note = (note + "; " if note else "") + f"solver skipped on {share:.0f}% of ticks (interior minimiser)"
         lines.append(f"| {r['controller']} | {r['backend']} | {r.get('base', '-')} | {_cell(r, 'median_us', '.1f')} | "
                      f"{_cell(r, 'p99_us', '.1f')} | {_cell(r, 'mean_us', '.1f')} | {_cell(r, 'mean_err_mm', '.2f')} | "
                      f"{_cell(r, 'max_err_mm', '.2f')} | {_cell(r, 'mean_err_deg', '.3f')} | {r.get('terms', '-')} | "

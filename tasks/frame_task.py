@@ -27,6 +27,7 @@ class FrameTask(Task):
 
     size = 6
     _rows = slice(0, 6)
+    _per_tick = frozenset({"target", "twist"})
 
     def __init__(self, target: np.ndarray | None = None, position_cost: float | np.ndarray = 1.0,
                  orientation_cost: float | np.ndarray = 1.0, gain: float = 4.0, max_lin_speed: float = 0.5,

@@ -39,6 +39,7 @@ class ManipulabilityTask(Task):
     size = 1
 
     MEASURES = ("arm", "whole_body")
+    _per_tick = frozenset({"value"})
 
     def __init__(self, cost: float = 4e-4, measure: str = "arm", refresh: int = 1) -> None:
         super().__init__(cost, gain=1.0)

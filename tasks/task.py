@@ -22,6 +22,7 @@ import numpy as np
 from wbc import kernels
 from wbc.errors import ConfigError
 from wbc.robot_model import Kinematics, RobotModel
+from wbc.settings import Settings
 
 from .objective import Objective
 
@@ -49,7 +50,7 @@ def as_nonnegative(name: str, value: float) -> float:
     return value
 
 
-class Task(ABC):
+class Task(Settings, ABC):
     """A weighted least-squares objective on the control inputs (see the module docstring)."""
 
     #: number of error rows; set by subclasses

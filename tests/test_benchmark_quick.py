@@ -22,7 +22,7 @@ def _expected_rows() -> set[tuple[str, str]]:
     rows = {("wbc.RMRC", "-"), ("wbc.PlacoController", "placo (eiquadprog)")}
     if hasattr(wbc, "QPController"):
         backends = wbc.available_backends() if hasattr(wbc, "available_backends") else ["proxsuite"]
-        rows |= {("wbc.QPController", b) for b in backends}
+        rows |= {("wbc.QPController", b) for b in backends} | {("wbc.QPController", "daqp, solver every tick")}
     for peer in ("pink", "mink"):
         rows |= {(peer, b) for b in qpsolvers.available_solvers}
     return rows
@@ -42,5 +42,8 @@ def test_benchmark_quick_writes_every_row(tmp_path):
         assert 0.0 < row["median_us"] <= row["p99_us"]
         # every controller actually tracks the moving target (a do-nothing controller would trail by ~10 cm)
         assert row["mean_err_mm"] < 40.0, key
+    # on this smooth trajectory the default QP's minimiser is interior on most ticks; the comparison row never skips
+    assert got[("wbc.QPController", "daqp")]["shortcut_ticks"] > 60
+    assert got[("wbc.QPController", "daqp, solver every tick")]["shortcut_ticks"] == 0
     assert data["meta"]["seed"] == 1
     assert "verdict" in data["meta"]

@@ -45,13 +45,19 @@ def test_fast_and_modular_builds_agree(kind, locked):
     assert damper_seen
 
 
-def test_parameters_changed_on_the_tasks_take_effect_on_the_fast_path():
+def _small_reach(**kwargs):
+    """The mobile WAM, a default QP controller, an elbow-bent configuration and a target 1 cm from its tool."""
     robot = wbc.sim.mobile_wam("differential")
-    ctrl = wbc.QPController(robot)
+    ctrl = wbc.QPController(robot, **kwargs)
     q = robot.neutral()
     q[robot.arm_idx] = [0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0]
     T = robot.fk(q)
     T[:3, 3] += 0.01
+    return robot, ctrl, q, T
+
+
+def test_parameters_changed_on_the_tasks_take_effect_on_the_fast_path():
+    robot, ctrl, q, T = _small_reach()
     J = robot.jacobian(q)
     v1 = ctrl.velocity(q, T)
     ctrl.frame_task.gain *= 2
@@ -71,3 +77,66 @@ def test_other_terms_use_the_modular_build():
     ctrl = wbc.QPController(robot, constraints=default_constraints(robot) + [AccelerationLimit(5.0)])
     assert ctrl._fast is None
     assert wbc.QPController(robot, hierarchy="weighted")._fast is None
+
+
+def test_interior_shortcut_returns_the_solvers_solution():
+    """When the build's unconstrained minimiser lies in the box the solver is skipped; the command is the one the
+    solver returns (on ticks with a damper or a bound active the solver runs)."""
+    robot = wbc.sim.mobile_wam("differential")
+    short = wbc.QPController(robot)
+    full = wbc.QPController(robot, interior_shortcut=False)
+    rng = np.random.default_rng(11)
+    q = robot.neutral()
+    q[robot.arm_idx] = [0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0]
+    used = []
+    for k in range(300):
+        T = robot.fk(q)
+        T[:3, 3] += rng.uniform(-0.3, 0.3, 3) * (0.05 if k % 3 else 1.0)
+        T[:3, :3] = exp_so3(rng.uniform(-0.3, 0.3, 3)) @ T[:3, :3]
+        if k % 11 == 0:
+            j = robot.arm_idx[k % 7]
+            q[j] = robot.q_max[j] - rng.uniform(0.0, 0.1)
+        v_short = short.velocity(q, T)
+        v_full = full.velocity(q, T)
+        assert not full.last_shortcut
+        used.append(short.last_shortcut)
+        assert short.status == full.status == "solved"
+        assert np.allclose(v_short, v_full, atol=1e-9, rtol=1e-9), k
+        q = robot.integrate(q, v_short, 0.002)
+    assert 0.05 < np.mean(used) < 0.95      # both branches were exercised
+
+
+def test_a_changed_qp_copy_goes_to_the_solver():
+    robot, ctrl, q, T = _small_reach()
+    ctrl.frame_task.set_target(T)
+    qp = ctrl.build(q)
+    v = ctrl.solve(qp)
+    assert ctrl.last_shortcut
+    tight = qp.copy()
+    tight.ub[:] = 0.5 * np.abs(v) + 1e-6
+    tight.lb[:] = -tight.ub
+    w = ctrl.solve(tight)
+    assert not ctrl.last_shortcut and np.all(np.abs(w) <= tight.ub + 1e-9)
+
+
+@pytest.mark.parametrize("fast_path", [True, False])
+def test_plain_settings_changed_between_ticks_take_effect(fast_path):
+    """Settings that are plain attributes (not validated properties) are seen too: the velocity scale, the pose
+    task's speed cap, the base weight."""
+    robot, ctrl, q, T = _small_reach(fast_path=fast_path)
+    T[:3, 3] += [0.4, 0.0, 0.0]
+    v1 = ctrl.velocity(q, T)
+    vlim = next(c for c in ctrl.constraints if type(c).__name__ == "VelocityLimit")
+    vlim.scale = 0.1
+    v2 = ctrl.velocity(q, T)
+    assert np.all(np.abs(v2) <= 0.1 * robot.v_max + 1e-9) and np.abs(v1).max() > np.abs(v2).max()
+    vlim.scale = 1.0
+    ctrl.frame_task.max_lin_speed = 0.01
+    J = robot.jacobian(q)
+    v3 = ctrl.velocity(q, T)
+    assert np.linalg.norm((J @ v3)[:3]) < 0.5 * np.linalg.norm((J @ v1)[:3])
+    ctrl.frame_task.max_lin_speed = 0.5
+    base = next(t for t in ctrl.tasks if type(t).__name__ == "BaseTask")
+    base.cost = 1.0
+    v4 = ctrl.velocity(q, T)
+    assert abs(v4[0]) < 0.5 * abs(v1[0])

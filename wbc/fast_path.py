@@ -4,7 +4,8 @@ Profiling the modular tick (Python orchestration of one kernel per term) put abo
 orchestration itself: method calls, attribute look-ups and some thirteen compiled-function dispatches. When a
 controller holds exactly the default terms (FrameTask, ManipulabilityTask, PostureTask, BaseTask when there is a
 base, DampingTask; VelocityLimit, JointLimitDamper; projected hierarchy) this module builds the same QP with one
-call of :func:`wbc.kernels.default_qp`, which composes the very kernels the terms use. The task objects stay the
+call of :func:`wbc.fast_kernel.default_qp`, which composes the very kernels the terms use and also does the
+kinematics (from Pinocchio's Jacobian to the robot's buffers). The task objects stay the
 source of every parameter: they are read each tick, so changing a cost or a gain on them takes effect at once.
 A test checks that both paths build the same QP; ``QPController(fast_path=False)`` forces the modular build.
 """
@@ -16,7 +17,8 @@ import numpy as np
 from wbc.constraints import JointLimitDamper, LockedJoints, VelocityLimit
 from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, PostureTask
 
-from . import kernels as K
+from . import fast_kernel as K
+from .settings import revision
 
 
 def default_terms(controller) -> tuple | None:
@@ -43,23 +45,25 @@ def default_terms(controller) -> tuple | None:
 
 
 class DefaultFastPath:
-    """Packs the default terms' parameters and runs :func:`wbc.kernels.default_qp` (see the module docstring).
+    """Packs the default terms' parameters and runs :func:`wbc.fast_kernel.default_qp` (see the module docstring).
 
-    Every array the kernel writes is allocated here once (the tick allocates nothing); ``Hp`` and ``cp`` are the
-    primary-only objective of the last build, for the controller's two-stage solve.
+    Every array the kernel writes is a view of one float buffer ``F`` (and one integer buffer), allocated here once
+    (the tick allocates nothing); ``H`` and ``cbox`` (rows c, lb, ub) are the QP of the last build, ``Hp`` and ``cp``
+    its primary-only objective, for the controller's two-stage solve, and ``sol`` the objective's unconstrained
+    minimiser when ``aux[A_INTERIOR]`` says it lies in the box (then it is the QP's solution).
     """
 
     def __init__(self, controller, terms: tuple) -> None:
         self.ctrl = controller
         self.terms = terms
         robot = controller.robot
-        nv, na = robot.nv, len(robot.arm_idx)
-        self.p = np.zeros(K.N_PARAMS)
-        self.aux = np.zeros(K.N_AUX)
-        self.c_manip = np.zeros(nv)
-        self.g = np.zeros(robot.nq)
-        self.cbox = np.zeros((3, nv))
-        self.lim = np.zeros((K.N_LIM, nv))
+        nq, nv, na = robot.nq, robot.nv, len(robot.arm_idx)
+        self.F = np.zeros(K.fast_offsets(nq, nv, na)[-1])
+        self.I = np.zeros(K.int_size(nv, na), dtype=np.int64)
+        (self.p, self.aux, self.lim, self.H, self.cbox, self.c_manip, self.g, self.wm, self.wv, *_) = \
+            self._views(nq, nv, na)
+        self.Hp, self.cp = self.wm[K.M_HP], self.wv[K.V_CP]
+        self.sol = self.wv[K.V_SOL]
         nb = robot.n_base
         self.lim[K.L_QMIN, nb:] = robot.q_min[robot.arm_idx]
         self.lim[K.L_QMAX, nb:] = robot.q_max[robot.arm_idx]
@@ -67,16 +71,9 @@ class DefaultFastPath:
         locked = terms[7]
         if locked is not None:
             self.lim[K.L_LOCKED, locked.indices(robot)] = 1.0
-        self.wm = np.zeros((K.N_WORK_M, nv, nv))
-        self.wv = np.zeros((K.N_WORK_V, nv))
-        self.Hp, self.cp = self.wm[K.M_HP], self.wv[K.V_CP]
-        self._X, self._Y = np.zeros((nv, 6)), np.zeros((6, nv))
-        self._L6, self._JX = np.zeros((6, 6)), np.zeros((6, 6))
-        self._ga = np.zeros(na)
-        self._iw = np.zeros(2 * na + 2 + nv, dtype=np.int64)
-        self._fv = np.zeros((na, 4))
         self._scale = None
         self._damper_key = None
+        self._revision = -1
         self.tick = 0
         p = self.p
         p[K.P_ARM0] = robot._arm_slice.start
@@ -84,9 +81,17 @@ class DefaultFastPath:
         p[K.P_YAW] = robot._yaw_i
         p[K.P_NBASE] = nb
         p[K.P_HAS_BASE] = 1.0 if robot.base is not None else 0.0
+        p[K.P_DAMPER] = 1.0
 
-    def build(self, kin, H: np.ndarray) -> np.ndarray:
-        """Fill H and return cbox (rows c, lb, ub) for this tick."""
+    def _views(self, nq: int, nv: int, na: int) -> list[np.ndarray]:
+        """NumPy views of F in the kernel's layout (wbc.fast_kernel.fast_offsets)."""
+        o = K.fast_offsets(nq, nv, na)
+        shapes = [(K.N_PARAMS,), (K.N_AUX,), (K.N_LIM, nv), (nv, nv), (3, nv), (nv,), (nq,),
+                  (K.N_WORK_M, nv, nv), (K.N_WORK_V, nv), (nv, 6), (6, nv), (6, 6), (6, 6), (na,), (na, 4)]
+        return [self.F[o[k]:o[k + 1]].reshape(shape) for k, shape in enumerate(shapes)]
+
+    def _pack(self) -> None:
+        """Copy the terms' scalar settings into the parameter vector (when :func:`wbc.settings.revision` moved)."""
         frame, manip, posture, base, damping, vlim, damper, _ = self.terms
         robot = self.ctrl.robot
         p, lim = self.p, self.lim
@@ -100,24 +105,30 @@ class DefaultFastPath:
             lim[K.L_RHO_I, nb:], lim[K.L_RHO_S, nb:], lim[K.L_ETA, nb:] = key
         p[K.P_GAIN] = frame.gain
         p[K.P_MAX_LIN] = frame.max_lin_speed
-        p[K.P_MANIP_COST] = manip.cost[0]
-        p[K.P_RECOMPUTE] = 1.0 if self.tick % manip.refresh == 0 else 0.0
         p[K.P_ARM_ONLY] = 1.0 if manip.arm_only else 0.0
         p[K.P_POSTURE_GAIN] = posture.gain
         if base is not None:
             p[K.P_COST_NEAR] = base.cost_near
             p[K.P_COST_FAR] = base.cost_far
             p[K.P_DISTANCE] = base.distance
-        p[K.P_DAMPER] = 1.0
+
+    def build(self, q: np.ndarray):
+        """Kinematics and the QP of this tick at a checked q: fills H and cbox; returns the robot's Kinematics."""
+        frame, manip, posture, _, damping, _, _, _ = self.terms
+        robot = self.ctrl.robot
+        if revision() != self._revision:
+            self._pack()
+            self._revision = revision()
+        p = self.p
+        p[K.P_MANIP_COST] = manip.cost[0]        # read every tick: an array can be changed in place
+        p[K.P_RECOMPUTE] = 1.0 if self.tick % manip.refresh == 0 else 0.0
         p[K.P_SCALE] = 1.0 if self.ctrl.scale_to_limits else 0.0
         if posture.q_ref is None:
-            posture.q_ref = kin.q[robot.arm_idx].copy()
-        dB = robot._dB_yaw
-        if robot.base is not None:     # dB/dyaw of the input map, as RobotModel.manipulability_and_gradient
-            robot.manipulability_dB(kin.q)
-        K.default_qp(kin.Jq, kin.J, kin.T, kin.B, dB, frame.target, frame.twist, kin.q, frame.cost, posture.cost,
-                     posture.q_ref, damping.cost, lim, p, self.c_manip, self.g, H, self.cbox, self.aux, self.wm,
-                     self.wv, self._X, self._Y, self._L6, self._JX, self._ga, self._iw, self._fv)
+            posture.q_ref = q[robot.arm_idx].copy()
+        K.default_qp(robot.ee_jacobian_pin(q), robot._ee_R, robot._ee_t, frame.target, frame.twist, q, frame.cost,
+                     posture.cost, posture.q_ref, damping.cost, robot._rinfo, robot._kbuf, self.F, self.I)
         self.tick += 1
         manip.value = self.aux[K.A_M]
-        return self.cbox
+        kin = robot._kin
+        kin.q = q
+        return kin

@@ -201,11 +201,14 @@ def pose_error(T: np.ndarray, Td: np.ndarray, out: np.ndarray) -> None:
 
 @njit(cache=True)
 def pose_problem(T: np.ndarray) -> int:
-    """0 if T is a finite (4, 4) pose with an orthonormal, right-handed rotation; 1 if not finite; 2 otherwise."""
+    """0 if T is a finite (4, 4) pose with an orthonormal, right-handed rotation and the bottom row 0 0 0 1 (to 1e-9);
+    1 if not finite; 2 if the rotation is not; 3 if the bottom row is not."""
     for i in range(4):
         for j in range(4):
             if not math.isfinite(T[i, j]):
                 return 1
+    if abs(T[3, 0]) > 1e-9 or abs(T[3, 1]) > 1e-9 or abs(T[3, 2]) > 1e-9 or abs(T[3, 3] - 1.0) > 1e-9:
+        return 3
     for i in range(3):
         for j in range(3):
             s = T[0, i] * T[0, j] + T[1, i] * T[1, j] + T[2, i] * T[2, j]
@@ -401,6 +404,61 @@ def add_projected(J: np.ndarray, W: np.ndarray, H2: np.ndarray, c2: np.ndarray, 
 
 
 @njit(cache=True)
+def add_projected_diag(J: np.ndarray, w: np.ndarray, h2: np.ndarray, c2: np.ndarray, H: np.ndarray, c: np.ndarray,
+                       X: np.ndarray, Y: np.ndarray, L: np.ndarray, JX: np.ndarray, row: np.ndarray) -> bool:
+    """:func:`add_projected` for a diagonal metric W = diag(w) and a diagonal secondary Hessian H2 = diag(h2) (the
+    default terms: damping and base weight; posture), in about half the arithmetic:
+    H += N^T H2 N = sum_k h2_k n_k n_k^T over the rows n_k of N with h2_k != 0, and
+    c += N^T c2 = c2 - Y^T (X^T c2), with X = W^-1 J^T and Y = (J X)^-1 J, N = I - X Y. H must be symmetric on entry
+    (only its upper triangle is accumulated, then mirrored). Work arrays X (n, r), Y (r, n), L, JX (r, r), row (n,)."""
+    r, n = J.shape
+    if n < r:
+        return False
+    for i in range(n):
+        if w[i] <= 0.0:
+            return False
+        for k in range(r):
+            X[i, k] = J[k, i] / w[i]
+    for a in range(r):                                     # J X = J W^-1 J^T, symmetric
+        for b in range(a, r):
+            s = 0.0
+            for i in range(n):
+                s += J[a, i] * X[i, b]
+            JX[a, b] = s
+            JX[b, a] = s
+    if not _cholesky(JX, L):
+        return False
+    _cho_solve(L, J, Y)
+    for a in range(r):                                     # row[:r] = X^T c2
+        s = 0.0
+        for i in range(n):
+            s += X[i, a] * c2[i]
+        row[a] = s
+    for i in range(n):
+        s = c2[i]
+        for a in range(r):
+            s -= Y[a, i] * row[a]
+        c[i] += s
+    for k in range(n):
+        hk = h2[k]
+        if hk == 0.0:
+            continue
+        for j in range(n):                                 # row k of N
+            s = 0.0
+            for a in range(r):
+                s -= X[k, a] * Y[a, j]
+            row[j] = s + (1.0 if j == k else 0.0)
+        for i in range(n):
+            t = hk * row[i]
+            for j in range(i, n):
+                H[i, j] += t * row[j]
+    for i in range(n):
+        for j in range(i + 1, n):
+            H[j, i] = H[i, j]
+    return True
+
+
+@njit(cache=True)
 def uniform_scale(H: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray, v_max: np.ndarray,
                   Hf: np.ndarray, Lf: np.ndarray, x: np.ndarray, idx: np.ndarray) -> float:
     """ratio = max_i |v_i| / v_max_i of the unconstrained minimiser v = -H^-1 c over the free inputs (lb_i < ub_i;
@@ -517,144 +575,13 @@ def rmrc_command(T: np.ndarray, Td: np.ndarray, ff: np.ndarray, J: np.ndarray, g
     return M
 
 
-# layout of the scalar parameter vector of default_qp (filled by wbc.fast_path each tick)
-P_GAIN, P_MAX_LIN, P_MANIP_COST, P_RECOMPUTE, P_ARM_ONLY, P_ARM0, P_NARM, P_YAW, P_POSTURE_GAIN, P_NBASE, \
-    P_COST_NEAR, P_COST_FAR, P_DISTANCE, P_HAS_BASE, P_DAMPER, P_SCALE = range(16)
-N_PARAMS = 16
-# layout of the auxiliary output vector: pose error (6), manipulability, base cost, damper active, scaling ratio
-A_E, A_M, A_BASE_COST, A_DAMPER, A_RATIO = 0, 6, 7, 8, 9
-N_AUX = 10
-# rows of default_qp's limits array lim (nv columns): q_min, q_max (arm inputs), velocity limit, loose box,
-# locked-input mask, damper rho_i, rho_s, eta (arm inputs, each joint's own units)
-L_QMIN, L_QMAX, L_VMAX, L_LOOSE, L_LOCKED, L_RHO_I, L_RHO_S, L_ETA = range(8)
-N_LIM = 8
-# work matrices (nv, nv) of default_qp: secondary H2, metric W, projector N, product, Cholesky scratch (2),
-# primary-only Hessian Hp; work vectors (nv,): secondary c2, primary-only cp, solve scratch
-M_H2, M_W, M_N, M_T1, M_LW, M_HF, M_HP = range(7)
-N_WORK_M = 7
-V_C2, V_CP, V_X = range(3)
-N_WORK_V = 3
-
-
-@njit(cache=True)
-def default_qp(Jq: np.ndarray, J: np.ndarray, T: np.ndarray, B: np.ndarray, dB: np.ndarray, Td: np.ndarray,
-               ff: np.ndarray, q: np.ndarray, frame_cost: np.ndarray, posture_cost: np.ndarray, q_ref: np.ndarray,
-               damping_cost: np.ndarray, lim: np.ndarray, p: np.ndarray, c_manip: np.ndarray, g: np.ndarray,
-               H: np.ndarray, cbox: np.ndarray, aux: np.ndarray, wm: np.ndarray, wv: np.ndarray, X: np.ndarray,
-               Y: np.ndarray, L6: np.ndarray, JX: np.ndarray, ga: np.ndarray, iw: np.ndarray,
-               fv: np.ndarray) -> None:
-    """The QP of QPController's default terms in one compiled pass, from the same kernels the terms use.
-
-    Terms: FrameTask (primary), ManipulabilityTask and PostureTask (secondary, projected), BaseTask and DampingTask
-    (the projection's metric), VelocityLimit and LockedJoints (lim[L_LOCKED] masks the locked inputs) then
-    JointLimitDamper (box, in priority order), then the uniform scaling into the velocity limits (p[P_SCALE]).
-    Writes H, and c, lb, ub as the rows of cbox; the primary-only objective (pose task and metric, scaled alike)
-    into wm[M_HP] and wv[V_CP] for the two-stage solve; aux receives the pose error, the manipulability, the base
-    cost, the damper flag and the scaling ratio. Allocates nothing: wm, wv, X (nv, 6), Y (6, nv), L6, JX (6, 6),
-    ga (n_arm,), iw (nv,) int64 and fv (n_arm, 4) are work arrays. wbc.fast_path packs the arguments from the task
-    objects; a test checks the result equals the modular build.
-    """
-    nv = J.shape[1]
-    nb = int(p[P_NBASE])
-    H2, W, Hp = wm[M_H2], wm[M_W], wm[M_HP]
-    c2, cp = wv[V_C2], wv[V_CP]
-    c = cbox[0]
-    for i in range(nv):
-        c[i] = 0.0
-        c2[i] = 0.0
-        for j in range(nv):
-            H[i, j] = 0.0
-            H2[i, j] = 0.0
-            W[i, j] = 0.0
-        W[i, i] = 1e-9
-    # primary: the pose task, rate gain e with the linear part capped, plus the feed-forward twist
-    e = aux[A_E:A_E + 6]
-    pose_error(T, Td, e)
-    r = L6[0]                 # a spare row of the Cholesky scratch, rewritten before it is used as a factor
-    for i in range(6):
-        r[i] = p[P_GAIN] * e[i]
-    speed = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
-    if speed > p[P_MAX_LIN]:
-        for i in range(3):
-            r[i] *= p[P_MAX_LIN] / speed
-    for i in range(6):
-        r[i] += ff[i]
-    accumulate_weighted(J, frame_cost, r, 0.0, H, c)
-    # secondary: manipulability climb (linear) and posture (selection)
-    a0, na = int(p[P_ARM0]), int(p[P_NARM])
-    if p[P_RECOMPUTE] > 0.0:
-        if p[P_ARM_ONLY] > 0.0:
-            M = manipulability_gradient_chain(Jq[:, a0:a0 + na], ga)
-            for i in range(g.shape[0]):
-                g[i] = 0.0
-            for i in range(na):
-                g[a0 + i] = ga[i]
-        else:
-            M = manipulability_gradient(Jq, B, int(p[P_YAW]), dB, g)
-        accumulate_linear(B, g, -p[P_MANIP_COST], c_manip)
-        aux[A_M] = M
-    for i in range(nv):
-        c2[i] += c_manip[i]
-    ep = fv[:, 0]
-    for k in range(na):
-        ep[k] = q_ref[k] - q[a0 + k]
-    accumulate_selection(nb, posture_cost, p[P_POSTURE_GAIN], ep, H2, c2)
-    # regularisers: base weight and damping
-    if p[P_HAS_BASE] > 0.0:
-        d = math.sqrt((Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2)
-        w = p[P_COST_FAR] + (p[P_COST_NEAR] - p[P_COST_FAR]) * math.exp(-((d / p[P_DISTANCE]) ** 2))
-        aux[A_BASE_COST] = w
-        for i in range(nb):
-            W[i, i] += w
-    for i in range(nv):
-        W[i, i] += damping_cost[i]
-    for i in range(nv):
-        for j in range(nv):
-            H[i, j] += W[i, j]
-    for i in range(nv):
-        cp[i] = c[i]
-        for j in range(nv):
-            Hp[i, j] = H[i, j]
-    if not add_projected_ws(J, W, H2, c2, H, c, X, Y, L6, JX, wm[M_N], wm[M_T1], wm[M_LW]):
-        for i in range(nv):
-            c[i] += c2[i]
-            for j in range(nv):
-                H[i, j] += H2[i, j]
-    # box: loose, then velocity limits (priority 3), then the joint-limit damper (priority 2)
-    lb, ub = cbox[1], cbox[2]
-    for i in range(nv):
-        lb[i] = -lim[L_LOOSE, i]
-        ub[i] = lim[L_LOOSE, i]
-    merge_box(lb, ub, -lim[L_VMAX], lim[L_VMAX])
-    for i in range(nv):     # locked inputs (priority 3, with the velocity limits): v_i = 0
-        if lim[L_LOCKED, i] > 0.0:
-            lo = min(max(0.0, lb[i]), ub[i])
-            lb[i] = lo
-            ub[i] = lo
-    aux[A_DAMPER] = 0.0
-    if p[P_DAMPER] > 0.0:
-        lo_i, hi_i = iw[:na], iw[na:2 * na]
-        lo_v, hi_v = fv[:, 1], fv[:, 2]
-        counts = iw[2 * na:2 * na + 2]
-        damper_bounds_sparse(q[a0:a0 + na], lim[L_QMIN, nb:], lim[L_QMAX, nb:], lim[L_RHO_I, nb:],
-                             lim[L_RHO_S, nb:], lim[L_ETA, nb:], nb, lo_i, lo_v, hi_i, hi_v, counts)
-        if counts[0] + counts[1] > 0:
-            aux[A_DAMPER] = 1.0
-            merge_bounds(lb, ub, lo_i[:counts[0]], lo_v[:counts[0]], hi_i[:counts[1]], hi_v[:counts[1]])
-    aux[A_RATIO] = 0.0
-    if p[P_SCALE] > 0.0:
-        ratio = uniform_scale(H, c, lb, ub, lim[L_VMAX], wm[M_HF], wm[M_LW], wv[V_X], iw[2 * na + 2:])
-        aux[A_RATIO] = ratio
-        if ratio > 1.0:
-            for i in range(nv):
-                cp[i] /= ratio
-
-
 @njit(cache=True)
 def finalize(G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray,
-             v: np.ndarray, last: np.ndarray) -> float:
-    """The largest violation of v (inf if not finite); if it is within 1e-5, clip v into the box and copy it into
-    ``last``. One pass for the checks QPController makes after every solve."""
+             v: np.ndarray, last: np.ndarray, tol_active: float) -> tuple:
+    """The checks QPController makes after every solve, in one pass: (worst, active), the largest violation of v
+    (inf if not finite) and whether v lies on a bound or a row (:func:`any_active` with tol_active, before the clip).
+    If the violation is within 1e-5, v is clipped into the box and copied into ``last``."""
+    active = any_active(G, h, lb, ub, v, tol_active)
     worst = violation(G, h, A, b, lb, ub, v)
     if worst <= 1e-5:
         for i in range(v.shape[0]):
@@ -663,30 +590,71 @@ def finalize(G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.
             elif v[i] > ub[i]:
                 v[i] = ub[i]
             last[i] = v[i]
-    return worst
+    return worst, active
+
+
+# layout of a robot's kinematics buffer (RobotModel._kbuf): Jq (6, nq), B (nq, nv), J (6, nv), T (4, 4), dB (nq, nv)
+# and of its integer description (RobotModel._rinfo): base rows x, y, yaw in q, n_base, nv, index of the yaw in q
+R_IX, R_IY, R_IYAW, R_NBASE, R_NV, R_YAW = range(6)
+N_RINFO = 6
 
 
 @njit(cache=True)
-def whole_body(Jpin: np.ndarray, yaw: float, base_rows: np.ndarray, n_base: int, B: np.ndarray, Jq: np.ndarray,
-               J: np.ndarray) -> None:
-    """Jq = Jpin (copied), the base block of the input map B at heading yaw, and J = Jq B, in one pass.
+def kin_offsets(nq: int, nv: int) -> tuple:
+    """Offsets of Jq, B, J, T, dB in a kinematics buffer, and its length."""
+    o_B = 6 * nq
+    o_J = o_B + nq * nv
+    o_T = o_J + 6 * nv
+    o_dB = o_T + 16
+    return 0, o_B, o_J, o_T, o_dB, o_dB + nq * nv
+
+
+@njit(cache=True)
+def kin_views(kbuf: np.ndarray, nq: int, nv: int) -> tuple:
+    """(Jq, B, J, T, dB) as views of a kinematics buffer."""
+    o_Jq, o_B, o_J, o_T, o_dB, end = kin_offsets(nq, nv)
+    return (kbuf[o_Jq:o_B].reshape((6, nq)), kbuf[o_B:o_J].reshape((nq, nv)), kbuf[o_J:o_T].reshape((6, nv)),
+            kbuf[o_T:o_dB].reshape((4, 4)), kbuf[o_dB:end].reshape((nq, nv)))
+
+
+@njit(cache=True)
+def whole_body(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, q: np.ndarray, rinfo: np.ndarray,
+               kbuf: np.ndarray) -> None:
+    """One pass from Pinocchio's frame Jacobian Jpin (6, nq) and frame placement (R, t) to the kinematics buffer:
+    Jq = Jpin, T = [R t; 0 0 0 1], the base block of the input map B at the heading q[yaw] and its derivative dB/dyaw,
+    and J = Jq B.
 
     B's arm block is the identity and its base block S(yaw): (v, omega) for n_base 2, (vx, vy, wz) for 3."""
-    r, nq = Jpin.shape
-    for i in range(r):
+    nq = Jpin.shape[1]
+    Jq, B, J, T, dB = kin_views(kbuf, nq, rinfo[R_NV])
+    for i in range(6):
         for j in range(nq):
             Jq[i, j] = Jpin[i, j]
+    for i in range(3):
+        for j in range(3):
+            T[i, j] = R[i, j]
+        T[i, 3] = t[i]
+    T[3, 0] = 0.0
+    T[3, 1] = 0.0
+    T[3, 2] = 0.0
+    T[3, 3] = 1.0
+    n_base = rinfo[R_NBASE]
     if n_base > 0:
+        yaw = q[rinfo[R_YAW]]
         c, s = math.cos(yaw), math.sin(yaw)
-        ix, iy, iyaw = base_rows[0], base_rows[1], base_rows[2]
+        ix, iy, iyaw = rinfo[R_IX], rinfo[R_IY], rinfo[R_IYAW]
         B[ix, 0] = c
         B[iy, 0] = s
+        dB[ix, 0] = -s
+        dB[iy, 0] = c
         if n_base == 2:
             B[iyaw, 1] = 1.0
         else:
             B[ix, 1] = -s
             B[iy, 1] = c
             B[iyaw, 2] = 1.0
+            dB[ix, 1] = -c
+            dB[iy, 1] = -s
     _matmul_into(Jq, B, J)
 
 

@@ -23,8 +23,7 @@ def check_target(target: np.ndarray) -> np.ndarray:
         raise TargetError("target pose is not finite (NaN or inf)")
     if problem == 2:
         raise TargetError("target rotation is not orthonormal with det +1")
-    a, b, c, d = T[3].tolist()
-    if abs(a) > 1e-9 or abs(b) > 1e-9 or abs(c) > 1e-9 or abs(d - 1.0) > 1e-9:
+    if problem == 3:
         raise TargetError(f"target's bottom row must be 0 0 0 1 (a homogeneous pose [R p; 0 0 0 1]); got {T[3]}")
     return T
 
@@ -33,7 +32,7 @@ def check_twist(twist: np.ndarray | None, out: np.ndarray) -> np.ndarray:
     """A feed-forward twist [v; w] (6,) in world axes [m/s; rad/s] written into ``out`` (zeros for None), or
     :class:`TargetError` when malformed or not finite."""
     if twist is None:
-        out[:] = 0.0
+        out.fill(0.0)
         return out
     t = np.asarray(twist, dtype=float)
     if t.shape != (6,):

@@ -37,7 +37,7 @@ import numpy as np
 from wbc.constraints import Constraint, ConstraintTerm, JointLimitDamper, TickContext, VelocityLimit
 from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, PostureTask, Task
 
-from . import kernels
+from . import fast_kernel, kernels
 from .errors import ConfigError, SolverError
 from .fast_path import DefaultFastPath, default_terms
 from .qp import QP
@@ -84,6 +84,10 @@ class QPController:
       QP, about 15 us less per tick); False forces the modular build;
     * ``scale_to_limits`` (default True): the uniform scaling described in the module docstring (``last_ratio``
       holds the ratio of the last build, 0 when not computed).
+    * ``interior_shortcut`` (default True; fast path with uniform scaling only): the scaling solves the objective's
+      unconstrained minimiser anyway; when it lies in the box, it is the QP's solution (a convex QP's minimum with
+      no constraint active), so the solver is not called that tick (``last_shortcut`` says whether it was used).
+      The same solution as the solver's (a test checks they agree to 1e-9); False calls the solver every tick.
 
     After each call, ``status`` is "solved" or "fallback: <reason>", ``last_qp`` the problem just solved and
     ``last_v`` the command returned.
@@ -94,7 +98,7 @@ class QPController:
     def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
                  constraints: Sequence[ConstraintTerm] | None = None, solver: str = "daqp",
                  strict: bool = False, hierarchy: str = "projected", fast_path: bool = True,
-                 scale_to_limits: bool = True) -> None:
+                 scale_to_limits: bool = True, interior_shortcut: bool = True) -> None:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
         dt = float(dt)
@@ -121,6 +125,8 @@ class QPController:
         self.hierarchy = hierarchy
         self._project = hierarchy == "projected" and self.frame_task is not None
         self.scale_to_limits = bool(scale_to_limits)
+        self.interior_shortcut = bool(interior_shortcut)
+        self.last_shortcut = False
         self.backend = make_backend(solver)
         self.solver = solver
         nv = robot.nv
@@ -152,7 +158,7 @@ class QPController:
                       self._ub, robot.input_names, [])
         if self._fast is not None:
             cb = self._fast.cbox
-            self._qp_fast = QP(self._H, cb[0], self._no_rows, self._no_vals, self._no_rows, self._no_vals, cb[1],
+            self._qp_fast = QP(self._fast.H, cb[0], self._no_rows, self._no_vals, self._no_rows, self._no_vals, cb[1],
                                cb[2], robot.input_names, [], self._fast.Hp, self._fast.cp)
             rows = [("velocity_limit", 0, 0)] + ([("locked_joints", 0, 0)] if terms[7] is not None else [])
             self._fast_rows = rows
@@ -170,15 +176,17 @@ class QPController:
         ``qp.copy()`` to keep one.
         """
         robot = self.robot
-        kin = robot.kinematics(robot.check_q(q))
-        self._kin = kin
+        q = robot.check_q(q)
         if self._fast is not None and self.frame_task.target is not None:
-            self._fast.build(kin, self._H)
+            fast = self._fast
+            self._kin = fast.build(q)
             qp = self._qp_fast
-            qp.rows = self._fast_rows_damper if self._fast.aux[kernels.A_DAMPER] > 0 else self._fast_rows
-            self.last_ratio = float(self._fast.aux[kernels.A_RATIO])
+            qp.rows = self._fast_rows_damper if fast.aux[fast_kernel.A_DAMPER] > 0 else self._fast_rows
+            self.last_ratio = float(fast.aux[fast_kernel.A_RATIO])
             self.last_qp = qp
             return qp
+        kin = robot.kinematics(q)
+        self._kin = kin
         H, c = self._H, self._c
         H.fill(0.0)
         c.fill(0.0)
@@ -245,14 +253,25 @@ class QPController:
 
     # ------------------------------------------------------------------ solve
     def solve(self, qp: QP) -> np.ndarray:
-        """Solve a built QP; returns a finite command within the box, falling back to a safe one on failure."""
-        v, status = self._backend_solve(qp)
+        """Solve a built QP; returns a finite command within the box, falling back to a safe one on failure.
+
+        The object :meth:`build` returned is solved as it was built (the interior shortcut reuses the build's own
+        minimiser); to solve a changed problem, change and pass a copy (``qp.copy()``), which goes to the solver."""
+        fast = self._fast
+        if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.aux[fast_kernel.A_INTERIOR]:
+            v, status = fast.sol.copy(), "solved"      # the unconstrained minimiser is in the box: it is the solution
+            self.last_shortcut = True
+        else:
+            v, status = self._backend_solve(qp)
+            self.last_shortcut = False
         self.last_stages = 1
-        if status == "solved" and qp.Hp is not None and self._kin is not None and \
-                kernels.any_active(qp.G, qp.h, qp.lb, qp.ub, v, 1e-9):
-            v = self._two_stage(qp, v)
         if status == "solved":
-            worst = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v)   # clips v when fine
+            # one compiled pass: the largest violation, whether a bound or row is active, and the clip into the box
+            worst, active = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
+            if active and qp.Hp is not None and self._kin is not None:
+                v = self._two_stage(qp, v)
+                if self.last_stages > 1:
+                    worst, _ = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
             if worst > 1e-5:
                 status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
         if status != "solved":

@@ -107,10 +107,10 @@ class DaqpDirect:
             model.setup(qp.H, qp.c, A, bu, bl, sense)
         else:
             model.update(H=qp.H, f=qp.c, A=A if m else None, bupper=bu, blower=bl)
-        x, _, flag, _ = model.solve()
+        x, _, flag, _ = model.solve()     # a fresh array of its own on every solve: no copy needed
         if flag != 1:
-            return np.array(x), f"daqp: exit flag {flag}"
-        return np.array(x), "solved"
+            return x, f"daqp: exit flag {flag}"
+        return x, "solved"
 
     def _no_rows(self, n: int) -> np.ndarray:
         rows = getattr(self, "_empty", None)

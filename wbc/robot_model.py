@@ -558,20 +558,34 @@ class RobotModel:
             v_max = []
         v_max += [vlim[n] for n in self.arm_joints]
         self.v_max = np.array(v_max, dtype=float)
-        # preallocated work arrays for the hot path
-        self._Jq = np.zeros((6, self.nq))
-        self._B = np.zeros((self.nq, self.nv))
+        # preallocated work arrays for the hot path: Jq, B, J, T and dB/dyaw are views of one kinematics buffer
+        # (kernels.kin_views), so that a compiled kernel takes them as one argument
+        nq, nv = self.nq, self.nv
+        self._kbuf = np.zeros(kernels.kin_offsets(nq, nv)[-1])
+        o_Jq, o_B, o_J, o_T, o_dB, end = kernels.kin_offsets(nq, nv)
+        kb = self._kbuf
+        self._Jq = kb[o_Jq:o_B].reshape(6, nq)
+        self._B = kb[o_B:o_J].reshape(nq, nv)
+        self._J = kb[o_J:o_T].reshape(6, nv)
+        self._T = kb[o_T:o_dB].reshape(4, 4)
+        self._dB_yaw = kb[o_dB:end].reshape(nq, nv)
+        self._T[:] = np.eye(4)
         if self.base is not None:
             for j, i in enumerate(self.arm_idx):
                 self._B[i, self.n_base + j] = 1.0
         else:
             self._B[self.arm_idx, np.arange(self.nv)] = 1.0
-        self._J = np.zeros((6, self.nv))
-        self._T = np.eye(4)
         self._kin = Kinematics(np.zeros(self.nq), self._T, self._Jq, self._J, self._B)
         self._base_rows = tuple(int(i) for i in self.base_idx)
         self._base_rows_arr = np.array(self.base_idx if self.base is not None else [0, 0, 0], dtype=np.int64)
-        self._dB_yaw = np.zeros((self.nq, self.nv))
+        self._rinfo = np.zeros(kernels.N_RINFO, dtype=np.int64)
+        self._rinfo[[kernels.R_IX, kernels.R_IY, kernels.R_IYAW]] = self._base_rows_arr
+        self._rinfo[kernels.R_NBASE] = self.n_base
+        self._rinfo[kernels.R_NV] = nv
+        self._rinfo[kernels.R_YAW] = self._yaw_i if self.base is not None else 0
+        # live views of the end-effector's placement in Pinocchio's data (updated by every Jacobian computation)
+        ee_placement = self.data.oMf[self.ee_frame_id]
+        self._ee_R, self._ee_t = ee_placement.rotation, ee_placement.translation
         self._grad = np.zeros(self.nq)
         self._arm_grad = np.zeros(len(self.arm_idx))
         ai = self.arm_idx
@@ -722,12 +736,16 @@ class RobotModel:
         if fid != self.ee_frame_id:
             B = self.input_map(q).copy()
             return Kinematics(q, np.array(self.data.oMf[fid].homogeneous), Jq, Jq @ B, B)
+        kernels.whole_body(Jq, self._ee_R, self._ee_t, q, self._rinfo, self._kbuf)
         kin = self._kin
-        kernels.whole_body(Jq, q[self._yaw_i] if self.base is not None else 0.0, self._base_rows_arr, self.n_base,
-                           self._B, self._Jq, self._J)
-        self._T[:] = self.data.oMf[fid].homogeneous
         kin.q = q
         return kin
+
+    def ee_jacobian_pin(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio's (6, nq) end-effector Jacobian at a checked q (world-aligned axes), which also updates the
+        placement views the fast path reads; the compiled build (wbc.fast_kernel) does the rest of
+        :meth:`kinematics`. Internal to the hot path."""
+        return pin.computeFrameJacobian(self.model, self.data, q, self.ee_frame_id, _LWA)
 
     def fk(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
         """(4, 4) world pose T_world_<frame> (the end-effector frame by default)."""

@@ -1,0 +1,225 @@
+"""The compiled build of QPController's default terms (wbc.fast_path), and the layout of its one work buffer.
+
+The kernel takes Pinocchio's frame Jacobian and placement, the task objects' own arrays, the robot's kinematics
+buffer and the fast path's float and integer buffers: 14 arguments, so that the call itself stays cheap (numba
+unboxes every argument on every call, about 0.1 us each).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .kernels import (
+    R_NV,
+    accumulate_linear,
+    accumulate_weighted,
+    add_projected_diag,
+    damper_bounds_sparse,
+    kin_views,
+    manipulability_gradient,
+    manipulability_gradient_chain,
+    merge_bounds,
+    pose_error,
+    uniform_scale,
+    whole_body,
+)
+
+# layout of the scalar parameter vector of default_qp (filled by wbc.fast_path each tick)
+P_GAIN, P_MAX_LIN, P_MANIP_COST, P_RECOMPUTE, P_ARM_ONLY, P_ARM0, P_NARM, P_YAW, P_POSTURE_GAIN, P_NBASE, \
+    P_COST_NEAR, P_COST_FAR, P_DISTANCE, P_HAS_BASE, P_DAMPER, P_SCALE = range(16)
+N_PARAMS = 16
+# layout of the auxiliary output vector: pose error (6), manipulability, base cost, damper active, scaling ratio,
+# whether the objective's unconstrained minimiser lies in the box (then it is the QP's solution, in wv[V_SOL])
+A_E, A_M, A_BASE_COST, A_DAMPER, A_RATIO, A_INTERIOR = 0, 6, 7, 8, 9, 10
+N_AUX = 11
+# rows of default_qp's limits array lim (nv columns): q_min, q_max (arm inputs), velocity limit, loose box,
+# locked-input mask, damper rho_i, rho_s, eta (arm inputs, each joint's own units)
+L_QMIN, L_QMAX, L_VMAX, L_LOOSE, L_LOCKED, L_RHO_I, L_RHO_S, L_ETA = range(8)
+N_LIM = 8
+# work matrices (nv, nv) of default_qp: Cholesky scratch (2), primary-only Hessian Hp; work vectors (nv,):
+# secondary c2, primary-only cp, solve scratch, the diagonals of the metric W and of the secondary Hessian H2, a row,
+# the unconstrained minimiser
+M_LW, M_HF, M_HP = range(3)
+N_WORK_M = 3
+V_C2, V_CP, V_X, V_W, V_H2, V_ROW, V_SOL = range(7)
+N_WORK_V = 7
+
+
+@njit(cache=True)
+def fast_offsets(nq: int, nv: int, na: int) -> tuple:
+    """Offsets in the fast path's float buffer of p, aux, lim, H, cbox, c_manip, g, wm, wv, X, Y, L6, JX, ga, fv, and
+    its length; the integer buffer holds iw (2 na + 2 + nv)."""
+    o1 = N_PARAMS
+    o2 = o1 + N_AUX
+    o3 = o2 + N_LIM * nv
+    o4 = o3 + nv * nv
+    o5 = o4 + 3 * nv
+    o6 = o5 + nv
+    o7 = o6 + nq
+    o8 = o7 + N_WORK_M * nv * nv
+    o9 = o8 + N_WORK_V * nv
+    o10 = o9 + 6 * nv
+    o11 = o10 + 6 * nv
+    o12 = o11 + 36
+    o13 = o12 + 36
+    o14 = o13 + na
+    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o9, o10, o11, o12, o13, o14, o14 + 4 * na)
+
+
+def int_size(nv: int, na: int) -> int:
+    """Length of the fast path's integer buffer."""
+    return 2 * na + 2 + nv
+
+
+@njit(cache=True)
+def fast_views(F: np.ndarray, nq: int, nv: int, na: int) -> tuple:
+    """(p, aux, lim, H, cbox, c_manip, g, wm, wv, X, Y, L6, JX, ga, fv) as views of the float buffer F."""
+    o = fast_offsets(nq, nv, na)
+    return (F[o[0]:o[1]], F[o[1]:o[2]], F[o[2]:o[3]].reshape((N_LIM, nv)), F[o[3]:o[4]].reshape((nv, nv)),
+            F[o[4]:o[5]].reshape((3, nv)), F[o[5]:o[6]], F[o[6]:o[7]], F[o[7]:o[8]].reshape((N_WORK_M, nv, nv)),
+            F[o[8]:o[9]].reshape((N_WORK_V, nv)), F[o[9]:o[10]].reshape((nv, 6)), F[o[10]:o[11]].reshape((6, nv)),
+            F[o[11]:o[12]].reshape((6, 6)), F[o[12]:o[13]].reshape((6, 6)), F[o[13]:o[14]],
+            F[o[14]:o[15]].reshape((na, 4)))
+
+
+@njit(cache=True)
+def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, ff: np.ndarray, q: np.ndarray,
+               frame_cost: np.ndarray, posture_cost: np.ndarray, q_ref: np.ndarray, damping_cost: np.ndarray,
+               rinfo: np.ndarray, kbuf: np.ndarray, F: np.ndarray, iw: np.ndarray) -> None:
+    """The QP of QPController's default terms in one compiled pass, from the same kernels the terms use.
+
+    First the kinematics (:func:`wbc.kernels.whole_body`: Pinocchio's Jpin and (R, t) into the robot's buffer kbuf),
+    then the terms: FrameTask (primary), ManipulabilityTask and PostureTask (secondary, projected), BaseTask and
+    DampingTask (the projection's metric), VelocityLimit and LockedJoints (lim[L_LOCKED] masks the locked inputs)
+    then JointLimitDamper (box, in priority order), then the uniform scaling into the velocity limits (p[P_SCALE]).
+    Writes H, and c, lb, ub as the rows of cbox; the primary-only objective (pose task and metric, scaled alike)
+    into wm[M_HP] and wv[V_CP] for the two-stage solve; aux receives the pose error, the manipulability, the base
+    cost, the damper flag and the scaling ratio. Every array named here is a view of F (:func:`fast_views`) or kbuf;
+    the rest of F and iw are work space: the kernel allocates nothing. wbc.fast_path packs the parameters from the
+    task objects; a test checks the result equals the modular build.
+    """
+    nq = Jpin.shape[1]
+    nv = rinfo[R_NV]
+    na = q_ref.shape[0]
+    whole_body(Jpin, R, t, q, rinfo, kbuf)
+    Jq, B, J, T, dB = kin_views(kbuf, nq, nv)
+    p, aux, lim, H, cbox, c_manip, g, wm, wv, X, Y, L6, JX, ga, fv = fast_views(F, nq, nv, na)
+    nb = int(p[P_NBASE])
+    Hp = wm[M_HP]
+    c2, cp, w, h2 = wv[V_C2], wv[V_CP], wv[V_W], wv[V_H2]
+    c = cbox[0]
+    for i in range(nv):
+        c[i] = 0.0
+        c2[i] = 0.0
+        h2[i] = 0.0
+        w[i] = 1e-9
+        for j in range(nv):
+            H[i, j] = 0.0
+    # primary: the pose task, rate gain e with the linear part capped, plus the feed-forward twist
+    e = aux[A_E:A_E + 6]
+    pose_error(T, Td, e)
+    r = L6[0]                 # a spare row of the Cholesky scratch, rewritten before it is used as a factor
+    for i in range(6):
+        r[i] = p[P_GAIN] * e[i]
+    speed = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    if speed > p[P_MAX_LIN]:
+        for i in range(3):
+            r[i] *= p[P_MAX_LIN] / speed
+    for i in range(6):
+        r[i] += ff[i]
+    accumulate_weighted(J, frame_cost, r, 0.0, H, c)
+    # secondary: manipulability climb (linear) and posture (selection)
+    a0, na = int(p[P_ARM0]), int(p[P_NARM])
+    if p[P_RECOMPUTE] > 0.0:
+        if p[P_ARM_ONLY] > 0.0:
+            M = manipulability_gradient_chain(Jq[:, a0:a0 + na], ga)
+            for i in range(g.shape[0]):
+                g[i] = 0.0
+            for i in range(na):
+                g[a0 + i] = ga[i]
+        else:
+            M = manipulability_gradient(Jq, B, int(p[P_YAW]), dB, g)
+        accumulate_linear(B, g, -p[P_MANIP_COST], c_manip)
+        aux[A_M] = M
+    for i in range(nv):
+        c2[i] += c_manip[i]
+    ep = fv[:, 0]
+    for k in range(na):
+        ep[k] = q_ref[k] - q[a0 + k]
+    for k in range(na):     # PostureTask: a selection of the arm inputs (accumulate_selection, diagonal kept)
+        h2[nb + k] += posture_cost[k]
+        c2[nb + k] -= posture_cost[k] * p[P_POSTURE_GAIN] * ep[k]
+    # regularisers: base weight and damping
+    if p[P_HAS_BASE] > 0.0:
+        d = math.sqrt((Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2)
+        wb = p[P_COST_FAR] + (p[P_COST_NEAR] - p[P_COST_FAR]) * math.exp(-((d / p[P_DISTANCE]) ** 2))
+        aux[A_BASE_COST] = wb
+        for i in range(nb):
+            w[i] += wb
+    for i in range(nv):
+        w[i] += damping_cost[i]
+        H[i, i] += w[i]
+    for i in range(nv):
+        cp[i] = c[i]
+        for j in range(nv):
+            Hp[i, j] = H[i, j]
+    if not add_projected_diag(J, w, h2, c2, H, c, X, Y, L6, JX, wv[V_ROW]):
+        for i in range(nv):
+            c[i] += c2[i]
+            H[i, i] += h2[i]
+    # box: loose, then velocity limits (priority 3), then the joint-limit damper (priority 2)
+    lb, ub = cbox[1], cbox[2]
+    for i in range(nv):
+        lb[i] = -lim[L_LOOSE, i]
+        ub[i] = lim[L_LOOSE, i]
+    for i in range(nv):     # velocity limits (priority 3), clipped into the loose box
+        vm = lim[L_VMAX, i]
+        lb[i] = min(max(-vm, lb[i]), ub[i])
+        ub[i] = max(min(vm, ub[i]), lb[i])
+    for i in range(nv):     # locked inputs (priority 3, with the velocity limits): v_i = 0
+        if lim[L_LOCKED, i] > 0.0:
+            lo = min(max(0.0, lb[i]), ub[i])
+            lb[i] = lo
+            ub[i] = lo
+    aux[A_DAMPER] = 0.0
+    if p[P_DAMPER] > 0.0:
+        lo_i, hi_i = iw[:na], iw[na:2 * na]
+        lo_v, hi_v = fv[:, 1], fv[:, 2]
+        counts = iw[2 * na:2 * na + 2]
+        damper_bounds_sparse(q[a0:a0 + na], lim[L_QMIN, nb:], lim[L_QMAX, nb:], lim[L_RHO_I, nb:],
+                             lim[L_RHO_S, nb:], lim[L_ETA, nb:], nb, lo_i, lo_v, hi_i, hi_v, counts)
+        if counts[0] + counts[1] > 0:
+            aux[A_DAMPER] = 1.0
+            merge_bounds(lb, ub, lo_i[:counts[0]], lo_v[:counts[0]], hi_i[:counts[1]], hi_v[:counts[1]])
+    aux[A_RATIO] = 0.0
+    aux[A_INTERIOR] = 0.0
+    if p[P_SCALE] > 0.0:
+        x = wv[V_X]
+        ratio = uniform_scale(H, c, lb, ub, lim[L_VMAX], wm[M_HF], wm[M_LW], x, iw[2 * na + 2:])
+        aux[A_RATIO] = ratio
+        if ratio > 1.0:
+            for i in range(nv):
+                cp[i] /= ratio
+        if ratio > 0.0:
+            # uniform_scale solved H x = -c on the free inputs (the others held at zero): scaled, that minimiser of
+            # the objective is the QP's solution whenever it lies in the box (a convex QP's unconstrained minimum)
+            s = 1.0 / ratio if ratio > 1.0 else 1.0
+            sol = wv[V_SOL]
+            inside = True
+            nf = 0
+            for i in range(nv):
+                if lb[i] < ub[i]:
+                    sol[i] = x[nf] * s
+                    nf += 1
+                    if sol[i] < lb[i] or sol[i] > ub[i]:
+                        inside = False
+                else:
+                    sol[i] = 0.0
+                    if lb[i] != 0.0:
+                        inside = False
+            aux[A_INTERIOR] = 1.0 if inside else 0.0
+
+
