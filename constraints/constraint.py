@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wbc.robot_model import Kinematics, RobotModel
-from wbc.settings import Settings
 
 
 def _empty(nv: int) -> np.ndarray:
@@ -89,7 +88,7 @@ class TickContext:
     v_prev: np.ndarray
 
 
-class ConstraintTerm(Settings, ABC):
+class ConstraintTerm(ABC):
     """A source of rows; subclasses implement :meth:`compute`.
 
     ``priority`` decides which bound wins when two terms' boxes cross (hardware limits over safety dampers over

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from wbc import kernels
-from wbc.errors import ConfigError
+from wbc.errors import ConfigError, positive
 from wbc.robot_model import Kinematics, RobotModel, _joint_kind
+from wbc.settings import Setting
 
 from .constraint import Constraint, ConstraintTerm, TickContext
 
@@ -37,6 +38,12 @@ class JointLimitDamper(ConstraintTerm):
     """
 
     priority = 2
+    rho_i = Setting(lambda n, v: positive(n, v), "influence distance of revolute joints [rad]")
+    rho_s = Setting(lambda n, v: positive(n, v, allow_zero=True), "safety distance of revolute joints [rad]")
+    eta = Setting(lambda n, v: positive(n, v), "approach speed of revolute joints [rad/s]")
+    rho_i_linear = Setting(lambda n, v: positive(n, v), "influence distance of prismatic joints [m]")
+    rho_s_linear = Setting(lambda n, v: positive(n, v, allow_zero=True), "safety distance of prismatic joints [m]")
+    eta_linear = Setting(lambda n, v: positive(n, v), "approach speed of prismatic joints [m/s]")
 
     def __init__(self, rho_i: float = 0.15, rho_s: float = 0.02, eta: float = 1.0, rho_i_linear: float = 0.03,
                  rho_s_linear: float = 0.004, eta_linear: float = 0.2) -> None:
@@ -52,6 +59,8 @@ class JointLimitDamper(ConstraintTerm):
         robot nor the settings change (the fast path compares them by identity)."""
         key = (id(robot), self.rho_i, self.rho_s, self.eta, self.rho_i_linear, self.rho_s_linear, self.eta_linear)
         if self._params is None or self._params[0] != key:
+            _check("revolute", self.rho_i, self.rho_s, self.eta, "rad")     # the pairs, once they are all set
+            _check("prismatic", self.rho_i_linear, self.rho_s_linear, self.eta_linear, "m")
             model = robot.model
             linear = np.array([_joint_kind(model.joints[model.getJointId(n)]) == "prismatic"
                                for n in robot.arm_joints], dtype=bool)

@@ -6,8 +6,19 @@ import numpy as np
 
 from wbc.errors import ConfigError
 from wbc.robot_model import Kinematics, RobotModel
+from wbc.settings import Setting
 
 from .constraint import Constraint, ConstraintTerm, TickContext
+
+
+def _scale(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must lie in (0, 1]; got {value!r}") from None
+    if not (np.isfinite(v) and 0.0 < v <= 1.0):
+        raise ConfigError(f"{name} must lie in (0, 1]; got {value!r}")
+    return v
 
 
 class VelocityLimit(ConstraintTerm):
@@ -17,18 +28,15 @@ class VelocityLimit(ConstraintTerm):
     """
 
     priority = 3
+    scale = Setting(lambda name, v: _scale(name, v), "fraction (0, 1] of the rated speeds")
 
     def __init__(self, scale: float = 1.0) -> None:
-        if not (np.isfinite(scale) and 0.0 < scale <= 1.0):
-            raise ConfigError(f"scale must lie in (0, 1]; got {scale}")
-        self.scale = float(scale)
+        self.scale = scale
         self._cache: tuple[tuple, Constraint] | None = None
 
     def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
         key = (id(robot), self.scale)
         if self._cache is None or self._cache[0] != key:  # the bounds change only with the robot or the scale
-            if not (np.isfinite(self.scale) and 0.0 < self.scale <= 1.0):
-                raise ConfigError(f"VelocityLimit.scale must lie in (0, 1]; got {self.scale}")
             ub = self.scale * robot.v_max
             idx = np.flatnonzero(np.isfinite(ub))
             self._cache = (key, Constraint.box("velocity_limit", robot.nv, idx, -ub[idx], ub[idx]))

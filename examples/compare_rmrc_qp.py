@@ -188,7 +188,9 @@ def run(robot, make, q0, target_at, duration, static, arm_only):
             rows["m_arm"].append(m)
         if k == n:
             break
-        ff = None if static else target_twist(target_at, t)
+        # the command is held over [t, t + dt]: feed forward the target's mean velocity over that step, its twist at
+        # the step's midpoint (the twist at t leaves a lag of about a dt / (2 gain) under an acceleration a)
+        ff = None if static else target_twist(target_at, t + 0.5 * DT)
         q_next = robot.integrate(q, ctrl.velocity(q, T, ff), DT)
         if robot.base is not None:
             travel += float(np.linalg.norm(q_next[robot.base_idx[:2]] - q[robot.base_idx[:2]]))

@@ -6,44 +6,56 @@ import math
 
 import numpy as np
 
-from wbc.errors import ConfigError
+from wbc.errors import ConfigError, positive
 from wbc.robot_model import Kinematics, RobotModel
+from wbc.settings import Setting, bump
 
 from .frame_task import FrameTask
 from .task import Task, as_nonnegative
 
 
 class BaseTask(Task):
-    """e = 0, J = the selection of the base inputs, with a cost that may fall as the target gets far:
+    """The base's two weights: in the metric (how the pose task shares the motion between base and arm), and inside
+    the pose task's null space (how much the secondary tasks may move the base once the pose is held).
+
+    Metric: e = 0, J = the selection of the base inputs, with a cost that may fall as the target gets far:
 
         cost = cost_far + (cost_near - cost_far) exp(-(d / distance)^2)
 
     d [m] is the position error of the linked frame task at this tick (0 when none is linked); nothing else is read,
     so the cost does not depend on which task was evaluated first. Units of the cost: 1/(m/s)^2 for v,
     1/(rad/s)^2 for omega. As a regulariser it is part of the metric of the null-space projection
-    (QPController(hierarchy="projected")): it decides how the pose task shares the motion between base and arm.
+    (QPController(hierarchy="projected")). The default 0 leaves the base with the DampingTask's weight, the same as
+    every arm joint's: RMRC's pseudo-inverse shares the motion that way, letting the base carry the reach.
 
-    The default (cost_near = cost_far = 2e-5, the order of the DampingTask's 1e-5) weighs base and arm inputs alike,
-    as RMRC's pseudo-inverse does, which lets the base carry the reach and keeps the arm well-conditioned.
+    Null space: ``null_cost`` adds 1/2 null_cost |N v|_base^2 to the projected secondary objective (N the pose task's
+    null-space projector), which damps the base's share of the self-motion the manipulability climb and the
+    posture pull ask for (during the reach and after it), not the share of the reach itself. Measured on
+    examples/compare_rmrc_qp.py's far reaches (metric weight 0, posture 1e-5): without it the base travelled up to
+    2.1 (mobile WAM) and 2.8 (held-out Panda) times RMRC's distance, with it 1.05 and 1.10, at the same minimum arm
+    manipulability (within 0.3 % of RMRC's). Default 3e-3.
+
     A heavy near-target cost (cost_near 0.5 over distance 0.15 m) makes fine corrections arm-only without locking
-    the base, but the arm then stretches through the last 15 cm: on examples/compare_rmrc_qp.py's far reaches it
-    lowered the minimum arm manipulability from about RMRC's 0.10 to 0.065. The package makes its fine moves
-    arm-only by locking the base instead (LockedJoints), as the source system did.
+    the base, but the arm then stretches through the last 15 cm (the minimum arm manipulability fell from about
+    RMRC's 0.10 to 0.065 on the far reaches); the package makes its fine moves arm-only by locking the base
+    instead (LockedJoints), as the source system did.
     """
 
     role = "regularizer"
+    cost_near = Setting(lambda name, v: positive(name, v, allow_zero=True), "metric weight at the target [see above]")
+    cost_far = Setting(lambda name, v: positive(name, v, allow_zero=True), "metric weight far from the target")
+    distance = Setting(positive, "distance scale of the near/far blend [m]")
 
-    def __init__(self, robot: RobotModel, frame_task: FrameTask | None = None, cost_near: float = 2e-5,
-                 cost_far: float = 2e-5, distance: float = 0.15) -> None:
+    def __init__(self, robot: RobotModel, frame_task: FrameTask | None = None, cost_near: float = 0.0,
+                 cost_far: float = 0.0, distance: float = 0.15, null_cost: float = 3e-3) -> None:
         if robot.base is None:
             raise ConfigError("BaseTask needs a robot with a mobile base (base='differential' or 'holonomic')")
         self.size = robot.n_base
         super().__init__(cost_far, gain=0.0)       # the cost setter: a uniform weight, cost_near = cost_far
-        self.cost_near = as_nonnegative("cost_near", cost_near)
-        self.distance = as_nonnegative("distance", distance)
-        if self.distance == 0.0:
-            raise ConfigError("distance must be positive")
+        self.cost_near = cost_near
+        self.distance = distance
         self.frame_task = frame_task
+        self.null_cost = null_cost
         self._J = np.zeros((self.size, robot.nv))
         self._J[:, : self.size] = np.eye(self.size)
         self._e = np.zeros(self.size)
@@ -76,6 +88,22 @@ class BaseTask(Task):
     def weights(self, kin: Kinematics) -> np.ndarray:
         """(n_base,) diagonal weights of this tick (the template's W, here all equal to :meth:`current_cost`)."""
         return np.full(self.size, self.current_cost(kin))
+
+    @property
+    def null_cost(self) -> float:
+        """Weight of the base's share of the null-space motion [1/(m/s)^2, 1/(rad/s)^2] (see the class docstring)."""
+        return self._null_cost
+
+    @null_cost.setter
+    def null_cost(self, value: float) -> None:
+        self._null_cost = as_nonnegative("BaseTask.null_cost", value)
+        bump()
+
+    def accumulate_null_space(self, robot: RobotModel, kin: Kinematics, H2: np.ndarray, c2: np.ndarray) -> None:
+        """H2[base, base] += null_cost: a term of the secondary objective, which the controller projects into the
+        pose task's null space."""
+        for i in range(self.size):
+            H2[i, i] += self._null_cost
 
     def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
         """H[base, base] += cost (J is the base inputs' selection; the error is zero, so c is unchanged)."""

@@ -7,11 +7,12 @@ import math
 import numpy as np
 
 from wbc import kernels
-from wbc.errors import ConfigError
+from wbc.errors import ConfigError, positive
 from wbc.pose_error import check_target, check_twist
 from wbc.robot_model import Kinematics, RobotModel
+from wbc.settings import Setting
 
-from .task import Task, as_cost, as_nonnegative
+from .task import Task, as_cost
 
 
 class FrameTask(Task):
@@ -27,7 +28,7 @@ class FrameTask(Task):
 
     size = 6
     _rows = slice(0, 6)
-    _per_tick = frozenset({"target", "twist"})
+    max_lin_speed = Setting(positive, "cap on the linear part of the pose rate [m/s]")
 
     def __init__(self, target: np.ndarray | None = None, position_cost: float | np.ndarray = 1.0,
                  orientation_cost: float | np.ndarray = 1.0, gain: float = 4.0, max_lin_speed: float = 0.5,
@@ -35,9 +36,7 @@ class FrameTask(Task):
         cost = np.concatenate([as_cost("position_cost", position_cost, 3),
                                as_cost("orientation_cost", orientation_cost, 3)])[self._rows]
         super().__init__(cost, gain, lm_damping)
-        self.max_lin_speed = as_nonnegative("max_lin_speed", max_lin_speed)
-        if self.max_lin_speed == 0.0:
-            raise ConfigError("max_lin_speed must be positive")
+        self.max_lin_speed = max_lin_speed
         self.target: np.ndarray | None = None if target is None else check_target(target)
         self._e = np.zeros(6)
         self._r = np.zeros(6)

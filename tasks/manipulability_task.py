@@ -7,8 +7,25 @@ import numpy as np
 from wbc import kernels
 from wbc.errors import ConfigError
 from wbc.robot_model import Kinematics, RobotModel
+from wbc.settings import Setting
 
 from .task import Task
+
+
+def _at_least_one(name: str, value) -> int:
+    try:
+        n = int(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a whole number of ticks >= 1; got {value!r}") from None
+    if n < 1 or n != value:
+        raise ConfigError(f"{name} must be a whole number of ticks >= 1; got {value!r}")
+    return n
+
+
+def _measure(name: str, value) -> str:
+    if value not in ManipulabilityTask.MEASURES:
+        raise ConfigError(f"unknown manipulability measure {value!r}; valid: {', '.join(ManipulabilityTask.MEASURES)}")
+    return value
 
 
 class ManipulabilityTask(Task):
@@ -39,15 +56,18 @@ class ManipulabilityTask(Task):
     size = 1
 
     MEASURES = ("arm", "whole_body")
-    _per_tick = frozenset({"value"})
+    refresh = Setting(lambda name, v: _at_least_one(name, v), "ticks between gradient refreshes (1: every tick)")
+    measure = Setting(lambda name, v: _measure(name, v), '"arm" (the arm\'s own Jacobian) or "whole_body"')
+
+    @property
+    def arm_only(self) -> bool:
+        """Whether the measure is the arm's own manipulability."""
+        return self._measure == "arm"
 
     def __init__(self, cost: float = 4e-4, measure: str = "arm", refresh: int = 1) -> None:
         super().__init__(cost, gain=1.0)
-        if measure not in self.MEASURES:
-            raise ConfigError(f"unknown manipulability measure {measure!r}; valid: {', '.join(self.MEASURES)}")
         self.measure = measure
-        self.arm_only = measure == "arm"
-        self.refresh = max(1, int(refresh))
+        self.refresh = refresh
         self._tick = 0
         self._c: np.ndarray | None = None
         self.value = 0.0

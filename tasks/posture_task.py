@@ -19,7 +19,6 @@ class PostureTask(Task):
     """
 
     role = "secondary"
-    _per_tick = frozenset({"q_ref"})
 
     def __init__(self, robot: RobotModel, q_ref: np.ndarray | None = None, cost: float | np.ndarray = 1e-2,
                  gain: float = 1.0) -> None:

@@ -22,7 +22,7 @@ import numpy as np
 from wbc import kernels
 from wbc.errors import ConfigError
 from wbc.robot_model import Kinematics, RobotModel
-from wbc.settings import Settings
+from wbc.settings import bump
 
 from .objective import Objective
 
@@ -50,7 +50,7 @@ def as_nonnegative(name: str, value: float) -> float:
     return value
 
 
-class Task(Settings, ABC):
+class Task(ABC):
     """A weighted least-squares objective on the control inputs (see the module docstring)."""
 
     #: number of error rows; set by subclasses
@@ -66,7 +66,8 @@ class Task(Settings, ABC):
         self.lm_damping = lm_damping
 
     # The public settings are validated whenever they are set, so that they can be changed between ticks (a scalar
-    # cost becomes a vector of the task's size; the compiled fast path reads these attributes every tick).
+    # cost becomes a vector of the task's size); each assignment advances wbc.settings.revision(), which tells the
+    # compiled fast path to repack.
     @property
     def cost(self) -> np.ndarray:
         """(size,) non-negative row weights W = diag(cost); set a scalar or a vector of the task's size."""
@@ -75,6 +76,7 @@ class Task(Settings, ABC):
     @cost.setter
     def cost(self, value: float | np.ndarray) -> None:
         self._cost = as_cost(f"{type(self).__name__}.cost", value, self.size)
+        bump()
 
     @property
     def gain(self) -> float:
@@ -84,6 +86,7 @@ class Task(Settings, ABC):
     @gain.setter
     def gain(self, value: float) -> None:
         self._gain = as_nonnegative(f"{type(self).__name__}.gain", value)
+        bump()
 
     @property
     def lm_damping(self) -> float:
@@ -93,6 +96,7 @@ class Task(Settings, ABC):
     @lm_damping.setter
     def lm_damping(self, value: float) -> None:
         self._lm_damping = as_nonnegative(f"{type(self).__name__}.lm_damping", value)
+        bump()
 
     @abstractmethod
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:

@@ -140,3 +140,14 @@ def test_plain_settings_changed_between_ticks_take_effect(fast_path):
     base.cost = 1.0
     v4 = ctrl.velocity(q, T)
     assert abs(v4[0]) < 0.5 * abs(v1[0])
+
+
+@pytest.mark.parametrize("fast_path", [True, False])
+def test_a_configuration_that_is_not_finite_is_refused_by_both_builds(fast_path):
+    robot, ctrl, q, T = _small_reach(fast_path=fast_path)
+    ctrl.velocity(q, T)
+    q[robot.arm_idx[2]] = np.nan
+    with pytest.raises(wbc.TargetError, match="not finite"):
+        ctrl.velocity(q, T)
+    with pytest.raises(wbc.TargetError, match="not finite"):
+        robot.integrate(robot.neutral(), np.full(robot.nv, np.inf), 0.002)

@@ -122,6 +122,10 @@ def test_finalize_reports_violation_activity_and_clips():
         w = v.copy()
         worst, active = kernels.finalize(G, h, A, b, lb, ub, w, last, 1e-9)
         assert worst == ref_worst and active == ref_active
+        if m == 0:          # the box-only form the fast path uses agrees
+            w2, last2 = v.copy(), np.full(n, 7.0)
+            assert kernels.finalize_box(lb, ub, w2, last2, 1e-9) == (worst, active)
+            assert np.array_equal(w2, w) and np.array_equal(last2, last)
         if worst <= 1e-5:
             assert np.array_equal(w, np.clip(v, lb, ub)) and np.array_equal(last, w)
         else:

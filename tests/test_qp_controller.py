@@ -14,6 +14,7 @@ from wbc.constraints import (
 from wbc.tasks import BaseTask, DampingTask, FrameTask, PostureTask
 
 import wbc
+from wbc.qp_controller import default_tasks
 from wbc.rotations import rotation_angle
 
 BACKENDS = wbc.available_backends()
@@ -278,7 +279,9 @@ def test_projected_hierarchy_leaves_no_pose_bias_where_the_weighted_sum_does(rob
     T[:3, 3] = shoulder + 0.98 * d / np.linalg.norm(d)
     final = {}
     for hierarchy in ("projected", "weighted"):
-        ctrl = wbc.QPController(robot, hierarchy=hierarchy)
+        tasks = default_tasks(robot)
+        tasks[1].cost, tasks[2].cost = 4e-3, 1e-3      # strong secondaries, the same in both: the bias shows
+        ctrl = wbc.QPController(robot, tasks=tasks, hierarchy=hierarchy)
         qq = run(ctrl, q.copy(), T, 2000)
         final[hierarchy] = errors(robot, qq, T)[0]
         assert np.linalg.norm(ctrl.last_v) > 1e-3, "the null-space motion must still be going on"

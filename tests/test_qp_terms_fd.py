@@ -63,7 +63,7 @@ def make_tasks(robot, q, rng):
     tasks = [frame, PositionTask(T), OrientationTask(T), PostureTask(robot, q + 0.1), ManipulabilityTask(),
              DampingTask(robot)]
     if robot.base is not None:
-        tasks.append(BaseTask(robot, frame))
+        tasks.append(BaseTask(robot, frame, cost_near=5e-5, cost_far=2e-5))   # a distance-dependent weight
     return tasks
 
 

@@ -20,7 +20,7 @@ from .kernels import (
     damper_bounds_sparse,
     kin_views,
     manipulability_gradient,
-    manipulability_gradient_chain,
+    manipulability_gradient_chain_ws,
     merge_bounds,
     pose_error,
     uniform_scale,
@@ -28,9 +28,10 @@ from .kernels import (
 )
 
 # layout of the scalar parameter vector of default_qp (filled by wbc.fast_path each tick)
-P_GAIN, P_MAX_LIN, P_MANIP_COST, P_RECOMPUTE, P_ARM_ONLY, P_ARM0, P_NARM, P_YAW, P_POSTURE_GAIN, P_NBASE, \
-    P_COST_NEAR, P_COST_FAR, P_DISTANCE, P_HAS_BASE, P_DAMPER, P_SCALE = range(16)
-N_PARAMS = 16
+# (the tick counter P_TICK is advanced by the kernel: the gradient is refreshed when P_TICK % P_REFRESH == 0)
+P_GAIN, P_MAX_LIN, P_REFRESH, P_TICK, P_ARM_ONLY, P_ARM0, P_NARM, P_YAW, P_POSTURE_GAIN, P_NBASE, \
+    P_COST_NEAR, P_COST_FAR, P_DISTANCE, P_HAS_BASE, P_DAMPER, P_SCALE, P_NULL_BASE = range(17)
+N_PARAMS = 17
 # layout of the auxiliary output vector: pose error (6), manipulability, base cost, damper active, scaling ratio,
 # whether the objective's unconstrained minimiser lies in the box (then it is the QP's solution, in wv[V_SOL])
 A_E, A_M, A_BASE_COST, A_DAMPER, A_RATIO, A_INTERIOR = 0, 6, 7, 8, 9, 10
@@ -87,8 +88,8 @@ def fast_views(F: np.ndarray, nq: int, nv: int, na: int) -> tuple:
 
 @njit(cache=True)
 def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, ff: np.ndarray, q: np.ndarray,
-               frame_cost: np.ndarray, posture_cost: np.ndarray, q_ref: np.ndarray, damping_cost: np.ndarray,
-               rinfo: np.ndarray, kbuf: np.ndarray, F: np.ndarray, iw: np.ndarray) -> None:
+               frame_cost: np.ndarray, manip_cost: np.ndarray, posture_cost: np.ndarray, q_ref: np.ndarray,
+               damping_cost: np.ndarray, rinfo: np.ndarray, kbuf: np.ndarray, F: np.ndarray, iw: np.ndarray) -> bool:
     """The QP of QPController's default terms in one compiled pass, from the same kernels the terms use.
 
     First the kinematics (:func:`wbc.kernels.whole_body`: Pinocchio's Jpin and (R, t) into the robot's buffer kbuf),
@@ -98,9 +99,14 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
     Writes H, and c, lb, ub as the rows of cbox; the primary-only objective (pose task and metric, scaled alike)
     into wm[M_HP] and wv[V_CP] for the two-stage solve; aux receives the pose error, the manipulability, the base
     cost, the damper flag and the scaling ratio. Every array named here is a view of F (:func:`fast_views`) or kbuf;
-    the rest of F and iw are work space: the kernel allocates nothing. wbc.fast_path packs the parameters from the
-    task objects; a test checks the result equals the modular build.
+    the rest of F and iw are work space: the kernel allocates nothing. The task arrays (costs, q_ref) are passed as
+    they are, so that changes made to them in place are seen. wbc.fast_path packs the parameters from the
+    task objects; a test checks the result equals the modular build. Returns False (and builds nothing) if q is not
+    finite.
     """
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            return False
     nq = Jpin.shape[1]
     nv = rinfo[R_NV]
     na = q_ref.shape[0]
@@ -133,16 +139,19 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
     accumulate_weighted(J, frame_cost, r, 0.0, H, c)
     # secondary: manipulability climb (linear) and posture (selection)
     a0, na = int(p[P_ARM0]), int(p[P_NARM])
-    if p[P_RECOMPUTE] > 0.0:
+    tick = p[P_TICK]
+    p[P_TICK] = tick + 1.0
+    if tick % p[P_REFRESH] == 0.0:
         if p[P_ARM_ONLY] > 0.0:
-            M = manipulability_gradient_chain(Jq[:, a0:a0 + na], ga)
+            # work space: L6, JX, Y and X are free until the projection below
+            M = manipulability_gradient_chain_ws(Jq[:, a0:a0 + na], ga, L6, JX, Y[:, :na], X[:na, 0:3], X[:na, 3:6])
             for i in range(g.shape[0]):
                 g[i] = 0.0
             for i in range(na):
                 g[a0 + i] = ga[i]
         else:
             M = manipulability_gradient(Jq, B, int(p[P_YAW]), dB, g)
-        accumulate_linear(B, g, -p[P_MANIP_COST], c_manip)
+        accumulate_linear(B, g, -manip_cost[0], c_manip)
         aux[A_M] = M
     for i in range(nv):
         c2[i] += c_manip[i]
@@ -152,8 +161,10 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
     for k in range(na):     # PostureTask: a selection of the arm inputs (accumulate_selection, diagonal kept)
         h2[nb + k] += posture_cost[k]
         c2[nb + k] -= posture_cost[k] * p[P_POSTURE_GAIN] * ep[k]
-    # regularisers: base weight and damping
+    # regularisers: base weight (in the metric, and its null-space part in H2) and damping
     if p[P_HAS_BASE] > 0.0:
+        for i in range(nb):
+            h2[i] += p[P_NULL_BASE]
         d = math.sqrt((Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2)
         wb = p[P_COST_FAR] + (p[P_COST_NEAR] - p[P_COST_FAR]) * math.exp(-((d / p[P_DISTANCE]) ** 2))
         aux[A_BASE_COST] = wb
@@ -221,5 +232,4 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
                     if lb[i] != 0.0:
                         inside = False
             aux[A_INTERIOR] = 1.0 if inside else 0.0
-
-
+    return True

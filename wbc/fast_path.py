@@ -6,7 +6,8 @@ controller holds exactly the default terms (FrameTask, ManipulabilityTask, Postu
 base, DampingTask; VelocityLimit, JointLimitDamper; projected hierarchy) this module builds the same QP with one
 call of :func:`wbc.fast_kernel.default_qp`, which composes the very kernels the terms use and also does the
 kinematics (from Pinocchio's Jacobian to the robot's buffers). The task objects stay the
-source of every parameter: they are read each tick, so changing a cost or a gain on them takes effect at once.
+source of every parameter: their settings are packed again whenever one was assigned (wbc.settings.revision), and
+their arrays are passed to the kernel as they are, so a change takes effect at the next tick.
 A test checks that both paths build the same QP; ``QPController(fast_path=False)`` forces the modular build.
 """
 
@@ -18,6 +19,7 @@ from wbc.constraints import JointLimitDamper, LockedJoints, VelocityLimit
 from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, PostureTask
 
 from . import fast_kernel as K
+from .errors import TargetError
 from .settings import revision
 
 
@@ -74,7 +76,7 @@ class DefaultFastPath:
         self._scale = None
         self._damper_key = None
         self._revision = -1
-        self.tick = 0
+        self._args: tuple = (None,) * 10
         p = self.p
         p[K.P_ARM0] = robot._arm_slice.start
         p[K.P_NARM] = na
@@ -107,27 +109,30 @@ class DefaultFastPath:
         p[K.P_MAX_LIN] = frame.max_lin_speed
         p[K.P_ARM_ONLY] = 1.0 if manip.arm_only else 0.0
         p[K.P_POSTURE_GAIN] = posture.gain
+        p[K.P_REFRESH] = manip.refresh
+        p[K.P_SCALE] = 1.0 if self.ctrl.scale_to_limits else 0.0
         if base is not None:
             p[K.P_COST_NEAR] = base.cost_near
             p[K.P_COST_FAR] = base.cost_far
             p[K.P_DISTANCE] = base.distance
+            p[K.P_NULL_BASE] = base.null_cost
 
     def build(self, q: np.ndarray):
-        """Kinematics and the QP of this tick at a checked q: fills H and cbox; returns the robot's Kinematics."""
-        frame, manip, posture, _, damping, _, _, _ = self.terms
+        """Kinematics and the QP of this tick at q (of checked shape; its finiteness is checked here, in the kernel):
+        fills H and cbox; returns the robot's Kinematics."""
+        frame, manip, posture = self.terms[0], self.terms[1], self.terms[2]
         robot = self.ctrl.robot
-        if revision() != self._revision:
-            self._pack()
-            self._revision = revision()
-        p = self.p
-        p[K.P_MANIP_COST] = manip.cost[0]        # read every tick: an array can be changed in place
-        p[K.P_RECOMPUTE] = 1.0 if self.tick % manip.refresh == 0 else 0.0
-        p[K.P_SCALE] = 1.0 if self.ctrl.scale_to_limits else 0.0
         if posture.q_ref is None:
             posture.q_ref = q[robot.arm_idx].copy()
-        K.default_qp(robot.ee_jacobian_pin(q), robot._ee_R, robot._ee_t, frame.target, frame.twist, q, frame.cost,
-                     posture.cost, posture.q_ref, damping.cost, robot._rinfo, robot._kbuf, self.F, self.I)
-        self.tick += 1
+        if revision() != self._revision or posture.q_ref is not self._args[4]:
+            self._pack()
+            # the settings' arrays by identity: an assignment replaces them (and advances the revision)
+            self._args = (frame.twist, frame.cost, manip.cost, posture.cost, posture.q_ref, self.terms[4].cost,
+                          robot._rinfo, robot._kbuf, self.F, self.I)
+            self._revision = revision()
+        a = self._args
+        if not K.default_qp(robot.ee_jacobian_pin(q), robot._ee_R, robot._ee_t, frame.target, a[0], q, *a[1:]):
+            raise TargetError(f"q is not finite: {q}")
         manip.value = self.aux[K.A_M]
         kin = robot._kin
         kin.q = q

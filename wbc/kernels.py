@@ -11,6 +11,11 @@ import math
 import numpy as np
 from numba import njit
 
+# layout of a robot's kinematics buffer (RobotModel._kbuf): Jq (6, nq), B (nq, nv), J (6, nv), T (4, 4), dB (nq, nv)
+# and of its integer description (RobotModel._rinfo): base rows x, y, yaw in q, n_base, nv, index of the yaw in q
+R_IX, R_IY, R_IYAW, R_NBASE, R_NV, R_YAW = range(6)
+N_RINFO = 6
+
 
 @njit(cache=True)
 def _cholesky(A: np.ndarray, L: np.ndarray) -> bool:
@@ -77,17 +82,23 @@ def _matmul(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def _gram(J: np.ndarray) -> np.ndarray:
-    """J J^T by explicit loops."""
-    r, n = J.shape
-    A = np.empty((r, r))
+def _sym_product(X: np.ndarray, Y: np.ndarray, out: np.ndarray) -> None:
+    """out = X @ Y for a product known to be symmetric (J J^T, J W^-1 J^T): the upper triangle, mirrored."""
+    r, n = X.shape
     for i in range(r):
         for j in range(i, r):
             s = 0.0
             for t in range(n):
-                s += J[i, t] * J[j, t]
-            A[i, j] = s
-            A[j, i] = s
+                s += X[i, t] * Y[t, j]
+            out[i, j] = s
+            out[j, i] = s
+
+
+@njit(cache=True)
+def _gram(J: np.ndarray) -> np.ndarray:
+    """J J^T by explicit loops."""
+    A = np.empty((J.shape[0], J.shape[0]))
+    _sym_product(J, J.T, A)
     return A
 
 
@@ -95,8 +106,13 @@ def _gram(J: np.ndarray) -> np.ndarray:
 def _chain_gradient(Jq: np.ndarray, Q: np.ndarray, g: np.ndarray) -> None:
     """g_k = <Q, dJq/dq_k> for a chain-ordered geometric Jacobian, by prefix and suffix sums (wbc.manipulability)."""
     n = Jq.shape[1]
-    c = np.empty((n, 3))
-    d = np.empty((n, 3))
+    _chain_gradient_ws(Jq, Q, g, np.empty((n, 3)), np.empty((n, 3)))
+
+
+@njit(cache=True)
+def _chain_gradient_ws(Jq: np.ndarray, Q: np.ndarray, g: np.ndarray, c: np.ndarray, d: np.ndarray) -> None:
+    """:func:`_chain_gradient` with work arrays c, d (n, 3)."""
+    n = Jq.shape[1]
     for i in range(n):
         v0, v1, v2 = Jq[0, i], Jq[1, i], Jq[2, i]
         w0, w1, w2 = Jq[3, i], Jq[4, i], Jq[5, i]
@@ -136,14 +152,26 @@ def _sqrt_det_gram(J: np.ndarray, L: np.ndarray) -> float:
 @njit(cache=True)
 def manipulability_gradient_chain(Jq: np.ndarray, g: np.ndarray) -> float:
     """M = sqrt(det(Jq Jq^T)) and g = dM/dq of a chain's own Jacobian (no input map); 0 and g = 0 when singular."""
-    L = np.zeros((6, 6))
-    M = _sqrt_det_gram(Jq, L)
-    if M == 0.0:
-        g[:] = 0.0
+    n = Jq.shape[1]
+    return manipulability_gradient_chain_ws(Jq, g, np.zeros((6, 6)), np.empty((6, 6)), np.empty((6, n)),
+                                            np.empty((n, 3)), np.empty((n, 3)))
+
+
+@njit(cache=True)
+def manipulability_gradient_chain_ws(Jq: np.ndarray, g: np.ndarray, L: np.ndarray, A: np.ndarray, P: np.ndarray,
+                                     c: np.ndarray, d: np.ndarray) -> float:
+    """:func:`manipulability_gradient_chain` with work arrays L, A (6, 6), P (6, n), c, d (n, 3) (the tick's form)."""
+    r = Jq.shape[0]
+    _sym_product(Jq, Jq.T, A)                # A = Jq Jq^T
+    if not _cholesky(A, L):
+        for k in range(g.shape[0]):
+            g[k] = 0.0
         return 0.0
-    P = np.empty((6, Jq.shape[1]))
+    M = 1.0
+    for i in range(r):
+        M *= L[i, i]
     _cho_solve(L, Jq, P)
-    _chain_gradient(Jq, P, g)
+    _chain_gradient_ws(Jq, P, g, c, d)
     for k in range(g.shape[0]):
         g[k] *= M
     return M
@@ -419,13 +447,7 @@ def add_projected_diag(J: np.ndarray, w: np.ndarray, h2: np.ndarray, c2: np.ndar
             return False
         for k in range(r):
             X[i, k] = J[k, i] / w[i]
-    for a in range(r):                                     # J X = J W^-1 J^T, symmetric
-        for b in range(a, r):
-            s = 0.0
-            for i in range(n):
-                s += J[a, i] * X[i, b]
-            JX[a, b] = s
-            JX[b, a] = s
+    _sym_product(J, X, JX)                                 # J X = J W^-1 J^T
     if not _cholesky(JX, L):
         return False
     _cho_solve(L, J, Y)
@@ -539,6 +561,19 @@ def integrate(q: np.ndarray, v: np.ndarray, dt: float, base_rows: np.ndarray, n_
 
 
 @njit(cache=True)
+def integrate_checked(q: np.ndarray, v: np.ndarray, dt: float, rinfo: np.ndarray, arm_idx: np.ndarray,
+                      out: np.ndarray) -> int:
+    """:func:`integrate` for a robot's integer description rinfo (R_* layout), after checking q and v: returns 0,
+    or 1 if q is not finite, 2 if v is not (out untouched then). One call for RobotModel.integrate."""
+    if not all_finite(q):
+        return 1
+    if not all_finite(v):
+        return 2
+    integrate(q, v, dt, rinfo[:3], rinfo[R_NBASE], arm_idx, out)
+    return 0
+
+
+@njit(cache=True)
 def accumulate_selection(offset: int, cost: np.ndarray, gain: float, e: np.ndarray, H: np.ndarray,
                          c: np.ndarray) -> None:
     """accumulate_weighted for J = [0 I] (inputs offset..offset+m-1): H[i, i] += cost, c[i] -= cost gain e."""
@@ -576,6 +611,17 @@ def rmrc_command(T: np.ndarray, Td: np.ndarray, ff: np.ndarray, J: np.ndarray, g
 
 
 @njit(cache=True)
+def _clip_into(lb: np.ndarray, ub: np.ndarray, v: np.ndarray, last: np.ndarray) -> None:
+    """v clipped into [lb, ub] in place, and copied into last."""
+    for i in range(v.shape[0]):
+        if v[i] < lb[i]:
+            v[i] = lb[i]
+        elif v[i] > ub[i]:
+            v[i] = ub[i]
+        last[i] = v[i]
+
+
+@njit(cache=True)
 def finalize(G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray,
              v: np.ndarray, last: np.ndarray, tol_active: float) -> tuple:
     """The checks QPController makes after every solve, in one pass: (worst, active), the largest violation of v
@@ -584,19 +630,26 @@ def finalize(G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.
     active = any_active(G, h, lb, ub, v, tol_active)
     worst = violation(G, h, A, b, lb, ub, v)
     if worst <= 1e-5:
-        for i in range(v.shape[0]):
-            if v[i] < lb[i]:
-                v[i] = lb[i]
-            elif v[i] > ub[i]:
-                v[i] = ub[i]
-            last[i] = v[i]
+        _clip_into(lb, ub, v, last)
     return worst, active
 
 
-# layout of a robot's kinematics buffer (RobotModel._kbuf): Jq (6, nq), B (nq, nv), J (6, nv), T (4, 4), dB (nq, nv)
-# and of its integer description (RobotModel._rinfo): base rows x, y, yaw in q, n_base, nv, index of the yaw in q
-R_IX, R_IY, R_IYAW, R_NBASE, R_NV, R_YAW = range(6)
-N_RINFO = 6
+@njit(cache=True)
+def finalize_box(lb: np.ndarray, ub: np.ndarray, v: np.ndarray, last: np.ndarray, tol_active: float) -> tuple:
+    """:func:`finalize` for a problem with a box only (no rows): the fast path's QP."""
+    active = False
+    worst = 0.0
+    for i in range(v.shape[0]):
+        if not math.isfinite(v[i]):
+            return math.inf, False
+        worst = max(worst, lb[i] - v[i], v[i] - ub[i])
+        if lb[i] < ub[i] and (v[i] - lb[i] <= tol_active or ub[i] - v[i] <= tol_active):
+            active = True
+    if worst <= 1e-5:
+        _clip_into(lb, ub, v, last)
+    return worst, active
+
+
 
 
 @njit(cache=True)

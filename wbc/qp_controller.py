@@ -43,13 +43,18 @@ from .fast_path import DefaultFastPath, default_terms
 from .qp import QP
 from .qp_solvers import make_backend
 from .robot_model import RobotModel
+from .settings import bump
 
 
 def default_tasks(robot: RobotModel) -> list[Task]:
-    """The default objective: pose (gain 4 1/s, 0.5 m/s cap), manipulability climb (cost 4e-4), posture (1e-4),
-    base weight (2e-5, alike for base and arm), damping (1e-5)."""
+    """The default objective: pose (gain 4 1/s, 0.5 m/s cap), manipulability climb (cost 4e-4), posture (1e-5),
+    base weights (none in the metric: base and arm alike; 3e-3 on the base's null-space motion), damping (1e-5).
+
+    Measured on examples/compare_rmrc_qp.py's far reaches (README): a posture cost of 1e-4 pulled the held-out
+    Panda's arm away from its best-conditioned shapes once the pose was reached (its manipulability fell from 0.084
+    to 0.030 while the base drifted 0.44 m); the null-space base weight stops that drift."""
     frame = FrameTask()
-    tasks: list[Task] = [frame, ManipulabilityTask(cost=4e-4), PostureTask(robot, cost=1e-4)]
+    tasks: list[Task] = [frame, ManipulabilityTask(cost=4e-4), PostureTask(robot, cost=1e-5)]
     if robot.base is not None:
         tasks.append(BaseTask(robot, frame))
     tasks.append(DampingTask(robot, cost=1e-5))
@@ -124,7 +129,7 @@ class QPController:
             raise ConfigError(f"unknown hierarchy {hierarchy!r}; valid: {', '.join(self.HIERARCHIES)}")
         self.hierarchy = hierarchy
         self._project = hierarchy == "projected" and self.frame_task is not None
-        self.scale_to_limits = bool(scale_to_limits)
+        self._scale_to_limits = bool(scale_to_limits)
         self.interior_shortcut = bool(interior_shortcut)
         self.last_shortcut = False
         self.backend = make_backend(solver)
@@ -146,6 +151,7 @@ class QPController:
         self._primary = [t for t in self.tasks if t.role not in ("secondary", "regularizer")]
         self._secondary = [t for t in self.tasks if t.role == "secondary"]
         self._regularizers = [t for t in self.tasks if t.role == "regularizer"]
+        self._null_space_terms = [t for t in self._regularizers if hasattr(t, "accumulate_null_space")]
         self._lb = np.zeros(nv)
         self._ub = np.zeros(nv)
         self._ctx = TickContext(dt, np.zeros(nv))
@@ -168,6 +174,16 @@ class QPController:
         self.last_qp: QP | None = None
         self.last_v = np.zeros(nv)
 
+    @property
+    def scale_to_limits(self) -> bool:
+        """Whether the objective is scaled uniformly into the velocity limits (see the module docstring)."""
+        return self._scale_to_limits
+
+    @scale_to_limits.setter
+    def scale_to_limits(self, value: bool) -> None:
+        self._scale_to_limits = bool(value)
+        bump()
+
     # ------------------------------------------------------------------ build
     def build(self, q: np.ndarray) -> QP:
         """The QP of this tick at configuration q.
@@ -176,16 +192,15 @@ class QPController:
         ``qp.copy()`` to keep one.
         """
         robot = self.robot
-        q = robot.check_q(q)
         if self._fast is not None and self.frame_task.target is not None:
             fast = self._fast
-            self._kin = fast.build(q)
+            self._kin = fast.build(robot.check_q(q, finite=False))     # the kernel checks finiteness
             qp = self._qp_fast
             qp.rows = self._fast_rows_damper if fast.aux[fast_kernel.A_DAMPER] > 0 else self._fast_rows
             self.last_ratio = float(fast.aux[fast_kernel.A_RATIO])
             self.last_qp = qp
             return qp
-        kin = robot.kinematics(q)
+        kin = robot.kinematics(robot.check_q(q))
         self._kin = kin
         H, c = self._H, self._c
         H.fill(0.0)
@@ -197,8 +212,10 @@ class QPController:
             W[:] = self._W0      # 1e-9 I keeps the metric positive definite without regularisation tasks
             for task in self._primary:
                 task.accumulate(robot, kin, H, c)
-            for task in self._secondary:        # before the regularisers: the base weight reads this tick's M
+            for task in self._secondary:
                 task.accumulate(robot, kin, H2, c2)
+            for task in self._null_space_terms:  # a regulariser's own null-space part (BaseTask.null_cost)
+                task.accumulate_null_space(robot, kin, H2, c2)
             for task in self._regularizers:
                 task.accumulate(robot, kin, W, c)
             H += W
@@ -267,7 +284,10 @@ class QPController:
         self.last_stages = 1
         if status == "solved":
             # one compiled pass: the largest violation, whether a bound or row is active, and the clip into the box
-            worst, active = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
+            if fast is not None and qp is self._qp_fast and not qp.h.shape[0] and not qp.b.shape[0]:
+                worst, active = kernels.finalize_box(qp.lb, qp.ub, v, self.last_v, 1e-9)
+            else:
+                worst, active = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
             if active and qp.Hp is not None and self._kin is not None:
                 v = self._two_stage(qp, v)
                 if self.last_stages > 1:

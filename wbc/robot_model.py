@@ -692,15 +692,16 @@ class RobotModel:
                    body_joints=body_joints)
 
     # ---------------------------------------------------------------- checks
-    def check_q(self, q: np.ndarray) -> np.ndarray:
-        """q as a float array of shape (nq,), or :class:`TargetError` if malformed or not finite."""
+    def check_q(self, q: np.ndarray, finite: bool = True) -> np.ndarray:
+        """q as a float array of shape (nq,), or :class:`TargetError` if malformed or (with ``finite``, the default)
+        not finite."""
         try:
             q = np.asarray(q, dtype=float)
         except (TypeError, ValueError):
             raise TargetError(f"q must be numbers, one per joint {self.joint_names}; got {q!r}") from None
         if q.shape != (self.nq,):
             raise TargetError(f"q must have shape ({self.nq},) for joints {self.joint_names}; got {q.shape}")
-        if not kernels.all_finite(q):
+        if finite and not kernels.all_finite(q):
             raise TargetError(f"q is not finite: {q}")
         return q
 
@@ -777,14 +778,12 @@ class RobotModel:
         if v.shape != (self.nv,) or q.shape != (self.nq,):
             raise TargetError(f"q and v must have shapes ({self.nq},) and ({self.nv},) for joints {self.joint_names} "
                               f"and inputs {self.input_names}; got {q.shape} and {v.shape}")
-        if not kernels.all_finite(q):
-            raise TargetError(f"q is not finite: {q}")
-        if not kernels.all_finite(v):
-            raise TargetError(f"v is not finite: {v}")
         if not (dt > 0.0 and math.isfinite(dt)):
             raise TargetError(f"dt [s] must be positive and finite; got {dt}")
         out = np.empty(self.nq)
-        kernels.integrate(q, v, dt, self._base_rows_arr, self.n_base, self.arm_idx, out)
+        problem = kernels.integrate_checked(q, v, dt, self._rinfo, self.arm_idx, out)
+        if problem:
+            raise TargetError(f"q is not finite: {q}" if problem == 1 else f"v is not finite: {v}")
         return out
 
     def _dB(self, q: np.ndarray) -> dict[int, np.ndarray] | None:

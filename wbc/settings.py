@@ -1,13 +1,16 @@
 """Change detection for the public settings of tasks and constraints, so that a compiled fast path can pack them
 only when one changed instead of on every tick.
 
-:class:`Settings` counts every assignment to a public attribute (a name without a leading underscore, other than
-the per-tick values a class lists in ``_per_tick``) of any instance in one process-wide counter; a reader keeps the
-count it packed at and repacks when :func:`revision` differs. Arrays changed in place are not seen: readers pass
-those arrays to their kernels every tick instead of packing them.
+Every assignment to a setting (a :class:`Setting` attribute, or a validated property whose setter calls
+:func:`bump`) advances one process-wide counter; a reader keeps the count it packed at and repacks when
+:func:`revision` differs. Arrays changed in place are not seen: readers pass those arrays to their kernels every
+tick instead of packing their values (or, like the fast path, cache the arrays themselves, which an assignment
+replaces).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 _COUNT = [0]
 
@@ -17,13 +20,28 @@ def revision() -> int:
     return _COUNT[0]
 
 
-class Settings:
-    """Mixin: assignments to public attributes advance :func:`revision` (see the module docstring)."""
+def bump() -> None:
+    """Record that a setting changed (validated property setters call this)."""
+    _COUNT[0] += 1
 
-    #: public attributes rewritten every tick (targets, references, outputs), which do not count as settings
-    _per_tick: frozenset[str] = frozenset()
 
-    def __setattr__(self, name: str, value) -> None:
-        if name[0] != "_" and name not in self._per_tick:
-            _COUNT[0] += 1
-        object.__setattr__(self, name, value)
+class Setting:
+    """A public, validated setting: ``validate(name, value)`` returns the value to store (or raises
+    :class:`wbc.ConfigError`); every assignment advances :func:`revision`. Stored in the instance as ``_<name>``."""
+
+    def __init__(self, validate: Callable[[str, object], object], doc: str = "") -> None:
+        self.validate = validate
+        self.__doc__ = doc
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = f"{owner.__name__}.{name}"
+        self.slot = "_" + name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        return obj.__dict__[self.slot]
+
+    def __set__(self, obj, value) -> None:
+        obj.__dict__[self.slot] = self.validate(self.name, value)
+        _COUNT[0] += 1
