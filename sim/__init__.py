@@ -21,6 +21,9 @@ _LAZY = {
     "approach_pose": "poses", "solve_arm": "poses",
     "mobile_wam": "robots",
     "TagSpec": "tags", "BOARD_TAG": "tags", "WRIST_TAG": "tags", "tag_corners": "tags", "tag_image": "tags",
+    "StereoCameraModel": "cameras", "stereo_camera_model": "cameras", "camera_intrinsics": "cameras",
+    "CameraRenderer": "cameras", "StereoCameras": "cameras", "degrade": "cameras",
+    "VisionRig": "vision_rig",
 }
 
 __all__ = ["ASSETS_DIR", "MOBILE_WAM_XML", *_LAZY]

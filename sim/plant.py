@@ -78,6 +78,7 @@ import mujoco  # noqa: E402
 from ..errors import ConfigError, TargetError  # noqa: E402
 from ..robot_interface import RobotInterface  # noqa: E402
 from . import plant_kernels as _k  # noqa: E402
+from .cameras import StereoCameraModel, StereoCameras, camera_intrinsics  # noqa: E402
 from .scene import (  # noqa: E402
     ARM_JOINTS,
     ARM_POS_ACT,
@@ -226,7 +227,8 @@ class Plant(RobotInterface):
         self.control_period = self.config.control_period
         self._n_sub = int(round(self.control_period / m.opt.timestep))
         self._index_model()
-        self._renderer = None
+        # the stereo pair: renderers made on the first frame, noise from self._rng_cam (a stream of reset())
+        self._cameras = StereoCameras(m, degradation=self.config.camera_degradation)
         self.reset(base_pose=base_pose, arm_q=arm_q, pan_tilt=pan_tilt)
 
     @classmethod
@@ -438,13 +440,15 @@ class Plant(RobotInterface):
 
     def camera_images(self) -> tuple[np.ndarray, np.ndarray]:
         """(left, right) uint8 (768, 1024, 3), rendered on demand at up to ``camera_rate``: a call within one frame
-        period of the last frame returns that frame again (:attr:`camera_stamp` says when it was taken)."""
+        period of the last frame returns that frame again (:attr:`camera_stamp` says when it was taken). Rendered by
+        :class:`wbc.sim.cameras.StereoCameras` (one GL context per camera, kept) and degraded by
+        ``config.camera_degradation`` with noise from the plant's camera stream."""
         t = self.time()
         if self._images is not None and t < self._image_stamp + self._cam_period - 1e-9:
             return self._images
         if self._images is not None and self._drop("camera"):
             return self._images
-        self._images = (self._render("left"), self._render("right"))
+        self._images = self._cameras.capture(self.data, rng=self._rng_cam)
         self._image_stamp = t
         self.sample_counts["camera"] += 1
         return self._images
@@ -454,13 +458,21 @@ class Plant(RobotInterface):
         """Time [s] the latest stereo frame was taken (-inf before the first)."""
         return self._image_stamp
 
+    @property
+    def camera_model(self) -> StereoCameraModel:
+        """The stereo pair's nominal :class:`wbc.sim.cameras.StereoCameraModel` (intrinsics and T_left_right, from
+        the description's cameras): what the robot side builds its calibration from, not ground truth
+        (:meth:`GroundTruth.camera_pose` is)."""
+        return self._cameras.camera_model
+
+    @property
+    def cameras(self) -> StereoCameras:
+        """The simulation's stereo pair (renderers, degradation); sim side, not part of the robot interface."""
+        return self._cameras
+
     def camera_intrinsics(self, camera: str = "left") -> np.ndarray:
         """(3, 3) OpenCV camera matrix of ``camera`` (principal point at (W/2 - 0.5, H/2 - 0.5), NOTES)."""
-        m = self.model
-        cam = m.camera(camera)
-        W, H = (int(v) for v in m.cam_resolution[cam.id])
-        f = (H / 2.0) / math.tan(math.radians(float(m.cam_fovy[cam.id])) / 2.0)
-        return np.array([[f, 0.0, W / 2.0 - 0.5], [0.0, f, H / 2.0 - 0.5], [0.0, 0.0, 1.0]])
+        return camera_intrinsics(self.model, camera)
 
     # ------------------------------------------------------------------ interface: writes
     def command_arm_velocity(self, qdot: np.ndarray) -> None:
@@ -764,81 +776,10 @@ class Plant(RobotInterface):
         R = self._v_ee_R if frame == "ee" else self._frame_rotation(frame, estimated)
         return (w_world.reshape(2, 3) @ R).ravel()
 
-    # ------------------------------------------------------------------ internals: cameras
-    def _render(self, camera: str) -> np.ndarray:
-        if self._renderer is None:
-            m = self.model
-            W, H = (int(v) for v in m.cam_resolution[m.camera(camera).id])
-            from mujoco import gl_context
-
-            backend = getattr(gl_context.GLContext, "__module__", "")
-            try:
-                if backend.endswith("glfw") and not os.environ.get("DISPLAY"):
-                    # mujoco was imported before MUJOCO_GL was set and chose GLFW, which needs a display (and must
-                    # not even be tried without one): render through an EGL context of our own
-                    self._renderer = _EglRenderer(m, H, W)
-                else:
-                    self._renderer = mujoco.Renderer(m, H, W)
-            except Exception as e:
-                raise ConfigError(f"cannot render the cameras ({e}); rendering needs OpenGL: set MUJOCO_GL=egl "
-                                  "(or osmesa) before mujoco is first imported") from e
-        self._renderer.update_scene(self.data, camera)
-        img = self._renderer.render()
-        deg = self.config.camera_degradation
-        if deg is not None:
-            img = self._degrade(img, *deg)
-        return img
-
-    def _degrade(self, img: np.ndarray, contrast: float, blur: float, noise: float) -> np.ndarray:
-        import cv2
-
-        f = (img.astype(np.float32) - 127.5) * contrast + 127.5
-        if blur > 0:
-            f = cv2.GaussianBlur(f, (0, 0), blur)
-        if noise > 0:
-            f += self._rng_cam.standard_normal(f.shape, dtype=np.float32) * noise
-        return np.clip(f + 0.5, 0, 255).astype(np.uint8)
-
+    # ------------------------------------------------------------------ cameras
     def close(self) -> None:
-        """Free the renderer's GL context (if one was made)."""
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-
-class _EglRenderer:
-    """The part of ``mujoco.Renderer`` the plant uses, over an EGL context of its own (for a mujoco imported
-    without ``MUJOCO_GL=egl``)."""
-
-    def __init__(self, model: mujoco.MjModel, height: int, width: int) -> None:
-        from mujoco import egl
-
-        self._ctx = egl.GLContext(width, height)
-        self._ctx.make_current()
-        self._model = model
-        self._scene = mujoco.MjvScene(model, maxgeom=10000)
-        self._opt = mujoco.MjvOption()
-        self._cam = mujoco.MjvCamera()
-        self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
-        self._rect = mujoco.MjrRect(0, 0, width, height)
-        self._img = np.empty((height, width, 3), dtype=np.uint8)
-
-    def update_scene(self, data: mujoco.MjData, camera: str) -> None:
-        self._cam.fixedcamid = self._model.camera(camera).id
-        mujoco.mjv_updateScene(self._model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL,
-                               self._scene)
-
-    def render(self) -> np.ndarray:
-        self._ctx.make_current()
-        mujoco.mjr_render(self._rect, self._scene, self._con)
-        mujoco.mjr_readPixels(self._img, None, self._rect, self._con)
-        return np.flipud(self._img).copy()
-
-    def close(self) -> None:
-        self._con.free()
-        self._ctx.free()
+        """Free the cameras' GL contexts (if any were made; a later :meth:`camera_images` makes new ones)."""
+        self._cameras.close()
 
 
 class GroundTruth:

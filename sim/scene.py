@@ -260,7 +260,8 @@ def _add_tag_geom(body, name: str, material: str, size: float, pos, quat) -> Non
     g = body.add_geom()
     g.name = name
     g.type = mujoco.mjtGeom.mjGEOM_BOX
-    g.size = [size / 2.0, size / 2.0, 0.0002]
+    half_thickness = 0.0002
+    g.size = [size / 2.0, size / 2.0, half_thickness]
     g.pos = list(pos)
     g.quat = list(quat)
     g.material = material
@@ -270,7 +271,9 @@ def _add_tag_geom(body, name: str, material: str, size: float, pos, quat) -> Non
     g.mass = 0.0
     site = body.add_site()
     site.name = name
-    site.pos = list(pos)
+    face = np.zeros(3)        # the site (the tag frame) on the printed face, not at the box's centre
+    mujoco.mju_rotVecQuat(face, np.array([0.0, 0.0, half_thickness]), np.asarray(quat, dtype=float))
+    site.pos = list(np.asarray(pos, dtype=float) + face)
     site.quat = list(quat)
     site.size = [0.002, 0.002, 0.002]
     site.rgba = [0, 0, 1, 0]
