@@ -7,9 +7,8 @@ from .cartesian_bound import CartesianBound
 from .constraint import Constraint, ConstraintTerm, TickContext
 from .joint_limit_damper import JointLimitDamper
 from .locked_joints import LockedJoints
-from .move_constraint import MoveConstraint, MoveConstraintRow, MoveSample
 from .non_holonomic_base import NonHolonomicBase
 from .velocity_limit import VelocityLimit
 
 __all__ = ["AccelerationLimit", "CartesianBound", "Constraint", "ConstraintTerm", "JointLimitDamper", "LockedJoints",
-           "MoveConstraint", "MoveConstraintRow", "MoveSample", "NonHolonomicBase", "TickContext", "VelocityLimit"]
+           "NonHolonomicBase", "TickContext", "VelocityLimit"]

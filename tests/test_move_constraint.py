@@ -1,4 +1,4 @@
-"""The constrained-move constraint spec (wbc.constraints.move_constraint): validation at construction, what each
+"""The constrained-move constraint spec (wbc.moves.conditions): validation at construction, what each
 quantity measures from a sample, the envelope and regulator-error semantics, and the QP row it compiles to."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from conftest import home, mobile_wam
 from wbc.constraints import JointLimitDamper, LockedJoints, TickContext, VelocityLimit
-from wbc.constraints.move_constraint import MoveConstraint, MoveConstraintRow, MoveSample
 
 import wbc
+from wbc.moves.conditions import MoveConstraint, MoveConstraintRow, MoveSample
 from wbc.rotations import exp_so3, matrix_from_rpy
 
 

@@ -10,7 +10,6 @@ import math
 import numpy as np
 import pytest
 from conftest import HOME_ARM, home, mobile_wam
-from wbc.constraints.move_constraint import MoveConstraint, MoveSample
 
 import wbc
 from wbc.moves import (
@@ -24,6 +23,7 @@ from wbc.moves import (
     run_move,
     takes_twist,
 )
+from wbc.moves.conditions import MoveConstraint, MoveSample
 from wbc.rotations import exp_so3, rotation_angle
 
 

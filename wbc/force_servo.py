@@ -15,9 +15,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .constraints.move_constraint import MoveConstraint
 from .errors import ConfigError
 from .moves import MoveResult, Velocity, run_move
+from .moves.conditions import MoveConstraint
 from .robot_interface import RobotInterface
 from .robot_model import RobotModel
 

@@ -67,9 +67,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .constraints.move_constraint import MoveConstraint, MoveSample
 from .errors import ConfigError
 from .moves import GoToPose, MoveResult, MoveStatus, Spiral, Velocity, run_move
+from .moves.conditions import MoveConstraint, MoveSample
 from .pose_error import check_target
 from .robot_interface import RobotInterface
 from .robot_model import RobotModel

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from wbc.constraints.move_constraint import MoveSample
 from wbc.errors import ConfigError
+from wbc.moves.conditions import MoveSample
 from wbc.pose_error import check_target
 from wbc.rotations import exp_so3, rotation_angle
 

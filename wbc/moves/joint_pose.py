@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.constraints.move_constraint import MoveSample
 from wbc.errors import TargetError
+from wbc.moves.conditions import MoveSample
 
 from .primitive import MoveStart, Primitive, check_positive, check_vector
 

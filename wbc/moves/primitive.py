@@ -5,7 +5,7 @@ control tick for its reference at the time ``t`` [s] elapsed since the start: a 
 that pose's own world twist [v [m/s]; w [rad/s]] (6,), which a controller with a feed-forward input adds to its
 pose-error law (a controller without one tracks the pose alone, lagging by speed / gain). It also says how far the
 motion has got (:meth:`Primitive.progress`, in [0, 1], or NaN where progress is undefined) and whether it is
-complete (:meth:`Primitive.done`), both from what the robot measures (a :class:`wbc.constraints.MoveSample`).
+complete (:meth:`Primitive.done`), both from what the robot measures (a :class:`wbc.moves.MoveSample`).
 
 ``space`` is ``"task"`` for primitives whose reference a Cartesian controller tracks, ``"joint"`` for joint-space
 ones (:class:`wbc.moves.JointPose`), which give joint velocities directly (:meth:`Primitive.joint_command`).
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.constraints.move_constraint import MoveSample
 from wbc.errors import ConfigError, ModelError, TargetError, positive
+from wbc.moves.conditions import MoveSample
 from wbc.robot_model import RobotModel
 
 

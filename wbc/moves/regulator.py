@@ -44,12 +44,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wbc.constraints.move_constraint import MoveConstraint, MoveSample
 from wbc.errors import ConfigError
+from wbc.moves.conditions import MoveConstraint, MoveSample
 
 
 class ForceRegulator:
-    """One ``"regulator"`` :class:`wbc.constraints.MoveConstraint` (see the module docstring)."""
+    """One ``"regulator"`` :class:`wbc.moves.MoveConstraint` (see the module docstring)."""
 
     def __init__(self, spec: MoveConstraint) -> None:
         if not isinstance(spec, MoveConstraint) or spec.mode != "regulator":

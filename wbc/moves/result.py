@@ -9,7 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from wbc.constraints.move_constraint import MoveConstraint
+from wbc.moves.conditions import MoveConstraint
 
 
 class MoveStatus(enum.StrEnum):

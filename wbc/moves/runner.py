@@ -32,8 +32,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from wbc.constraints import LockedJoints
-from wbc.constraints.move_constraint import MoveConstraint, MoveSample
 from wbc.errors import ConfigError, SolverError, TargetError
+from wbc.moves.conditions import MoveConstraint, MoveSample
 from wbc.qp_controller import QPController, default_constraints
 from wbc.rmrc import RMRC
 from wbc.robot_interface import RobotInterface
@@ -117,7 +117,7 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
     cons = list(constraints)
     for c in cons:
         if not isinstance(c, MoveConstraint):
-            raise ConfigError(f"constraints must be wbc.constraints.MoveConstraint; got {type(c).__name__}")
+            raise ConfigError(f"constraints must be wbc.moves.MoveConstraint; got {type(c).__name__}")
         c.validate_frame(model)
     safety = safety_constraint(check_positive("safety_force [N]", safety_force))
     hard = [safety] + [c for c in cons if c.mode == "hard"]

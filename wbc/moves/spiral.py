@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from wbc.constraints.move_constraint import MoveSample
 from wbc.errors import ConfigError
+from wbc.moves.conditions import MoveSample
 
 from .primitive import MoveStart, Primitive, check_frame, check_positive
 

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from wbc.constraints.move_constraint import MoveSample
 from wbc.errors import ConfigError
+from wbc.moves.conditions import MoveSample
 from wbc.rotations import exp_so3
 
 from .primitive import MoveStart, Primitive, check_frame, check_positive, check_vector

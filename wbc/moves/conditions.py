@@ -1,4 +1,4 @@
-"""The constraint spec of a constrained move (SPEC 7): what to watch, how to compare it, and what to do about it.
+"""The conditions of a constrained move (SPEC 7): what to watch, how to compare it, and what to do about it.
 
 A :class:`MoveConstraint` names
 
@@ -41,14 +41,14 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from wbc.errors import ConstraintSpecError
-from wbc.robot_model import Kinematics, RobotModel
+from wbc.robot_model import RobotModel
 
-from .constraint import Constraint, ConstraintTerm, TickContext
+from .condition_row import MoveConstraintRow
+from .sample import MoveSample
 
 QUANTITIES = ("position", "velocity", "force")
 LINEAR_AXES = ("x", "y", "z")
@@ -61,36 +61,6 @@ BUILTIN_FRAMES = ("ee", "world")
 _RELATION_ALIASES = {"<": "<", "<=": "<", ">": ">", ">=": ">", "=": "=", "==": "="}
 _UNITS = {("position", True): "m", ("position", False): "rad", ("velocity", True): "m/s",
           ("velocity", False): "rad/s", ("force", True): "N", ("force", False): "Nm"}
-
-
-@dataclass
-class MoveSample:
-    """What the constraints of a move see at one control tick (world = the robot's own world estimate, SI units).
-
-    ``T_world_ee`` (4, 4) the ee pose; ``wrench_ee`` (6,) [F [N]; tau [Nm]] the estimated wrench of the environment
-    on the ee in the ee's axes (:meth:`wbc.robot_interface.RobotInterface.ee_wrench`); ``twist`` (6,) [v [m/s];
-    w [rad/s]] the ee twist in world axes (None when no constraint needs it); ``T_world_start`` the ee pose at the
-    move's start (the "ee" frame of positions; defaults to ``T_world_ee``); ``frames`` the world poses of the named
-    frames the constraints use; ``t`` [s] the robot's clock; ``q`` the model configuration it was computed at.
-    """
-
-    t: float
-    T_world_ee: np.ndarray
-    wrench_ee: np.ndarray
-    twist: np.ndarray | None = None
-    T_world_start: np.ndarray | None = None
-    frames: dict[str, np.ndarray] = field(default_factory=dict)
-    q: np.ndarray | None = None
-
-    def frame_pose(self, name: str) -> np.ndarray:
-        """T_world_<name> of a named frame in :attr:`frames` (``"world"`` is the identity)."""
-        if name == "world":
-            return np.eye(4)
-        try:
-            return self.frames[name]
-        except KeyError:
-            raise ConstraintSpecError(f"the sample carries no pose of frame {name!r}; it has: "
-                                      f"{', '.join(sorted(self.frames)) or 'none'}") from None
 
 
 def _parse_axes(axes) -> tuple[str, ...]:
@@ -402,72 +372,3 @@ class MoveConstraint:
         if self._row is None:
             self._row = MoveConstraintRow(self)
         return self._row
-
-
-class MoveConstraintRow(ConstraintTerm):
-    """A ``"row"`` :class:`MoveConstraint` as QP rows over the control inputs v, active only while a move arms it.
-
-    With n the constraint's axis in world coordinates (a column of R_world_frame) and J the ee's whole-body Jacobian
-    (world axes; J_p its linear rows, J_w its angular rows):
-
-    * position, value s = n . (p - o) [m] (o the frame's origin; the start pose for "ee"), as a velocity damper:
-      "<": n^T J_p v <= g (bound - s); ">": -n^T J_p v <= g (s - bound); "=": n^T J_p v = g (bound - s),
-      g = ``row_gain`` [1/s]: the allowed speed towards the bound shrinks to zero at it, so it is approached
-      exponentially and not crossed beyond the linearisation error;
-    * velocity, value n^T J v (J_p or J_w): "<": n^T J v <= bound; ">": -n^T J v <= -bound; "=": n^T J v = bound.
-
-    A named frame is taken at its pose of this tick (its own motion is not differentiated). Disarmed (between
-    moves), the term returns no rows.
-    """
-
-    priority = 1
-
-    def __init__(self, spec: MoveConstraint) -> None:
-        self.spec = spec
-        self._T_start: np.ndarray | None = None
-
-    @property
-    def armed(self) -> bool:
-        return self._T_start is not None
-
-    def arm(self, T_world_start: np.ndarray) -> None:
-        """Activate the rows for a move that starts at the ee pose ``T_world_start``."""
-        self._T_start = np.array(T_world_start, dtype=float)
-
-    def disarm(self) -> None:
-        self._T_start = None
-
-    def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
-        s = self.spec
-        name = f"move_row:{s.name}"
-        if self._T_start is None:
-            return Constraint(name, robot.nv)
-        if s.frame == "world":
-            R, o = np.eye(3), np.zeros(3)
-        elif s.frame == "ee":
-            if s.quantity == "position":
-                R, o = self._T_start[:3, :3], self._T_start[:3, 3]
-            else:
-                R, o = kin.T[:3, :3], kin.T[:3, 3]
-        else:
-            Tf = robot.fk(kin.q, s.frame)
-            R, o = Tf[:3, :3], Tf[:3, 3]
-        n = R[:, int(s._idx[0])]
-        rows = kin.J[:3] if s.linear else kin.J[3:]
-        g = (n @ rows).reshape(1, -1)
-        if s.quantity == "position":
-            value = float(n @ (kin.T[:3, 3] - o))
-            k = s.row_gain
-            if s.relation == "<":
-                return Constraint(name, robot.nv, G=g, h=np.array([k * (s.bound - value)]))
-            if s.relation == ">":
-                return Constraint(name, robot.nv, G=-g, h=np.array([k * (value - s.bound)]))
-            return Constraint(name, robot.nv, A=g, b=np.array([k * (s.bound - value)]))
-        if s.relation == "<":
-            return Constraint(name, robot.nv, G=g, h=np.array([s.bound]))
-        if s.relation == ">":
-            return Constraint(name, robot.nv, G=-g, h=np.array([-s.bound]))
-        return Constraint(name, robot.nv, A=g, b=np.array([s.bound]))
-
-    def __repr__(self) -> str:
-        return f"MoveConstraintRow({self.spec.describe()!r}, armed={self.armed})"
