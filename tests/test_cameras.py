@@ -261,7 +261,7 @@ def test_trimmed_drawing_draws_what_a_camera_sees_and_the_tag_the_same():
     assert np.abs(found[0] - found[1]).max() < 0.05
 
 
-def test_osmesa_fallback_when_egl_is_unavailable():
+def test_osmesa_fallback_when_egl_is_unavailable(tmp_path):
     """In a fresh process where EGL cannot be imported, the renderer falls back to OSMesa (if Mesa's OSMesa is
     installed); where OSMesa is missing too, the clear error comes instead."""
     script = textwrap.dedent("""
@@ -284,7 +284,9 @@ def test_osmesa_fallback_when_egl_is_unavailable():
             print("error", type(e).__name__, e)
     """)
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
-    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, env=env)
+    # outside the checkout, so that the installed package is imported (as in CI), not the source folder
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, env=env,
+                          cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout.strip().splitlines()[-1]
     if out.startswith("error"):

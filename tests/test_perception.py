@@ -93,15 +93,17 @@ def test_every_exported_name_exists():
     assert issubclass(PerceptionError, WbcError)
 
 
-def test_importing_perception_loads_neither_mujoco_nor_the_sim():
+def test_importing_perception_loads_neither_mujoco_nor_the_sim(tmp_path):
+    """In a fresh interpreter started outside the checkout (so that the installed package is imported, as in CI)."""
     code = ("import sys, wbc.perception\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] == 'mujoco' or m == 'wbc.sim' "
             "or m.startswith('wbc.sim.'))\n"
             "print(repr(bad))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120,
+                         cwd=tmp_path)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
     assert "cv2" in subprocess.run([sys.executable, "-c", "import sys, wbc.perception; print(sorted(sys.modules))"],
-                                   capture_output=True, text=True, check=True, timeout=120).stdout
+                                   capture_output=True, text=True, check=True, timeout=120, cwd=tmp_path).stdout
 
 
 def test_no_perception_source_mentions_mujoco_or_the_sim_even_lazily():
