@@ -14,7 +14,8 @@ import importlib
 from .paths import ASSETS_DIR, MOBILE_WAM_XML
 
 _LAZY = {
-    "Plant": "plant", "PlantConfig": "plant", "Faults": "plant", "PlugState": "plant", "GroundTruth": "plant",
+    "Plant": "plant", "PlantConfig": "plant", "Faults": "plant",
+    "PlugState": "ground_truth", "GroundTruth": "ground_truth",
     "SENSORS": "plant",
     "Scene": "scene", "SceneConfig": "scene", "ContactParams": "scene", "build_scene": "scene", "build_spec": "scene",
     "default_board_pose": "scene", "HOLES": "scene", "SCENE_XML": "scene",
@@ -24,6 +25,7 @@ _LAZY = {
     "StereoCameraModel": "cameras", "stereo_camera_model": "cameras", "camera_intrinsics": "cameras",
     "CameraRenderer": "cameras", "StereoCameras": "cameras", "degrade": "cameras",
     "VisionRig": "vision_rig",
+    "TagProjector": "tag_projection", "ProjectionNoise": "tag_projection",
 }
 
 __all__ = ["ASSETS_DIR", "MOBILE_WAM_XML", *_LAZY]

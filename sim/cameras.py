@@ -43,6 +43,12 @@ from ..errors import ConfigError, positive  # noqa: E402
 TRIMMED_RENDER_FLAGS = ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_HAZE", "mjRND_POST_PROCESSING")
 #: the geom groups the cameras draw (0: collision bodies, board, floor, plug; 1: visual and tag geoms)
 CAMERA_GEOM_GROUPS = (0, 1)
+#: the default image degradation (contrast [-], blur sigma [px], noise sigma [grey levels]) of :func:`degrade`, used by
+#: the plant and the vision rig: chosen by examples/calibrate_vision_realism.py (examples/results/vision_realism.md)
+#: so that the rendered pipeline reproduces SPEC 5's sensor (3.6 mm spread at 1.5 m, mean error under 2 cm to 3 m,
+#: detection falling past 3 m). NOTES' (0.4, 1.5, 5.0) suited a cornerSubPix pipeline; the edge-line refinement
+#: averages noise along whole edges and needs more of it
+DEFAULT_DEGRADATION: tuple[float, float, float] = (0.2, 0.8, 17.0)
 
 _OPENCV_FROM_MUJOCO = np.diag([1.0, -1.0, -1.0])
 _NOISE_LEVELS = 1 << 16

@@ -25,7 +25,13 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 
 from ..errors import ConfigError, positive  # noqa: E402
-from .cameras import StereoCameraModel, StereoCameras, camera_poses, stereo_camera_model  # noqa: E402
+from .cameras import (  # noqa: E402
+    DEFAULT_DEGRADATION,
+    StereoCameraModel,
+    StereoCameras,
+    camera_poses,
+    stereo_camera_model,
+)
 from .paths import MOBILE_WAM_XML  # noqa: E402
 from .scene import SceneConfig, _add_tag_geom, build_spec  # noqa: E402
 from .tags import BOARD_TAG, WRIST_TAG, TagSpec, tag_corners  # noqa: E402
@@ -87,7 +93,7 @@ class VisionRig:
     ahead. Rendering needs OpenGL (the renderers are made on the first :meth:`capture`); everything else does not.
     """
 
-    def __init__(self, seed: int = 0, degradation: tuple[float, float, float] | None = (0.4, 1.5, 5.0),
+    def __init__(self, seed: int = 0, degradation: tuple[float, float, float] | None = DEFAULT_DEGRADATION,
                  wrist_tag: bool = False, *, trimmed: bool = True) -> None:
         wam = mujoco.MjModel.from_xml_path(str(MOBILE_WAM_XML))
         #: the mobile WAM's nominal camera model, which the rig's cameras reproduce

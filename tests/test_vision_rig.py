@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 from wbc.sim import MOBILE_WAM_XML, VisionRig, build_scene
-from wbc.sim.cameras import stereo_camera_model
+from wbc.sim.cameras import DEFAULT_DEGRADATION, stereo_camera_model
 from wbc.sim.tags import BOARD_TAG, WRIST_TAG
 
 import wbc
@@ -142,8 +142,8 @@ def test_degraded_captures_are_seeded_and_still_decode():
     with VisionRig(seed=3, degradation=None) as r:
         r.place(1.5, 20.0)
         clean = _capture(r)[0]
-    # contrast x0.4 about mid-grey (blur and noise keep the mean)
-    assert a1[0].mean() - 127.5 == pytest.approx(0.4 * (clean.mean() - 127.5), abs=0.5)
+    # the default contrast factor about mid-grey (blur and noise keep the mean)
+    assert a1[0].mean() - 127.5 == pytest.approx(DEFAULT_DEGRADATION[0] * (clean.mean() - 127.5), abs=0.5)
     assert abs(clean.mean() - 127.5) > 10.0
     corners, ids, _ = _detector(3).detectMarkers(cv2.cvtColor(a1[0], cv2.COLOR_RGB2GRAY))
     assert ids is not None and ids.ravel().tolist() == [BOARD_TAG.tag_id]

@@ -10,7 +10,17 @@ is a failure). ``--json`` makes the last line printed one JSON object: ``success
 ``wbc reach`` runs :func:`wbc.demo.reach_demo` (an RMRC reach of the mobile WAM to the edge of the arm's reach, the
 demo before the insertion existed), prints the tracking errors and manipulabilities about every 0.5 s and a summary,
 and, unless the base is already locked, the same reach with the base locked (arm-only) for comparison; ``--json``
-as above. Errors raised by the package print one line and exit with status 2.
+as above.
+
+``wbc vision`` measures the stereo fiducial vision (SPEC 5, :func:`wbc.experiments.vision.measure_vision`): the board
+tag ``--distance`` m in front of the head's stereo pair (the pair aimed at its centre), turned ``--angle`` degrees about
+its vertical axis, seen in ``--samples`` stereo frames, rendered and degraded (``--mode render``) or projected with the
+fitted noise model (``--mode project``), each measured by the robot's perception with its (seeded, slightly wrong)
+calibration. It prints a table of the estimate's errors against ground truth; ``--json`` makes the last line one JSON
+object with the summary (``distance_m``, ``angle_deg``, ``mode``, ``samples``, ``detected``, ``pos_err_mean_m``,
+``pos_err_std_m``, ``rot_err_mean_deg``, ``pixel_area``, ``ms_per_frame`` and more; null where undefined).
+
+Errors raised by the package print one line and exit with status 2.
 """
 
 from __future__ import annotations
@@ -25,13 +35,18 @@ from .demo import BASES, ORIENTATION_TOL_DEG, POSITION_TOL_MM, reach_demo
 from .errors import WbcError
 from .insertion_trial import CONTROLLERS, MAX_OFFSET
 
+# the vision experiment's constants, kept here so that the parser does not import it (it loads MuJoCo and OpenCV);
+# a test holds them equal to wbc.experiments.vision's
+VISION_MODES = ("render", "project")
+MAX_DISTANCE_M = 10.0
+
 _TABLE_PERIOD = 0.5  # [s] between printed rows
 
 
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wbc", description="Whole-body control of a mobile manipulator (the mobile WAM): force insertion demo, "
-                                "RMRC reach.")
+                                "RMRC reach, stereo vision accuracy.")
     parser.add_argument("--version", action="version", version=f"wbc {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     demo = sub.add_parser(
@@ -57,6 +72,22 @@ def _build_parser() -> argparse.ArgumentParser:
     reach.add_argument("--no-compare", action="store_true", help="skip the comparison run with the base locked")
     reach.add_argument("--json", action="store_true",
                        help="print the run's figures as one JSON object on the last line")
+    vision = sub.add_parser(
+        "vision", help="stereo fiducial vision: the board tag's pose estimate against ground truth",
+        description="Put the board tag D m in front of the stereo pair (aimed at its centre), turned DEG about its "
+                    "vertical axis, take N stereo frames (each with a small seeded pose jitter) and print the errors "
+                    "of the estimated tag pose against ground truth.")
+    vision.add_argument("--distance", type=float, required=True, metavar="D",
+                        help=f"camera-to-tag distance [m], in (0, {MAX_DISTANCE_M:g}]")
+    vision.add_argument("--angle", type=float, default=0.0, metavar="DEG",
+                        help="tag turned about its vertical axis [deg], within +-80 (default: 0)")
+    vision.add_argument("--samples", type=int, default=20, metavar="N", help="stereo frames (default: 20)")
+    vision.add_argument("--mode", choices=VISION_MODES, default="render",
+                        help="render: rendered, degraded images through the full pipeline; project: projected "
+                             "corners with the fitted noise model (default: render)")
+    vision.add_argument("--seed", type=int, default=0,
+                        help="seed of the image noise, the calibration error and the pose jitter (default: 0)")
+    vision.add_argument("--json", action="store_true", help="print the summary as one JSON object on the last line")
     return parser
 
 
@@ -156,6 +187,49 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _mm(v: float | None, fmt: str = ".2f") -> str:
+    return "-" if v is None else format(1e3 * v, fmt)
+
+
+def print_vision(s: dict) -> None:
+    """The human table of a :meth:`wbc.experiments.vision.VisionResult.summary`: one row per figure, with units."""
+    deg = s["degradation"]
+    how = (f"rendered, degraded (contrast {deg[0]:g}, blur {deg[1]:g} px, noise {deg[2]:g} grey)" if deg is not None
+           else "rendered, clean" if s["mode"] == "render" else "projected corners, fitted noise")
+    extras = "".join(t for t, on in ((", calibration error", s["calibration_error"]), (", pose jitter", s["jitter"]))
+                     if on)
+    print(f"Stereo vision, board tag at {s['distance_m']:g} m turned {s['angle_deg']:g} deg: {s['samples']} frames, "
+          f"{how}, seed {s['seed']}{extras}")
+    rows = [
+        ("detected (board pose)", f"{s['detected']} / {s['samples']}", f"({100.0 * s['detection_rate']:.0f} %)"),
+        ("position error, mean", _mm(s["pos_err_mean_m"]), "mm"),
+        ("position error, max", _mm(s["pos_err_max_m"]), "mm"),
+        ("position spread (std)", _mm(s["pos_err_std_m"]), "mm (largest axis)"),
+        ("position bias |mean|", _mm(s["pos_bias_m"]), "mm"),
+        ("depth error, mean", _mm(s["depth_err_mean_m"], "+.2f"), "mm"),
+        ("rotation error, mean", "-" if s["rot_err_mean_deg"] is None else f"{s['rot_err_mean_deg']:.2f}", "deg"),
+        ("tag pixel area (left)", "-" if s["pixel_area"] is None else f"{s['pixel_area']:.0f}", "px^2"),
+        ("time per stereo frame", f"{s['ms_per_frame']:.1f}", "ms (median)"),
+    ]
+    for name, value, unit in rows:
+        print(f"  {name:24s} {value:>10s} {unit}")
+
+
+def _vision(args: argparse.Namespace) -> int:
+    from .experiments.vision import measure_vision
+
+    res = measure_vision(args.distance, args.angle, samples=args.samples, mode=args.mode, seed=args.seed,
+                         progress=True)
+    summary = res.summary()
+    print_vision(summary)
+    if args.json:
+        print(json.dumps(summary, allow_nan=False))
+    return 0
+
+
+_COMMANDS = {"demo": _demo, "reach": _reach, "vision": _vision}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``wbc`` console script; returns the exit status."""
     parser = _build_parser()
@@ -164,7 +238,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 0
     try:
-        return _demo(args) if args.command == "demo" else _reach(args)
+        return _COMMANDS[args.command](args)
     except WbcError as e:
         print(f"wbc: error: {e}", file=sys.stderr)
         return 2

@@ -15,4 +15,5 @@ def quad_area_px(corners) -> float:
     """Area of a (4, 2) quadrilateral [px^2], shoelace formula: |sum_i (x_i y_{i+1} - x_{i+1} y_i)| / 2."""
     c = np.asarray(corners, dtype=np.float64)
     x, y = c[:, 0], c[:, 1]
-    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)))
+    xn, yn = np.concatenate([x[1:], x[:1]]), np.concatenate([y[1:], y[:1]])   # np.roll(., -1), without its overhead
+    return 0.5 * abs(float(np.dot(x, yn) - np.dot(xn, y)))

@@ -10,7 +10,6 @@ from wbc.errors import ConfigError
 RIGID_TOL = 1e-6
 
 
-
 def finite_matrix(value, name: str, shape: tuple[int, int], what: str) -> np.ndarray:
     """``value`` as a finite float64 array of ``shape``, or :class:`ConfigError` naming ``what`` it should be."""
     try:
@@ -39,9 +38,13 @@ def checked_rigid(T, name: str) -> np.ndarray:
     return M
 
 
+_EYE4 = np.eye(4)
+_EYE4.setflags(write=False)
+
+
 def inv_rigid(T: np.ndarray) -> np.ndarray:
     """Inverse of a rigid transform: [R^T, -R^T t; 0 0 0 1]."""
-    out = np.eye(4)
+    out = _EYE4.copy()
     R = T[:3, :3]
     out[:3, :3] = R.T
     out[:3, 3] = -R.T @ T[:3, 3]
@@ -50,7 +53,7 @@ def inv_rigid(T: np.ndarray) -> np.ndarray:
 
 def rigid(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """The (4, 4) transform [R, t; 0 0 0 1]."""
-    out = np.eye(4)
+    out = _EYE4.copy()
     out[:3, :3] = R
     out[:3, 3] = t
     return out

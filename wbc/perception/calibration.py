@@ -87,6 +87,11 @@ class StereoCalibration:
         T_rl = inv_rigid(T)
         self.P_left = frozen(self.K_left @ np.hstack([np.eye(3), np.zeros((3, 1))]))
         self.P_right = frozen(self.K_right @ T_rl[:3, :])
+        # derived values the per-frame code reuses (everything above is read-only, so they stay true)
+        self._T_rl = frozen(T_rl)
+        self._distorted = (bool(np.any(self.dist_left)), bool(np.any(self.dist_right)))
+        self._focal_centre = tuple((frozen(K[[0, 1], [0, 1]]), frozen(K[:2, 2])) for K in (self.K_left, self.K_right))
+        self._R_rl_T, self._t_rl = frozen(T_rl[:3, :3].T), frozen(T_rl[:3, 3])   # p_right = p_left @ _R_rl_T + _t_rl
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -104,7 +109,7 @@ class StereoCalibration:
         K = np.array([[f, 0.0, w / 2.0 - 0.5], [0.0, f, h / 2.0 - 0.5], [0.0, 0.0, 1.0]])
         return cls(K, K, T_left_right, (w, h))
 
-    def with_error(self, rng: np.random.Generator, focal_sigma: float = 1e-3, principal_sigma_px: float = 0.3,
+    def with_error(self, rng: np.random.Generator, focal_sigma: float = 1e-3, principal_sigma_px: float = 0.15,
                    rot_sigma_deg: float = 0.01, trans_sigma_m: float = 2e-4) -> StereoCalibration:
         """A perturbed copy: what a real calibration leaves between the model and the cameras.
 
@@ -112,10 +117,12 @@ class StereoCalibration:
         moved by principal_sigma_px N(0, 1) per axis [px]; ``T_left_right`` becomes
         [exp(w) R, t + dt] with w ~ N(0, rot_sigma_deg^2) per axis [deg, converted to rad] and dt ~ N(0,
         trans_sigma_m^2) per axis [m]. Distortion is kept. The defaults are the size a good checkerboard calibration
-        of a 1024 x 768 stereo pair leaves (0.8 px of focal length, 0.3 px of principal point, 0.01 deg and 0.2 mm
-        of extrinsics); they bias the depth of a tag at 1.5 m by [11 mm RMS] over seeds (the principal points
-        dominate: a disparity error of delta px moves depth by z^2 delta / (f b); NOTES: 0.1 deg of yaw biases depth
-        by -32 mm at 1.5 m). All sigmas zero give an identical copy. The draws come from ``rng`` only (reproducible
+        of a 1024 x 768 stereo pair leaves (0.8 px of focal length, 0.15 px of principal point, 0.01 deg and
+        0.2 mm of extrinsics), sized so that the calibration's bias alone keeps the typical error within SPEC 5's
+        "generally under 2 cm" out to 2.5 m (examples/calibrate_vision_realism.py tabulates it over 50 seeds; with
+        0.3 px the median at 2.5 m was 22 mm). The principal points dominate: a disparity error of delta px moves
+        depth by z^2 delta / (f b); NOTES: 0.1 deg of yaw biases depth by -32 mm at 1.5 m. All sigmas zero give an
+        identical copy. The draws come from ``rng`` only (reproducible
         from its seed).
         """
         if not isinstance(rng, np.random.Generator):
@@ -148,7 +155,7 @@ class StereoCalibration:
     @property
     def T_right_left(self) -> np.ndarray:
         """Pose of the left camera in the right camera frame: inv(T_left_right) (a new array)."""
-        return inv_rigid(self.T_left_right)
+        return np.array(self._T_rl)
 
     @property
     def baseline(self) -> float:

@@ -15,7 +15,7 @@ from .errors import PerceptionError
 from .pose_fit import POSE_METHODS, fit_tag_pose
 from .reading import StereoReading, TagObservation
 from .tags import Fiducial, check_tag_id
-from .triangulation import triangulate
+from .triangulation import triangulate_with_depths
 
 
 class StereoTagPipeline:
@@ -121,17 +121,17 @@ class StereoTagPipeline:
     def _observe(self, fiducial: Fiducial, c_left: np.ndarray | None, c_right: np.ndarray | None) -> TagObservation:
         if c_left is None or c_right is None:
             return TagObservation(fiducial.name, fiducial.tag_id, corners_left=c_left, corners_right=c_right)
-        tri = triangulate(self.calibration, c_left, c_right)
+        cal = self.calibration
+        tri, rms, depth = triangulate_with_depths(cal, c_left, c_right)
         obs = {"corners_left": c_left, "corners_right": c_right, "points_left": tri.points,
-               "reprojection_error_px": tri.rms_px}
-        depth_right = tri.points @ self.calibration.T_right_left[2, :3] + self.calibration.T_right_left[2, 3]
-        if np.any(tri.points[:, 2] <= 0.0) or np.any(depth_right <= 0.0):
+               "reprojection_error_px": rms}
+        if (depth[0] <= 0.0).any() or (depth[1] <= 0.0).any():
             note = "triangulated behind a camera"
-        elif tri.rms_px > self.max_reprojection_px:
-            note = (f"stereo reprojection error {tri.rms_px:.1f} px > {self.max_reprojection_px:g} px "
+        elif rms > self.max_reprojection_px:
+            note = (f"stereo reprojection error {rms:.1f} px > {self.max_reprojection_px:g} px "
                     f"(mismatched corners or calibration)")
         else:
-            T = fit_tag_pose(self.calibration, fiducial, tri.points, c_left, c_right, self.pose_method)
+            T = fit_tag_pose(cal, fiducial, tri.points, c_left, c_right, self.pose_method)
             note = "" if T is not None else "no PnP solution"
             return TagObservation(fiducial.name, fiducial.tag_id, T_left_tag=T, note=note, **obs)
         return TagObservation(fiducial.name, fiducial.tag_id, note=note, **obs)
@@ -147,7 +147,7 @@ def _checked_corners(corners: Mapping[int, np.ndarray], name: str) -> dict[int, 
     out = {}
     for tag_id, c in corners.items():
         q = np.asarray(c, dtype=np.float64)
-        if q.shape != (4, 2) or not np.all(np.isfinite(q)):
+        if q.shape != (4, 2) or not np.isfinite(q).all():
             raise PerceptionError(f"{name}[{tag_id}] must be (4, 2) finite corners [px]; got shape {q.shape}")
         out[int(tag_id)] = q
     return out

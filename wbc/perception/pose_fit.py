@@ -9,6 +9,8 @@ in the left image; "stereo" takes both from the Kabsch fit.
 
 from __future__ import annotations
 
+import functools
+
 import cv2
 import numpy as np
 
@@ -18,9 +20,19 @@ from ._rigid import rigid
 from .calibration import StereoCalibration
 from .errors import PerceptionError
 from .tags import Fiducial
+from .triangulation import project_both, project_px
 
 #: Pose methods of :func:`fit_tag_pose` (the first is the default).
 POSE_METHODS = ("stereo-pnp", "stereo")
+
+
+@functools.lru_cache(maxsize=64)
+def _model_corners(black_size: float) -> np.ndarray:
+    """:meth:`Fiducial.corners` of a tag of ``black_size`` [m], read-only and cached (the hot path asks for it every
+    frame)."""
+    out = Fiducial("model", 0, black_size).corners()
+    out.setflags(write=False)
+    return out
 
 
 def fit_rigid(model_points, measured_points) -> np.ndarray:
@@ -46,19 +58,17 @@ def fit_rigid(model_points, measured_points) -> np.ndarray:
     return rigid(R, b0 - R @ a0)
 
 
-def _reprojection(calibration: StereoCalibration, T_left_tag: np.ndarray, model: np.ndarray,
-                  corners_left: np.ndarray, corners_right: np.ndarray | None) -> float:
-    """Sum of squared pixel distances between the corners and the model's corners seen at T_left_tag [px^2]."""
-    cal = calibration
-    rv = cv2.Rodrigues(T_left_tag[:3, :3])[0]
-    pl = cv2.projectPoints(model, rv, T_left_tag[:3, 3], cal.K_left, cal.dist_left)[0].reshape(-1, 2)
-    err = float(np.sum((pl - corners_left) ** 2))
-    if corners_right is not None:
-        T_right_tag = cal.T_right_left @ T_left_tag
-        rv = cv2.Rodrigues(T_right_tag[:3, :3])[0]
-        pr = cv2.projectPoints(model, rv, T_right_tag[:3, 3], cal.K_right, cal.dist_right)[0].reshape(-1, 2)
-        err += float(np.sum((pr - corners_right) ** 2))
-    return err
+def _reprojection(calibration: StereoCalibration, R: np.ndarray, position: np.ndarray, model: np.ndarray,
+                  corners_left: np.ndarray, corners_right: np.ndarray | None) -> np.ndarray:
+    """(k,) sums of squared pixel distances between the corners and the model's corners seen at the k poses
+    (R[i] (k, 3, 3), ``position``) [px^2], left image plus, when given, the right."""
+    pts = model @ R.transpose(0, 2, 1) + position                   # (k, 4, 3) corners in the left frame
+    if corners_right is None:
+        d = project_px(calibration, pts, 0) - corners_left
+        return np.einsum("kij,kij->k", d, d)
+    uv = project_both(calibration, pts)[0]                            # ((k, 4, 2) left, right)
+    d0, d1 = uv[0] - corners_left, uv[1] - corners_right
+    return np.einsum("kij,kij->k", d0, d0) + np.einsum("kij,kij->k", d1, d1)
 
 
 def pnp_rotation(calibration: StereoCalibration, fiducial: Fiducial, corners_left: np.ndarray,
@@ -67,21 +77,18 @@ def pnp_rotation(calibration: StereoCalibration, fiducial: Fiducial, corners_lef
     on its (4, 2) left-image corners [px], or None if PnP finds nothing.
 
     IPPE gives two candidate orientations (a planar square's flip ambiguity); the one kept is the one whose pose
-    (candidate rotation, ``position`` [m]) reprojects best into the left and, when given, the right image.
+    (candidate rotation, ``position`` [m]) reprojects best into the left and, when given, the right image (the
+    first of equals).
     """
     cal = calibration
-    model = fiducial.corners()
+    model = _model_corners(fiducial.black_size)
     n, rvecs, _, _ = cv2.solvePnPGeneric(model, np.ascontiguousarray(corners_left).reshape(4, 1, 2),
                                          cal.K_left, cal.dist_left, flags=cv2.SOLVEPNP_IPPE_SQUARE)
     if not n:
         return None
-    best, best_err = None, np.inf
-    for rv in rvecs:
-        R = cv2.Rodrigues(rv)[0]
-        err = _reprojection(cal, rigid(R, position), model, corners_left, corners_right)
-        if err < best_err:
-            best, best_err = R, err
-    return best
+    R = np.array([cv2.Rodrigues(rv)[0] for rv in rvecs])
+    err = _reprojection(cal, R, np.asarray(position, dtype=np.float64), model, corners_left, corners_right)
+    return R[int(np.argmin(err))]
 
 
 def fit_tag_pose(calibration: StereoCalibration, fiducial: Fiducial, points_left, corners_left,
@@ -98,7 +105,7 @@ def fit_tag_pose(calibration: StereoCalibration, fiducial: Fiducial, points_left
     P = np.asarray(points_left, dtype=np.float64)
     if method == "stereo":
         return fit_rigid(fiducial.corners(), P)
-    position = P.mean(axis=0)
+    position = P.sum(axis=0) / P.shape[0]                          # the centroid (what P.mean computes)
     R = pnp_rotation(calibration, fiducial, np.asarray(corners_left, dtype=np.float64), position,
                      None if corners_right is None else np.asarray(corners_right, dtype=np.float64))
     return None if R is None else rigid(R, position)
