@@ -11,8 +11,8 @@ first); ``wbc.PlacoController``; pink (every installed qpsolvers backend) and mi
 the differential base through (v, omega); pink and mink see the planar base as three independent joints (see
 examples/peers.py for how each peer is set up).
 
-    python examples/benchmark_controllers.py            # 2000 timed ticks per controller
-    python examples/benchmark_controllers.py --quick    # a few hundred, for tests
+    python examples/benchmark_controllers.py            # 3 rounds of 2000 timed ticks per controller
+    python examples/benchmark_controllers.py --quick    # one round of a few hundred, for tests
 Writes examples/results/benchmark_controllers.{json,md} (or under --out).
 """
 
@@ -131,14 +131,30 @@ def measure(adapter, targets: list[np.ndarray], warmup: int, robot: wbc.RobotMod
         times, pos_err, ang_err = times[:n], pos_err[:n], ang_err[:n]
     finally:
         gc.enable()
-    row = {"ticks_timed": int(len(times)), "fallback_ticks": fallbacks, "shortcut_ticks": shortcuts}
+    row = {"ticks_timed": int(len(times)), "fallback_ticks": fallbacks, "shortcut_ticks": shortcuts,
+           "_us": times / 1e3}
     if len(times):
-        us = times / 1e3
-        row.update(median_us=float(np.median(us)), p99_us=float(np.percentile(us, 99)), mean_us=float(us.mean()),
-                   mean_err_mm=float(pos_err.mean() * 1e3), max_err_mm=float(pos_err.max() * 1e3),
+        row.update(mean_err_mm=float(pos_err.mean() * 1e3), max_err_mm=float(pos_err.max() * 1e3),
                    mean_err_deg=float(np.degrees(ang_err.mean())))
     if error:
         row["error"] = error
+    return row
+
+
+def pool(runs: list[dict]) -> dict:
+    """One row from the repeats of a controller: timing statistics over all their ticks, the median of each repeat,
+    the tracking figures of the first repeat (every repeat tracks the same trajectory from the same start)."""
+    row = {k: v for k, v in runs[0].items() if k != "_us"}
+    us = np.concatenate([r["_us"] for r in runs])
+    row["ticks_timed"] = int(len(us))
+    row["fallback_ticks"] = sum(r["fallback_ticks"] for r in runs)
+    row["shortcut_ticks"] = sum(r["shortcut_ticks"] for r in runs)
+    if len(us):
+        row.update(median_us=float(np.median(us)), p99_us=float(np.percentile(us, 99)), mean_us=float(us.mean()),
+                   repeat_medians_us=[float(np.median(r["_us"])) for r in runs if len(r["_us"])])
+    errors = [r["error"] for r in runs if "error" in r]
+    if errors:
+        row["error"] = errors[0]
     return row
 
 
@@ -149,14 +165,15 @@ def _cell(row: dict, key: str, fmt: str) -> str:
 def markdown(rows: list[dict], meta: dict) -> str:
     lines = [
         f"Per-tick cost on the mobile WAM ({meta['nq']} joints: planar base x, y, yaw + 7-DOF arm), dt = "
-        f"{meta['dt'] * 1e3:g} ms, {meta['ticks']} timed ticks after {meta['warmup']} warm-up ticks, tracking a "
+        f"{meta['dt'] * 1e3:g} ms, {meta['ticks']} timed ticks after {meta['warmup']} warm-up ticks in each of "
+        f"{meta['repeats']} rounds over all controllers (order reversed every other round), tracking a "
         f"figure-eight (+-{meta['trajectory']['amplitude_m'] * 100:g} cm, period {meta['trajectory']['period_s']:g} s, "
         f"orientation rocking +-{meta['trajectory']['yaw_amplitude_deg']:g} deg), seed {meta['seed']}. A tick is "
         "kinematics + build + solve + integrate; error is measured before each tick against that tick's target.",
         "",
-        "| controller | backend | base model | median [us] | p99 [us] | mean [us] | mean error [mm] | max error [mm] | "
-        "mean error [deg] | terms per tick | note |",
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---|---|",
+        "| controller | backend | base model | median [us] | p99 [us] | mean [us] | median per round [us] | "
+        "mean error [mm] | max error [mm] | mean error [deg] | terms per tick | note |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|---|",
     ]
     for r in rows:
         note = r.get("error", "")
@@ -166,7 +183,9 @@ def markdown(rows: list[dict], meta: dict) -> str:
             share = 100.0 * r["shortcut_ticks"] / max(r["ticks_timed"], 1)
             note = (note + "; " if note else "") + f"solver skipped on {share:.0f}% of ticks (interior minimiser)"
         lines.append(f"| {r['controller']} | {r['backend']} | {r.get('base', '-')} | {_cell(r, 'median_us', '.1f')} | "
-                     f"{_cell(r, 'p99_us', '.1f')} | {_cell(r, 'mean_us', '.1f')} | {_cell(r, 'mean_err_mm', '.2f')} | "
+                     f"{_cell(r, 'p99_us', '.1f')} | {_cell(r, 'mean_us', '.1f')} | "
+                     f"{' / '.join(f'{m:.1f}' for m in r.get('repeat_medians_us', [])) or '-'} | "
+                     f"{_cell(r, 'mean_err_mm', '.2f')} | "
                      f"{_cell(r, 'max_err_mm', '.2f')} | {_cell(r, 'mean_err_deg', '.3f')} | {r.get('terms', '-')} | "
                      f"{note} |")
     lines += ["", meta["verdict"], ""]
@@ -220,6 +239,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ticks", type=int, default=None, help="timed ticks per controller (default 2000; quick 300)")
     parser.add_argument("--warmup", type=int, default=None, help="untimed ticks first (default 200; quick 50)")
     parser.add_argument("--seed", type=int, default=0, help="start configuration perturbation and trajectory phase")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="rounds over all controllers, order reversed every other round (default 3; quick 1)")
     parser.add_argument("--out", default=str(pathlib.Path(__file__).resolve().parent / "results"),
                         help="directory for benchmark_controllers.json and .md")
     args = parser.parse_args(argv)
@@ -227,6 +248,10 @@ def main(argv: list[str] | None = None) -> int:
     warmup = args.warmup if args.warmup is not None else (50 if args.quick else 200)
     if ticks <= 0 or warmup < 0:
         parser.error("--ticks must be positive and --warmup non-negative")
+    if args.quick and "--repeats" not in (argv if argv is not None else sys.argv):
+        args.repeats = 1
+    if args.repeats < 1:
+        parser.error("--repeats must be at least 1")
 
     rng = np.random.default_rng(args.seed)
     robot = wbc.RobotModel.from_urdf(MOBILE_WAM_URDF, "ee", base_joints=BASE_JOINTS, base="differential")
@@ -242,32 +267,42 @@ def main(argv: list[str] | None = None) -> int:
     for T in targets:
         T[:3, 3] += offset
 
-    rows = []
-    for controller, backend, factory in controller_specs(robot, q0):
-        row = {"controller": controller, "backend": backend}
-        if factory is None:
-            row["error"] = "missing: this wbc has no QPController"
-            print(f"{controller}: missing (wbc has no QPController)")
-            rows.append(row)
-            continue
-        try:
-            adapter = factory()
-        except ImportError as exc:
-            row["error"] = f"not installed: {exc}"
-            rows.append(row)
-            print(f"{controller} [{backend}]: not installed ({exc})")
-            continue
-        row["base"] = adapter.base
-        row["terms"] = adapter.terms
-        row.update(measure(adapter, targets, warmup, robot))
-        rows.append(row)
+    # every controller is timed in each of --repeats rounds, the order reversed every other round, so that a
+    # host whose speed drifts during the run (this one varies by 1.5x over minutes) weighs on all rows alike
+    specs = controller_specs(robot, q0)
+    runs: dict[int, list[dict]] = {i: [] for i in range(len(specs))}
+    rows: list[dict | None] = [None] * len(specs)
+    for rep in range(args.repeats):
+        order = range(len(specs)) if rep % 2 == 0 else reversed(range(len(specs)))
+        for i in order:
+            controller, backend, factory = specs[i]
+            row = {"controller": controller, "backend": backend}
+            if factory is None:
+                row["error"] = "missing: this wbc has no QPController"
+                rows[i] = row
+                continue
+            try:
+                adapter = factory()
+            except ImportError as exc:
+                row["error"] = f"not installed: {exc}"
+                rows[i] = row
+                continue
+            row["base"] = adapter.base
+            row["terms"] = adapter.terms
+            row.update(measure(adapter, targets, warmup, robot))
+            runs[i].append(row)
+    for i, (controller, backend, _) in enumerate(specs):
+        if runs[i]:
+            rows[i] = pool(runs[i])
+        row = rows[i]
         print(f"{controller} [{backend}]: median {row.get('median_us', float('nan')):.1f} us, "
               f"p99 {row.get('p99_us', float('nan')):.1f} us, mean error {row.get('mean_err_mm', float('nan')):.2f} mm"
               + (f"  ({row['error']})" if "error" in row else ""))
 
     text, summary = verdict(rows)
     meta = {
-        "dt": DT, "ticks": ticks, "warmup": warmup, "seed": args.seed, "nq": robot.nq, "nv": robot.nv,
+        "dt": DT, "ticks": ticks, "warmup": warmup, "repeats": args.repeats, "seed": args.seed, "nq": robot.nq,
+        "nv": robot.nv,
         "robot": "mobile_wam (sim/assets/mobile_wam.urdf generated from mobile_wam.xml)",
         "q0": q0.tolist(), "trajectory": traj, "targets": TARGETS, "summary": summary, "verdict": text,
         "machine": {"python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count(),

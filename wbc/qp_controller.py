@@ -74,9 +74,8 @@ class QPController:
     * ``tasks`` and ``constraints`` replace the defaults (:func:`default_tasks`, :func:`default_constraints`);
     * ``solver``: "daqp" (default: DAQP's reusable workspace, warm working set), "proxsuite" (one dense ProxQP
       object updated and warm-started every tick) or "qpsolvers:<name>" for any qpsolvers backend
-      (wbc.available_backends()). On the mobile WAM's default QP a tick costs a median 24 us with DAQP and 32 us
-      with proxsuite (examples/benchmark_controllers.py): proxsuite's update-and-solve alone takes about 10 us on
-      these 9-variable problems, DAQP's about 4 us, for the same solution within 6e-7;
+      (wbc.available_backends()). On the mobile WAM's default QP, proxsuite's update-and-solve takes about 10 us,
+      DAQP's about 4 us, for the same solution within 6e-7 (examples/benchmark_controllers.py times whole ticks);
     * ``strict``: raise :class:`wbc.SolverError` instead of falling back to a safe command;
     * ``hierarchy``: "projected" (default) adds the secondary tasks (posture, manipulability;
       ``Task.role == "secondary"``) through the null-space projector N = I - W^-1 J^T (J W^-1 J^T)^-1 J of the
@@ -154,7 +153,8 @@ class QPController:
         self._null_space_terms = [t for t in self._regularizers if hasattr(t, "accumulate_null_space")]
         self._lb = np.zeros(nv)
         self._ub = np.zeros(nv)
-        self._ctx = TickContext(dt, np.zeros(nv))
+        self.last_v = np.zeros(nv)
+        self._ctx = TickContext(dt, self.last_v)    # the previous command is last_v itself (one buffer)
         self._loose = np.where(np.isfinite(robot.v_max), 10.0 * robot.v_max, 1e3)
         self._loose_lo = -self._loose
         self._no_rows, self._no_vals = np.zeros((0, nv)), np.zeros(0)
@@ -172,7 +172,6 @@ class QPController:
         self._kin = None
         self.status = "not run"
         self.last_qp: QP | None = None
-        self.last_v = np.zeros(nv)
 
     @property
     def scale_to_limits(self) -> bool:
@@ -284,7 +283,7 @@ class QPController:
         self.last_stages = 1
         if status == "solved":
             # one compiled pass: the largest violation, whether a bound or row is active, and the clip into the box
-            if fast is not None and qp is self._qp_fast and not qp.h.shape[0] and not qp.b.shape[0]:
+            if fast is not None and qp is self._qp_fast:      # a box and no rows, always
                 worst, active = kernels.finalize_box(qp.lb, qp.ub, v, self.last_v, 1e-9)
             else:
                 worst, active = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
@@ -302,7 +301,6 @@ class QPController:
             status = f"fallback: {status}"
             self.last_v[:] = v
         self.status = status
-        self._ctx.v_prev[:] = v
         return v
 
     def _backend_solve(self, qp: QP) -> tuple[np.ndarray, str]:
