@@ -78,7 +78,13 @@ import mujoco  # noqa: E402
 from ..errors import ConfigError, TargetError  # noqa: E402
 from ..robot_interface import RobotInterface  # noqa: E402
 from . import plant_kernels as _k  # noqa: E402
-from .cameras import DEFAULT_DEGRADATION, StereoCameraModel, StereoCameras, camera_intrinsics  # noqa: E402
+from .cameras import (  # noqa: E402
+    CAMERA_GEOM_GROUPS,
+    DEFAULT_DEGRADATION,
+    StereoCameraModel,
+    StereoCameras,
+    camera_intrinsics,
+)
 from .ground_truth import GroundTruth, PlugState  # noqa: E402, F401  (PlugState: part of the plant's API)
 from .scene import (  # noqa: E402
     ARM_JOINTS,
@@ -94,6 +100,8 @@ from .scene import (  # noqa: E402
     SceneConfig,
     build_scene,
 )
+from .tag_projection import TagProjector  # noqa: E402
+from .tags import BOARD_TAG, WRIST_TAG, tag_corners  # noqa: E402
 
 SENSORS = ("joints", "torques", "odometry", "pan_tilt", "camera")
 #: ticks of joint and torque noise drawn at once
@@ -220,6 +228,10 @@ class Plant(RobotInterface):
     # ------------------------------------------------------------------ set-up
     def _index_model(self) -> None:
         m = self.model
+        self._tag_geoms = {tag.tag_id: int(m.geom(tag.name).id) for tag in (BOARD_TAG, WRIST_TAG)}
+        self._ray_groups = np.zeros(6, dtype=np.uint8)       # what the cameras draw is what can hide a tag
+        self._ray_groups[list(CAMERA_GEOM_GROUPS)] = 1
+        self._head_body = int(m.cam_bodyid[m.camera("left").id])
         jq = [int(m.joint(n).qposadr[0]) for n in ARM_JOINTS]
         jv = [int(m.joint(n).dofadr[0]) for n in ARM_JOINTS]
         self._arm_q = _slice_of(jq)
@@ -344,7 +356,8 @@ class Plant(RobotInterface):
         mujoco.mj_forward(m, d)
         # random streams
         (self._rng_joints, self._rng_odom, self._rng_ptu, self._rng_cam, self._rng_drop,
-         self._rng_cmd) = _rng_streams(self.seed, 6)
+         self._rng_cmd, self._rng_tags) = _rng_streams(self.seed, 7)    # one added last leaves the others as they were
+        self._projector: TagProjector | None = None      # the projection mode, made on its first frame
         # timing and state
         self._tick = 0
         self._commands: collections.deque = collections.deque()
@@ -385,6 +398,8 @@ class Plant(RobotInterface):
         self._ptu_meas = (float(pt[0]), float(pt[1]))
         self._images: tuple[np.ndarray, np.ndarray] | None = None
         self._image_stamp = -np.inf
+        self._corners: tuple[dict[int, np.ndarray], dict[int, np.ndarray]] | None = None
+        self._corners_stamp = -np.inf
 
     # ------------------------------------------------------------------ interface: reads
     def time(self) -> float:
@@ -433,6 +448,53 @@ class Plant(RobotInterface):
         self._image_stamp = t
         self.sample_counts["camera"] += 1
         return self._images
+
+    def camera_tag_corners(self) -> tuple[dict[int, np.ndarray], dict[int, np.ndarray]]:
+        """(left, right) {tag id: (4, 2) corners [px]} of the stereo pair's latest frame by the projection mode, the
+        plant's stand-in for rendering plus detection (:class:`wbc.sim.TagProjector`: the true corners through the
+        camera model, with the noise and dropout fitted to the rendered pipeline). Same rate and dropped frames as
+        :meth:`camera_images` (:attr:`camera_corners_stamp` says when the frame was taken). A tag is not seen by a
+        camera when any of its corners is hidden from it by other geometry (a ray from the camera to the corner,
+        ``mj_ray``, hits something else first): the arm in front of the board tag, the board behind the wrist tag."""
+        t = self.time()
+        if self._corners is not None and t < self._corners_stamp + self._cam_period - 1e-9:
+            return self._corners
+        if self._corners is not None and self._drop("camera"):
+            return self._corners
+        if self._projector is None:
+            self._projector = TagProjector(self.camera_model, self._rng_tags)
+        truth = self.truth
+        T_world_left = truth.camera_pose("left")
+        T_left_world = np.linalg.inv(T_world_left)
+        poses = {tag.tag_id: T_left_world @ truth.site_pose(tag.name) for tag in (BOARD_TAG, WRIST_TAG)}
+        sizes = {tag.tag_id: tag.black_size for tag in (BOARD_TAG, WRIST_TAG)}
+        left, right = self._projector.observe(poses, sizes)
+        T_world_right = truth.camera_pose("right")
+        for tag in (BOARD_TAG, WRIST_TAG):
+            corners_world = (truth.site_pose(tag.name) @ np.c_[tag_corners(tag.black_size), np.ones(4)].T)[:3].T
+            for seen, T_wc in ((left, T_world_left), (right, T_world_right)):
+                if tag.tag_id in seen and self._hidden(T_wc[:3, 3], corners_world, self._tag_geoms[tag.tag_id]):
+                    del seen[tag.tag_id]
+        self._corners = (left, right)
+        self._corners_stamp = t
+        self.sample_counts["camera"] += 1
+        return self._corners
+
+    @property
+    def camera_corners_stamp(self) -> float:
+        """Time [s] of the latest projection-mode frame (-inf before the first)."""
+        return self._corners_stamp
+
+    def _hidden(self, eye: np.ndarray, points: np.ndarray, own_geom: int) -> bool:
+        """Whether any of ``points`` (world) is hidden from ``eye`` by a geom other than ``own_geom`` (the tag's)."""
+        geomid = np.zeros(1, dtype=np.int32)
+        for p in points:
+            ray = p - eye
+            dist = float(np.linalg.norm(ray))
+            hit = mujoco.mj_ray(self.model, self.data, eye, ray / dist, self._ray_groups, 1, self._head_body, geomid)
+            if hit >= 0.0 and hit < dist - 2e-3 and int(geomid[0]) != own_geom:
+                return True
+        return False
 
     @property
     def camera_stamp(self) -> float:

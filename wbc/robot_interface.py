@@ -67,6 +67,12 @@ class RobotInterface(abc.ABC):
     def camera_images(self) -> tuple[np.ndarray, np.ndarray]:
         """(left, right) uint8 (H, W, 3) images of the stereo pair's latest frame."""
 
+    def camera_tag_corners(self) -> tuple[dict[int, np.ndarray], dict[int, np.ndarray]]:
+        """(left, right) {tag id: (4, 2) corners [px], OpenCV order} of the stereo pair's latest frame, from a tag
+        detector on the robot's side of the link (a smart camera), for robots that have one; the default has none
+        and raises NotImplementedError. The simulated plant implements it with its projection mode."""
+        raise NotImplementedError(f"{type(self).__name__} has no on-board tag detector: use camera_images()")
+
     @abc.abstractmethod
     def pan_tilt(self) -> tuple[float, float]:
         """(pan [rad], tilt [rad]) of the pan-tilt unit's latest sample."""
