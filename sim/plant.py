@@ -466,12 +466,13 @@ class Plant(RobotInterface):
         truth = self.truth
         T_world_left = truth.camera_pose("left")
         T_left_world = np.linalg.inv(T_world_left)
-        poses = {tag.tag_id: T_left_world @ truth.site_pose(tag.name) for tag in (BOARD_TAG, WRIST_TAG)}
-        sizes = {tag.tag_id: tag.black_size for tag in (BOARD_TAG, WRIST_TAG)}
-        left, right = self._projector.observe(poses, sizes)
+        tags = (BOARD_TAG, WRIST_TAG)
+        T_world_tag = {tag.tag_id: truth.site_pose(tag.name) for tag in tags}
+        left, right = self._projector.observe({i: T_left_world @ T for i, T in T_world_tag.items()},
+                                              {tag.tag_id: tag.black_size for tag in tags})
         T_world_right = truth.camera_pose("right")
-        for tag in (BOARD_TAG, WRIST_TAG):
-            corners_world = (truth.site_pose(tag.name) @ np.c_[tag_corners(tag.black_size), np.ones(4)].T)[:3].T
+        for tag in tags:
+            corners_world = (T_world_tag[tag.tag_id] @ np.c_[tag_corners(tag.black_size), np.ones(4)].T)[:3].T
             for seen, T_wc in ((left, T_world_left), (right, T_world_right)):
                 if tag.tag_id in seen and self._hidden(T_wc[:3, 3], corners_world, self._tag_geoms[tag.tag_id]):
                     del seen[tag.tag_id]

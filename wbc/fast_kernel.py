@@ -22,6 +22,7 @@ from .kernels import (
     manipulability_gradient,
     manipulability_gradient_chain_ws,
     merge_bounds,
+    merge_box,
     pose_error,
     uniform_scale,
     whole_body,
@@ -38,8 +39,8 @@ A_E, A_M, A_BASE_COST, A_DAMPER, A_RATIO, A_INTERIOR = 0, 6, 7, 8, 9, 10
 N_AUX = 11
 # rows of default_qp's limits array lim (nv columns): q_min, q_max (arm inputs), velocity limit, loose box,
 # locked-input mask, damper rho_i, rho_s, eta (arm inputs, each joint's own units)
-L_QMIN, L_QMAX, L_VMAX, L_LOOSE, L_LOCKED, L_RHO_I, L_RHO_S, L_ETA = range(8)
-N_LIM = 8
+L_QMIN, L_QMAX, L_VMAX, L_LOOSE, L_LOCKED, L_RHO_I, L_RHO_S, L_ETA, L_VMIN = range(9)
+N_LIM = 9
 # work matrices (nv, nv) of default_qp: Cholesky scratch (2), primary-only Hessian Hp; work vectors (nv,):
 # secondary c2, primary-only cp, solve scratch, the diagonals of the metric W and of the secondary Hessian H2, a row,
 # the unconstrained minimiser
@@ -186,10 +187,7 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
     for i in range(nv):
         lb[i] = -lim[L_LOOSE, i]
         ub[i] = lim[L_LOOSE, i]
-    for i in range(nv):     # velocity limits (priority 3), clipped into the loose box
-        vm = lim[L_VMAX, i]
-        lb[i] = min(max(-vm, lb[i]), ub[i])
-        ub[i] = max(min(vm, ub[i]), lb[i])
+    merge_box(lb, ub, lim[L_VMIN], lim[L_VMAX])     # velocity limits (priority 3)
     for i in range(nv):     # locked inputs (priority 3, with the velocity limits): v_i = 0
         if lim[L_LOCKED, i] > 0.0:
             lo = min(max(0.0, lb[i]), ub[i])

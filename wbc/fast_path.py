@@ -100,6 +100,7 @@ class DefaultFastPath:
         if vlim.scale != self._scale:
             self._scale = vlim.scale
             lim[K.L_VMAX] = vlim.scale * robot.v_max
+            lim[K.L_VMIN] = -lim[K.L_VMAX]
         key = damper.per_joint(robot)
         if key is not self._damper_key:
             self._damper_key = key

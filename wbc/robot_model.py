@@ -576,10 +576,9 @@ class RobotModel:
         else:
             self._B[self.arm_idx, np.arange(self.nv)] = 1.0
         self._kin = Kinematics(np.zeros(self.nq), self._T, self._Jq, self._J, self._B)
-        self._base_rows = tuple(int(i) for i in self.base_idx)
-        self._base_rows_arr = np.array(self.base_idx if self.base is not None else [0, 0, 0], dtype=np.int64)
         self._rinfo = np.zeros(kernels.N_RINFO, dtype=np.int64)
-        self._rinfo[[kernels.R_IX, kernels.R_IY, kernels.R_IYAW]] = self._base_rows_arr
+        if self.base is not None:
+            self._rinfo[[kernels.R_IX, kernels.R_IY, kernels.R_IYAW]] = self.base_idx
         self._rinfo[kernels.R_NBASE] = self.n_base
         self._rinfo[kernels.R_NV] = nv
         self._rinfo[kernels.R_YAW] = self._yaw_i if self.base is not None else 0
@@ -821,7 +820,8 @@ class RobotModel:
             M = kernels.manipulability_gradient_chain(kin.Jq[:, a], self._arm_grad)
             g[a] = self._arm_grad
             return M, g
-        dB = self.manipulability_dB(kin.q) if self.base is not None else self._dB_yaw
+        # the kinematics pass wrote dB/dyaw beside B; a kinematics of another origin gets it computed here
+        dB = self._dB_yaw if kin is self._kin or self.base is None else self.manipulability_dB(kin.q)
         M = kernels.manipulability_gradient(kin.Jq, kin.B, self._yaw_i, dB, g)
         return M, g
 
@@ -829,12 +829,7 @@ class RobotModel:
         """dB/dyaw, (nq, nv), written into the model's buffer (zero for a fixed base)."""
         dB = self._dB_yaw
         if self.base is not None:
-            yaw = q[self._yaw_i]
-            ix, iy, _ = self._base_rows
-            c, s = math.cos(yaw), math.sin(yaw)
-            dB[ix, 0], dB[iy, 0] = -s, c
-            if self.n_base == 3:
-                dB[ix, 1], dB[iy, 1] = -c, -s
+            dB[self.base_idx, : self.n_base] = self.base.dS_dyaw(q[self._yaw_i])
         return dB
 
     # ---------------------------------------------------------------- configurations
