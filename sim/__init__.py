@@ -25,6 +25,7 @@ _LAZY = {
     "StereoCameraModel": "cameras", "stereo_camera_model": "cameras", "camera_intrinsics": "cameras",
     "CameraRenderer": "cameras", "StereoCameras": "cameras", "degrade": "cameras",
     "VisionRig": "vision_rig",
+    "nominal_mounts": "rig_description",
     "TagProjector": "tag_projection", "ProjectionNoise": "tag_projection",
 }
 

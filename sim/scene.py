@@ -9,7 +9,8 @@
   ``hole_radius`` (3 mm). MuJoCo collides convex hulls, so each hole is a ring of ``hole_boxes`` boxes whose inner
   faces are the sides of a regular polygon with apothem ``hole_radius`` (12 boxes: corner radius 3.11 mm); the rest of
   the panel is plain boxes around the row. A tag (AprilTag 36h11 id 0, black square 12.7 cm, white border) is printed
-  above the target hole (``board_tag_offset``), 0.3 mm proud of the surface.
+  13 cm below the target hole (``board_tag_offset``), 0.3 mm proud of the surface: above the hole, the arm reaching
+  for the hole hides it from both cameras of the head (on the deck to the arm's left, looking up at the board).
 * **Plug** (scene.xml): tapered nose of two capsules (a 2.0 mm radius tip leading the 2.8 mm shank's rounded end;
   0.2 mm radial clearance in the hole), a head 16 mm across whose front face bottoms out at 26 mm of tip depth. Its
   mass is ``plug_mass`` (50 g, against about 9 g for the real plug): MuJoCo's constraint stiffness is set per unit of
@@ -124,7 +125,7 @@ class SceneConfig:
     hole_tile: float = 0.012                # half-edge of the square tile each hole's ring fills [m]
     panel_thickness: float = 0.002
     panel_size: tuple[float, float] = (0.8, 0.6)      # width (board x), height (board y) [m], centred on the target
-    board_tag_offset: tuple[float, float] = (0.0, 0.13)  # tag centre in board (x, y) [m]
+    board_tag_offset: tuple[float, float] = (0.0, -0.13)  # tag centre in board (x, y) [m]
     plug_mass: float = 0.05
     contact: ContactParams = field(default_factory=ContactParams)
     floor_contact: ContactParams = field(default_factory=lambda: ContactParams(solref=(0.005, 1.0),

@@ -15,13 +15,14 @@ from wbc.moves.conditions import MoveConstraint
 class MoveStatus(enum.StrEnum):
     """How a move ended: its motion completed; a hard limit tripped (:attr:`MoveResult.ended_by` says which);
     the timeout passed; the robot's safety halted the arm (e.g. a lost heartbeat); or the controller failed
-    (a solver error or a malformed reference: :attr:`MoveResult.message`)."""
+    (a solver error or a malformed reference: :attr:`MoveResult.message`); or its owner cancelled it."""
 
     COMPLETED = "completed"
     STOPPED_BY_CONSTRAINT = "stopped_by_constraint"
     TIMEOUT = "timeout"
     HALTED = "halted"
     FAULTED = "faulted"
+    CANCELLED = "cancelled"
 
 
 class ConstraintEvent(NamedTuple):

@@ -54,11 +54,13 @@ def safety_constraint(limit: float = SAFETY_FORCE) -> MoveConstraint:
     return MoveConstraint("force", "xyz", "<", limit, mode="hard", frame="ee", name="safety_force")
 
 
-def make_controller(model: RobotModel, kind: str = "qp", *, arm_only: bool = True,
+def make_controller(model: RobotModel, kind: str = "qp", *, arm_only: bool = True, lock_arm: bool = False,
                     rows: Sequence[MoveConstraint] = (), dt: float = 0.002, **kwargs):
     """A controller for :func:`run_move`: ``kind`` "qp" (wbc.QPController with its default constraint rows, plus
     LockedJoints(["base"]) when ``arm_only`` and the model has a base, plus the rows of the ``rows`` constraints)
-    or "rmrc" (wbc.RMRC with ``lock_base=arm_only``; it cannot take rows). ``kwargs`` go to the constructor."""
+    or "rmrc" (wbc.RMRC with ``lock_base=arm_only``; it cannot take rows). ``lock_arm=True`` (QP only, with
+    ``arm_only=False``): the arm's joints locked, the base alone moves (:class:`wbc.moves.DrivePath`).
+    ``kwargs`` go to the constructor."""
     rows = list(rows)
     for r in rows:
         if not isinstance(r, MoveConstraint) or r.mode != "row":
@@ -67,9 +69,15 @@ def make_controller(model: RobotModel, kind: str = "qp", *, arm_only: bool = Tru
         cons = list(kwargs.pop("constraints", default_constraints(model)))
         if arm_only and model.base is not None:
             cons.append(LockedJoints(["base"]))
+        if lock_arm:
+            if arm_only or model.base is None:
+                raise ConfigError("lock_arm=True needs a model with a base and arm_only=False (the base must move)")
+            cons.append(LockedJoints([model.input_names[i] for i in range(model.n_base, model.nv)]))
         cons.extend(r.row() for r in rows)
         return QPController(model, dt=dt, constraints=cons, **kwargs)
     if kind == "rmrc":
+        if lock_arm:
+            raise ConfigError("RMRC cannot lock the arm; use kind='qp' for a base-only drive")
         if rows:
             raise ConfigError("RMRC has no constraint rows; use kind='qp' for row constraints")
         return RMRC(model, dt=dt, lock_base=arm_only, **kwargs)
@@ -107,190 +115,260 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
     Raises :class:`wbc.ConfigError` for an unusable set-up (before anything is commanded, or after commanding zero
     velocity if an arm-only move's controller turns out to move the base) and :class:`wbc.ConstraintSpecError` for
     a constraint whose frame the model lacks.
+
+    A blocking loop over :class:`MoveExecution` (command, heartbeat, step, observe), which an executive that steps
+    the robot itself drives tick by tick instead.
     """
-    # ------------------------------------------------------------------ set-up checks
-    if not isinstance(model, RobotModel):
-        raise ConfigError(f"model must be a wbc.RobotModel; got {type(model).__name__}")
-    if not isinstance(primitive, Primitive):
-        raise ConfigError(f"primitive must be a wbc.moves.Primitive; got {type(primitive).__name__}")
-    timeout = check_positive("timeout [s]", timeout)
-    cons = list(constraints)
-    for c in cons:
-        if not isinstance(c, MoveConstraint):
-            raise ConfigError(f"constraints must be wbc.moves.MoveConstraint; got {type(c).__name__}")
-        c.validate_frame(model)
-    safety = safety_constraint(check_positive("safety_force [N]", safety_force))
-    hard = [safety] + [c for c in cons if c.mode == "hard"]
-    regs = [c for c in cons if c.mode == "regulator"]
-    rows = [c for c in cons if c.mode == "row"]
-    joint_space = primitive.space == "joint"
-    if joint_space and (regs or rows):
-        raise ConfigError(f"{primitive.name} moves in joint space: regulators and QP rows do not apply to it "
-                          "(hard limits do)")
-    if not joint_space and not callable(getattr(controller, "velocity", None)):
-        raise ConfigError("controller must have velocity(q, T_world_ee[, twist])")
-    terms = getattr(controller, "constraints", ())
-    for c in rows:
-        if not any(t is c.row() for t in terms):
-            raise ConfigError(f"row constraint {c.name!r} is not among the controller's constraints: build the "
-                              "controller with it (wbc.moves.make_controller(model, rows=[...]) or "
-                              "QPController(model, constraints=[..., spec.row()]))")
-    nb = model.n_base
-    arm_idx = model.arm_idx
-    if not arm_only and (model.base is None or nb != 2):
-        raise ConfigError("a whole-body move needs a differential-drive base model (the robot takes (v, omega)); "
-                          "use arm_only=True")
-    feed_forward = takes_twist(controller) if not joint_space else False
-    if regs and not feed_forward and tracking_gain is None:
-        tracking_gain = tracking_gain_of(controller)
-    regset = RegulatorSet(regs, feed_forward, tracking_gain)
-    named = sorted({c.frame for c in cons if c.frame not in ("ee", "world")})
-    need_twist = any(c.quantity == "velocity" for c in cons)
-    dt = float(robot.control_period)
-    base_repeat = max(1, int(round(BASE_HOLD_PERIOD / dt)))
+    run = MoveExecution(robot, controller, model, primitive, constraints, timeout=timeout, safety_force=safety_force,
+                        arm_only=arm_only, tracking_gain=tracking_gain, record=record, on_tick=on_tick)
+    try:
+        while not run.done:
+            run.command()
+            if run.done:
+                break
+            robot.step()
+            run.observe()
+    finally:
+        run.close()
+    return run.result()
 
-    # ------------------------------------------------------------------ start
-    q = model.neutral()
-    if model.base is not None:
-        x, y, yaw, _ = robot.base_odometry()
-        q[model.base_idx] = (x, y, yaw)
-    q_arm = robot.arm_positions()
-    if len(q_arm) != len(arm_idx):
-        raise ConfigError(f"the robot has {len(q_arm)} arm joints, the model {len(arm_idx)}")
-    q[arm_idx] = q_arm
-    v_base = np.zeros(max(nb, 0))
-    u = np.zeros(model.nv)
-    t0 = robot.time()
-    T_start = model.kinematics(q).T.copy()
 
-    def read() -> MoveSample:
-        q[arm_idx] = robot.arm_positions()
+class MoveExecution:
+    """One constrained move, advanced one control tick at a time by whoever steps the robot (:func:`run_move`, or an
+    executive's simulation loop): :meth:`command` before the robot's step, :meth:`observe` after it, until
+    :attr:`done`; then :meth:`result`. :meth:`cancel` ends it early (zero velocity sent; status CANCELLED).
+    Arguments as for :func:`run_move`; the set-up is validated and the start sample read (and the hard limits
+    checked on it) at construction."""
+
+    def __init__(self, robot: RobotInterface, controller, model: RobotModel, primitive: Primitive,
+                 constraints: Sequence[MoveConstraint] = (), *, timeout: float = 30.0,
+                 safety_force: float = SAFETY_FORCE, arm_only: bool = True, tracking_gain: float | None = None,
+                 record: bool = True, on_tick: Callable[[MoveSample], None] | None = None) -> None:
+        if not isinstance(model, RobotModel):
+            raise ConfigError(f"model must be a wbc.RobotModel; got {type(model).__name__}")
+        if not isinstance(primitive, Primitive):
+            raise ConfigError(f"primitive must be a wbc.moves.Primitive; got {type(primitive).__name__}")
+        self.timeout = check_positive("timeout [s]", timeout)
+        cons = list(constraints)
+        for c in cons:
+            if not isinstance(c, MoveConstraint):
+                raise ConfigError(f"constraints must be wbc.moves.MoveConstraint; got {type(c).__name__}")
+            c.validate_frame(model)
+        safety = safety_constraint(check_positive("safety_force [N]", safety_force))
+        self.hard = [safety] + [c for c in cons if c.mode == "hard"]
+        regs = [c for c in cons if c.mode == "regulator"]
+        self.rows = [c for c in cons if c.mode == "row"]
+        self.joint_space = primitive.space == "joint"
+        if self.joint_space and (regs or self.rows):
+            raise ConfigError(f"{primitive.name} moves in joint space: regulators and QP rows do not apply to it "
+                              "(hard limits do)")
+        if not self.joint_space and not callable(getattr(controller, "velocity", None)):
+            raise ConfigError("controller must have velocity(q, T_world_ee[, twist])")
+        terms = getattr(controller, "constraints", ())
+        for c in self.rows:
+            if not any(t is c.row() for t in terms):
+                raise ConfigError(f"row constraint {c.name!r} is not among the controller's constraints: build the "
+                                  "controller with it (wbc.moves.make_controller(model, rows=[...]) or "
+                                  "QPController(model, constraints=[..., spec.row()]))")
+        nb = self.nb = model.n_base
+        self.arm_idx = arm_idx = model.arm_idx
+        if not arm_only and (model.base is None or nb != 2):
+            raise ConfigError("a whole-body move needs a differential-drive base model (the robot takes (v, omega)); "
+                              "use arm_only=True")
+        self.feed_forward = takes_twist(controller) if not self.joint_space else False
+        if regs and not self.feed_forward and tracking_gain is None:
+            tracking_gain = tracking_gain_of(controller)
+        self.regset = RegulatorSet(regs, self.feed_forward, tracking_gain)
+        self.named = sorted({c.frame for c in cons if c.frame not in ("ee", "world")})
+        self.need_twist = any(c.quantity == "velocity" for c in cons)
+        self.robot, self.controller, self.model, self.primitive = robot, controller, model, primitive
+        self.arm_only = arm_only
+        self.on_tick = on_tick
+        self.dt = float(robot.control_period)
+        self.base_repeat = max(1, int(round(BASE_HOLD_PERIOD / self.dt)))
+
+        # start
+        q = self.q = model.neutral()
+        if model.base is not None:
+            x, y, yaw, _ = robot.base_odometry()
+            q[model.base_idx] = (x, y, yaw)
+        q_arm = robot.arm_positions()
+        if len(q_arm) != len(arm_idx):
+            raise ConfigError(f"the robot has {len(q_arm)} arm joints, the model {len(arm_idx)}")
+        q[arm_idx] = q_arm
+        self.v_base = np.zeros(max(nb, 0))
+        self.u = np.zeros(model.nv)
+        self.t0 = robot.time()
+        self.T_start = model.kinematics(q).T.copy()
+        self.sample = self._read()
+        primitive.start(MoveStart(self.t0, self.T_start.copy(), q.copy(), model))
+        self.trace = MoveTrace() if record else None
+        self.zero_arm = np.zeros(len(arm_idx))
+        if self.trace is not None:
+            s = self.sample
+            self.trace.append(s.t, s.T_world_ee[:3, 3], s.wrench_ee, self.T_start[:3, 3], False)
+        self.status: MoveStatus | None = None
+        self.ended: list[ConstraintEvent] = []
+        self.message = ""
+        self.ticks = 0
+        self.regulated = 0
+        self._first = True
+        self._T_ref = self.T_start
+        self._closed = False
+        for c in self.rows:
+            c.row().arm(self.T_start)
+        if robot.arm_halted():
+            self._finish(MoveStatus.HALTED, "the arm was halted by its safety before the move started")
+        else:
+            self.ended = self._trip(self.sample)
+            if self.ended:
+                self._finish(MoveStatus.STOPPED_BY_CONSTRAINT)
+
+    # ------------------------------------------------------------------ internals
+    def _read(self) -> MoveSample:
+        robot, model, q = self.robot, self.model, self.q
+        q[self.arm_idx] = robot.arm_positions()
         twist = None
-        if need_twist:
+        if self.need_twist:
             kin = model.kinematics(q)
             T = kin.T.copy()
-            u[:nb] = v_base
-            u[nb:] = robot.arm_velocities()
-            twist = kin.J @ u
+            self.u[:self.nb] = self.v_base
+            self.u[self.nb:] = robot.arm_velocities()
+            twist = kin.J @ self.u
         else:
             T = model.fk(q)                 # the pose alone: a fifth of the cost of the Jacobian pass
-        frames = {f: model.fk(q, f) for f in named}
-        return MoveSample(robot.time(), T, robot.ee_wrench("ee"), twist, T_start, frames, q.copy())
+        frames = {f: model.fk(q, f) for f in self.named}
+        return MoveSample(robot.time(), T, robot.ee_wrench("ee"), twist, self.T_start, frames, q.copy())
 
-    sample = read()
-    primitive.start(MoveStart(t0, T_start.copy(), q.copy(), model))
-    trace = MoveTrace() if record else None
-    zero_arm = np.zeros(len(arm_idx))
+    def _stop(self) -> None:
+        self.robot.command_arm_velocity(self.zero_arm)
+        self.robot.command_base(0.0, 0.0)
 
-    def stop() -> None:
-        robot.command_arm_velocity(zero_arm)
-        robot.command_base(0.0, 0.0)
-
-    def trip(s: MoveSample) -> list[ConstraintEvent]:
+    def _trip(self, s: MoveSample) -> list[ConstraintEvent]:
         events = []
-        for c in hard:
+        for c in self.hard:
             val = c.measure(s)
             if not c.satisfied(val):
                 events.append(ConstraintEvent(c, val, s.t))
         return events
 
-    if trace is not None:
-        trace.append(sample.t, sample.T_world_ee[:3, 3], sample.wrench_ee, T_start[:3, 3], False)
-    status: MoveStatus | None = None
-    ended: list[ConstraintEvent] = []
-    message = ""
-    ticks = 0
-    regulated = 0
-    first = True
-    try:
-        for c in rows:
-            c.row().arm(T_start)
-        if robot.arm_halted():
-            status, message = MoveStatus.HALTED, "the arm was halted by its safety before the move started"
+    def _finish(self, status: MoveStatus, message: str = "") -> None:
+        self._stop()
+        self.status, self.message = status, message
+        self.close()
+
+    # ------------------------------------------------------------------ the tick
+    @property
+    def done(self) -> bool:
+        """Whether the move has ended (:attr:`status` is set)."""
+        return self.status is not None
+
+    @property
+    def elapsed(self) -> float:
+        """Robot time [s] since the move started (at its latest sample)."""
+        return self.sample.t - self.t0
+
+    def command(self) -> None:
+        """Compute and send this tick's commands (arm velocities, base command, heartbeat); a controller failure
+        ends the move (FAULTED). Nothing is sent once the move is done."""
+        if self.status is not None:
+            return
+        robot, primitive, sample = self.robot, self.primitive, self.sample
+        nb, q = self.nb, self.q
+        t = robot.time() - self.t0
+        T_ref, tw = primitive.reference(t)
+        if len(self.regset):
+            T_ref, tw = self.regset.apply(sample, T_ref, tw)
+            if self.regset.active.any():
+                self.regulated += 1
+        if self.joint_space:
+            qd_arm = primitive.joint_command(t, q[self.arm_idx])
+            self.v_base[:] = 0.0
         else:
-            ended = trip(sample)
-            if ended:
-                stop()
-                status = MoveStatus.STOPPED_BY_CONSTRAINT
-        while status is None:
-            t = robot.time() - t0
-            T_ref, tw = primitive.reference(t)
-            if len(regset):
-                T_ref, tw = regset.apply(sample, T_ref, tw)
-                if regset.active.any():
-                    regulated += 1
-            if joint_space:
-                qd_arm = primitive.joint_command(t, q[arm_idx])
-                v_base[:] = 0.0
+            try:
+                v = (self.controller.velocity(q, T_ref, tw) if self.feed_forward
+                     else self.controller.velocity(q, T_ref))
+            except (SolverError, TargetError) as e:
+                self._finish(MoveStatus.FAULTED, f"controller failed: {e}")
+                return
+            if self.arm_only:
+                if self._first and nb and float(np.max(np.abs(v[:nb]))) > 1e-9:
+                    self._finish(MoveStatus.FAULTED, "the controller moves the base in an arm-only move")
+                    raise ConfigError("the controller moves the base in an arm-only move: use one with the "
+                                      "base locked (wbc.moves.make_controller(model), QPController with "
+                                      "LockedJoints(['base']), or RMRC(lock_base=True)), or arm_only=False")
+                self.v_base[:] = 0.0
             else:
-                try:
-                    v = controller.velocity(q, T_ref, tw) if feed_forward else controller.velocity(q, T_ref)
-                except (SolverError, TargetError) as e:
-                    stop()
-                    status, message = MoveStatus.FAULTED, f"controller failed: {e}"
-                    break
-                if arm_only:
-                    if first and nb and float(np.max(np.abs(v[:nb]))) > 1e-9:
-                        stop()
-                        raise ConfigError("the controller moves the base in an arm-only move: use one with the "
-                                          "base locked (wbc.moves.make_controller(model), QPController with "
-                                          "LockedJoints(['base']), or RMRC(lock_base=True)), or arm_only=False")
-                    v_base[:] = 0.0
-                else:
-                    v_base[:] = v[:nb]
-                qd_arm = v[nb:]
-            first = False
-            robot.command_arm_velocity(qd_arm)
-            if nb == 2 and not arm_only:
-                robot.command_base(float(v_base[0]), float(v_base[1]))
-            elif ticks % base_repeat == 0:
-                robot.command_base(0.0, 0.0)
-            robot.heartbeat()
-            robot.step()
-            ticks += 1
-            if not arm_only:
-                u[:nb] = v_base
-                u[nb:] = 0.0
-                q[:] = model.integrate(q, u, dt)
-            sample = read()
-            if on_tick is not None:
-                on_tick(sample)
-            if trace is not None:
-                trace.append(sample.t, sample.T_world_ee[:3, 3], sample.wrench_ee, T_ref[:3, 3],
-                             bool(regset.active.any()) if len(regset) else False)
-            ended = trip(sample)
-            if ended:
-                stop()
-                status = MoveStatus.STOPPED_BY_CONSTRAINT
-                break
-            if robot.arm_halted():
-                stop()
-                status, message = MoveStatus.HALTED, "the arm's safety halted it (missed heartbeat) during the move"
-                break
-            te = sample.t - t0
-            if primitive.done(te, sample):
-                stop()
-                status = MoveStatus.COMPLETED
-                break
-            if te >= timeout - 1e-9:
-                stop()
-                status = MoveStatus.TIMEOUT
-                break
-    finally:
-        for c in rows:
-            c.row().disarm()
-    te = sample.t - t0
-    progress = 1.0 if status is MoveStatus.COMPLETED else primitive.progress(te, sample)
-    if status is MoveStatus.STOPPED_BY_CONSTRAINT:
-        message = "stopped by " + ", ".join(f"{e.name} ({e.value:.4g} {e.constraint.unit} at t = {e.time:.3f} s)"
-                                            for e in ended)
-    elif status is MoveStatus.COMPLETED:
-        message = f"{primitive.name} completed in {te:.3f} s"
-    elif status is MoveStatus.TIMEOUT:
-        message = f"{primitive.name} timed out after {te:.3f} s"
-    disp = sample.T_world_ee[:3, 3] - T_start[:3, 3]
-    return MoveResult(status=status, progress=progress, ended_by=ended, duration=te, start_time=t0,
-                      end_time=sample.t, distance=float(np.linalg.norm(disp)), displacement=disp,
-                      T_start=T_start, T_end=sample.T_world_ee.copy(), primitive=primitive.describe(),
-                      message=message, ticks=ticks, regulated_ticks=regulated, trace=trace,
-                      end_wrench=sample.wrench_ee.copy())
+                self.v_base[:] = v[:nb]
+            qd_arm = v[nb:]
+        self._first = False
+        self._T_ref = T_ref
+        robot.command_arm_velocity(qd_arm)
+        if nb == 2 and not self.arm_only:
+            robot.command_base(float(self.v_base[0]), float(self.v_base[1]))
+        elif self.ticks % self.base_repeat == 0:
+            robot.command_base(0.0, 0.0)
+        robot.heartbeat()
+
+    def observe(self) -> None:
+        """After the robot's step: dead-reckon the base, read the sensors, and end the move on a tripped hard limit,
+        the arm's halt, the primitive's completion or the timeout."""
+        if self.status is not None:
+            return
+        self.ticks += 1
+        if not self.arm_only:
+            self.u[:self.nb] = self.v_base
+            self.u[self.nb:] = 0.0
+            self.q[:] = self.model.integrate(self.q, self.u, self.dt)
+        s = self.sample = self._read()
+        if self.on_tick is not None:
+            self.on_tick(s)
+        if self.trace is not None:
+            self.trace.append(s.t, s.T_world_ee[:3, 3], s.wrench_ee, self._T_ref[:3, 3],
+                              bool(self.regset.active.any()) if len(self.regset) else False)
+        self.ended = self._trip(s)
+        if self.ended:
+            self._finish(MoveStatus.STOPPED_BY_CONSTRAINT)
+            return
+        if self.robot.arm_halted():
+            self._finish(MoveStatus.HALTED, "the arm's safety halted it (missed heartbeat) during the move")
+            return
+        te = s.t - self.t0
+        if self.primitive.done(te, s):
+            self._finish(MoveStatus.COMPLETED)
+        elif te >= self.timeout - 1e-9:
+            self._finish(MoveStatus.TIMEOUT)
+
+    def cancel(self, reason: str = "cancelled") -> None:
+        """End the move now (zero velocity sent): status CANCELLED with ``reason`` (no-op once done)."""
+        if self.status is None:
+            self._finish(MoveStatus.CANCELLED, reason)
+
+    def close(self) -> None:
+        """Disarm the move's QP rows (idempotent; done when the move ends)."""
+        if not self._closed:
+            self._closed = True
+            for c in self.rows:
+                c.row().disarm()
+
+    def result(self) -> MoveResult:
+        """The :class:`MoveResult` of the ended move (:class:`wbc.ConfigError` while it runs)."""
+        if self.status is None:
+            raise ConfigError("the move is still running: result() is available once it is done")
+        s, status = self.sample, self.status
+        te = s.t - self.t0
+        progress = 1.0 if status is MoveStatus.COMPLETED else self.primitive.progress(te, s)
+        message = self.message
+        if status is MoveStatus.STOPPED_BY_CONSTRAINT:
+            message = "stopped by " + ", ".join(f"{e.name} ({e.value:.4g} {e.constraint.unit} at t = {e.time:.3f} s)"
+                                                for e in self.ended)
+        elif status is MoveStatus.COMPLETED:
+            message = f"{self.primitive.name} completed in {te:.3f} s"
+        elif status is MoveStatus.TIMEOUT:
+            message = f"{self.primitive.name} timed out after {te:.3f} s"
+        disp = s.T_world_ee[:3, 3] - self.T_start[:3, 3]
+        return MoveResult(status=status, progress=progress, ended_by=list(self.ended), duration=te,
+                          start_time=self.t0, end_time=s.t, distance=float(np.linalg.norm(disp)), displacement=disp,
+                          T_start=self.T_start, T_end=s.T_world_ee.copy(), primitive=self.primitive.describe(),
+                          message=message, ticks=self.ticks, regulated_ticks=self.regulated, trace=self.trace,
+                          end_wrench=s.wrench_ee.copy())

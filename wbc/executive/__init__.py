@@ -1,0 +1,18 @@
+"""wbc.executive: the task executive on py_trees (SPEC 9): skills over the robot interface and the perception
+package, the strategies VS, FI and VS-FI as trees of them, and the loop that ticks a tree in robot time."""
+
+from .attempts import Attempts
+from .context import MoveRequest, RobotContext, RunLog, StrategyParams
+from .executive import Executive, ExecutiveResult, failure_reason
+from .geometry import RigGeometry, TaskBoard
+from .head import TagsInView, VisualSearch, keep_in_view
+from .move_skill import MoveSkill
+from .sim_time import SimTimeout, SimWait
+from .strategies import STRATEGIES, build_tree
+from .vision_tracker import MONITOR_RATE, SERVO_RATE, VISION_MODES, TagView, VisionTracker
+from .visual_servo import VisualServo
+
+__all__ = ["MONITOR_RATE", "SERVO_RATE", "STRATEGIES", "VISION_MODES", "Attempts", "Executive", "ExecutiveResult",
+           "MoveRequest", "MoveSkill", "RigGeometry", "RobotContext", "RunLog", "SimTimeout", "SimWait",
+           "StrategyParams", "TagView", "TagsInView", "TaskBoard", "VisionTracker", "VisualSearch", "VisualServo",
+           "build_tree", "failure_reason", "keep_in_view"]

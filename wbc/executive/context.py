@@ -1,0 +1,245 @@
+"""RobotContext: what the skills share: the robot (through its interface), the controllers, the vision tracker, the
+one motion that may run at a time, the head command, and the run's log. The executive's loop calls :meth:`tick`
+once per control period.
+
+One tick: poll the vision (at its rate), command the running move (:class:`wbc.moves.MoveExecution`), send the
+heartbeat, step the robot, let the move observe the new sample. Skills start and cancel moves and read their
+results; they never step the robot themselves. Every skill sees the robot only through this context, i.e. the
+robot interface and the perception package.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wbc.errors import ConfigError
+from wbc.insertion import InsertionConfig, PhaseOutcome
+from wbc.moves import MoveConstraint, MoveExecution, MoveResult, MoveSample, Primitive, make_controller
+from wbc.moves.drive_path import planar_pose
+from wbc.robot_interface import RobotInterface
+from wbc.robot_model import RobotModel
+
+from .geometry import RigGeometry, TaskBoard
+from .vision_tracker import VisionTracker
+
+CONTROLLER_ROLES = ("arm", "whole", "drive")
+
+
+@dataclass(frozen=True)
+class MoveRequest:
+    """A constrained move to start: ``primitive``, hard-limit/regulator ``constraints``, the controller ``role``
+    ("arm": arm-only; "whole": base and arm; "drive": the base alone, the arm locked), ``timeout`` [s],
+    ``on_tick`` called with every sample of the move."""
+
+    primitive: Primitive
+    constraints: Sequence[MoveConstraint] = ()
+    role: str = "arm"
+    timeout: float = 30.0
+    on_tick: Callable[[MoveSample], None] | None = None
+
+
+@dataclass
+class StrategyParams:
+    """SPEC 8's visual-servo numbers and the set-up moves (SI units; angles [rad]).
+
+    Waypoints are tool poses relative to the board's tag (:meth:`TaskBoard.tool_waypoint`): ``far_standoff`` 7 cm
+    from the surface (tolerance ``far_tolerance`` 3 cm, base and arm), ``near_standoff`` 2 cm (``near_tolerance``
+    1 cm, arm only), ``through_depth`` beyond the surface for VS's push through the hole; ``angle_tolerance`` 5 deg
+    on each of roll, pitch and yaw; the PID gains ``kp`` 0.7 (SPEC), ``kd``, ``ki`` (the source gives none: 0);
+    ``servo_speed`` / ``servo_speed_whole`` [m/s] and ``servo_turn`` [rad/s] the speed limits of each servo step;
+    ``hold_time`` [s] without a usable reading before the servo stops the arm, ``lost_time`` [s] before it fails.
+    Drive-up: ``park_distance`` [m] from the hole to the base's origin along the board's normal, ``readings`` averaged
+    first, ``drive_speed`` [m/s], ``drive_turn`` [rad/s]; ``move_in`` [m] along the tool's axis after the deploy, under
+    ``move_in_force`` [N] on |F| in every direction; ``back_away`` [m]; ``deploy_arm`` / ``stow_arm`` joint poses
+    [rad] and ``arm_speed`` [rad/s]."""
+
+    far_standoff: float = 0.07
+    far_tolerance: float = 0.03
+    near_standoff: float = 0.02
+    near_tolerance: float = 0.01
+    through_depth: float = 0.03
+    through_speed: float = 0.02
+    angle_tolerance: float = math.radians(5.0)
+    kp: float = 0.7
+    kd: float = 0.0
+    ki: float = 0.0
+    servo_speed: float = 0.10
+    servo_speed_whole: float = 0.15
+    servo_turn: float = 0.5
+    hold_time: float = 0.5
+    lost_time: float = 4.0
+    servo_timeout: float = 20.0
+    park_distance: float = 1.13
+    readings: int = 5
+    drive_speed: float = 0.4
+    drive_turn: float = 0.6
+    move_in: float = 0.04
+    move_in_force: float = 20.0
+    back_away: float = 0.5
+    deploy_arm: tuple[float, ...] = (0.0, 0.70, 0.0, 1.91, 0.0, -1.04, 0.0)
+    stow_arm: tuple[float, ...] = (0.0, -1.4, 0.0, 2.9, 0.0, -1.4, 0.0)
+    arm_speed: float = 1.0
+    search_pans: tuple[float, ...] = (0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.5, -2.5)
+    search_tilts: tuple[float, ...] = (-0.15, -0.45)
+    search_dwell: float = 0.4
+    lost_after: float = 1.0
+
+    def validate(self) -> None:
+        for name in ("far_standoff", "far_tolerance", "near_standoff", "near_tolerance", "through_depth",
+                     "through_speed", "angle_tolerance", "kp", "servo_speed", "servo_speed_whole", "servo_turn",
+                     "hold_time", "lost_time", "servo_timeout", "park_distance", "drive_speed", "drive_turn",
+                     "move_in", "move_in_force", "back_away", "arm_speed", "search_dwell", "lost_after"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+                raise ConfigError(f"StrategyParams.{name} must be a positive number; got {v!r}")
+        for name in ("kd", "ki"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"StrategyParams.{name} must be a non-negative gain; got {v!r}")
+        if not isinstance(self.readings, int) or self.readings < 1:
+            raise ConfigError(f"StrategyParams.readings must be a positive integer; got {self.readings!r}")
+        if self.lost_time <= self.hold_time:
+            raise ConfigError("StrategyParams.lost_time must exceed hold_time")
+        if len(self.deploy_arm) != 7 or len(self.stow_arm) != 7:
+            raise ConfigError("deploy_arm and stow_arm need 7 joint angles")
+
+
+@dataclass
+class RunLog:
+    """What happened, in robot time: ``phases`` (one :class:`wbc.insertion.PhaseOutcome` per finished move),
+    ``events`` ((t [s], text)) and the run's ``attempts`` (:class:`wbc.insertion.AttemptResult`, filled in by the
+    attempt loop)."""
+
+    phases: list[PhaseOutcome] = field(default_factory=list)
+    events: list[tuple[float, str]] = field(default_factory=list)
+    attempts: list[dict] = field(default_factory=list)
+
+
+class RobotContext:
+    """The skills' shared view of the robot (see the module docstring).
+
+    ``robot``: a :class:`wbc.robot_interface.RobotInterface`; ``model``: the controller's :class:`wbc.RobotModel`
+    (differential base); ``controller``: "qp" or "rmrc" for the arm-only and whole-body moves (the base-only drive
+    always uses the QP, the one controller that can lock the arm); ``tracker``: a :class:`VisionTracker` (None: no
+    vision); ``geometry`` / ``board``: :class:`RigGeometry` / :class:`TaskBoard`; ``insertion`` /
+    ``params``: the force insertion's :class:`wbc.insertion.InsertionConfig` and :class:`StrategyParams`;
+    ``say``: called with each event's text (e.g. ``print``).
+    """
+
+    def __init__(self, robot: RobotInterface, model: RobotModel, *, controller: str = "qp",
+                 tracker: VisionTracker | None = None, geometry: RigGeometry | None = None,
+                 board: TaskBoard | None = None, insertion: InsertionConfig | None = None,
+                 params: StrategyParams | None = None, say: Callable[[str], None] | None = None) -> None:
+        if not isinstance(robot, RobotInterface):
+            raise ConfigError(f"robot must implement wbc.robot_interface.RobotInterface; got {type(robot).__name__}")
+        if not isinstance(model, RobotModel):
+            raise ConfigError(f"model must be a wbc.RobotModel; got {type(model).__name__}")
+        self.robot, self.model = robot, model
+        self.insertion = insertion or InsertionConfig()
+        self.insertion.validate()
+        self.params = params or StrategyParams()
+        self.params.validate()
+        self.tracker, self.geometry, self.board = tracker, geometry, board
+        self.controller_kind = controller
+        dt = robot.control_period
+        self.controllers = {"arm": make_controller(model, controller, dt=dt)}
+        if model.base is not None and model.n_base == 2:
+            self.controllers["whole"] = make_controller(model, controller, arm_only=False, dt=dt)
+            self.controllers["drive"] = make_controller(model, "qp", arm_only=False, lock_arm=True, dt=dt)
+        self.say = say
+        self.log = RunLog()
+        self.move: MoveExecution | None = None
+        self.attempt = 0
+        self.tick_hooks: list[Callable[[MoveSample], None]] = []
+        self._arm_zero = np.zeros(len(model.arm_idx))
+
+    # ------------------------------------------------------------------ clock and log
+    def now(self) -> float:
+        return self.robot.time()
+
+    def event(self, text: str) -> None:
+        self.log.events.append((self.now(), text))
+        if self.say is not None:
+            self.say(f"[{self.now():7.2f} s] {text}")
+
+    # ------------------------------------------------------------------ moves
+    def start_move(self, req: MoveRequest) -> MoveExecution:
+        """Start ``req`` (cancelling a move still running)."""
+        if req.role not in self.controllers:
+            raise ConfigError(f"no {req.role!r} controller for this model; valid: {', '.join(self.controllers)}")
+        if self.move is not None and not self.move.done:
+            self.move.cancel("superseded by a new move")
+        hooks = list(self.tick_hooks) + ([req.on_tick] if req.on_tick is not None else [])
+
+        def on_tick(sample: MoveSample) -> None:
+            for h in hooks:
+                h(sample)
+
+        self.move = MoveExecution(self.robot, self.controllers[req.role], self.model, req.primitive,
+                                  req.constraints, timeout=req.timeout, safety_force=self.insertion.safety_force,
+                                  arm_only=req.role == "arm", record=False,
+                                  on_tick=on_tick if hooks else None)
+        return self.move
+
+    def cancel_move(self, reason: str = "cancelled") -> None:
+        if self.move is not None:
+            self.move.cancel(reason)
+
+    def record(self, name: str, res: MoveResult, ok: bool, label: str, value: float | None = None) -> PhaseOutcome:
+        """Log a finished move as a :class:`wbc.insertion.PhaseOutcome` (and say it)."""
+        rec = PhaseOutcome(name=name, status=res.status.value, ok=ok, label=label, t_start=res.start_time,
+                           t_end=res.end_time, value=value, force=[float(x) for x in res.end_wrench[:3]],
+                           distance=res.distance, message=res.message)
+        return self.record_outcome(rec)
+
+    def record_outcome(self, rec: PhaseOutcome) -> PhaseOutcome:
+        """Log a finished phase (and say it)."""
+        self.log.phases.append(rec)
+        self.event(f"{rec.name}: {rec.label}")
+        return rec
+
+    # ------------------------------------------------------------------ state the skills read
+    def q(self) -> np.ndarray:
+        """The model's configuration from odometry and the measured arm joints."""
+        q = self.model.neutral()
+        if self.model.base is not None:
+            x, y, yaw, _ = self.robot.base_odometry()
+            q[self.model.base_idx] = (x, y, yaw)
+        q[self.model.arm_idx] = self.robot.arm_positions()
+        return q
+
+    def T_odom_base(self) -> np.ndarray:
+        x, y, yaw, _ = self.robot.base_odometry()
+        return planar_pose(x, y, yaw)
+
+    def T_base_ee(self) -> np.ndarray:
+        """The ee in the base frame from the measured arm joints."""
+        q = self.q()
+        return np.linalg.inv(self.model.fk(q, "base")) @ self.model.fk(q)
+
+    # ------------------------------------------------------------------ the tick
+    def tick(self) -> None:
+        """One control period: vision, the move's command, heartbeat, step, the move's observation."""
+        if self.tracker is not None:
+            self.tracker.poll()
+        mv = self.move
+        running = mv is not None and not mv.done
+        if running:
+            mv.command()
+        self.robot.heartbeat()
+        self.robot.step()
+        if running:
+            mv.observe()
+
+    def halt_motion(self) -> None:
+        """Stop everything: cancel the move, zero arm and base commands."""
+        self.cancel_move("halted by the executive")
+        self.robot.command_arm_velocity(self._arm_zero)
+        self.robot.command_base(0.0, 0.0)
+
+
+__all__ = ["CONTROLLER_ROLES", "MoveRequest", "RobotContext", "RunLog", "StrategyParams"]

@@ -1,0 +1,130 @@
+"""The drive-up (SPEC 9's approach) and the moves around it: average several board-tag readings, drive the base to a
+waypoint in front of the board, deploy the arm, move in; and at the end stow the arm and back away.
+
+:class:`AverageBoardPose` collects ``readings`` board-tag poses in the odometry frame (T_odom_base T_base_board, one
+per new reading) and keeps their mean on the blackboard's ``/wbc/T_odom_board``: the mean position, and the rotation
+nearest (in the Frobenius sense) to the mean of the rotation matrices (its polar factor, by SVD).
+
+The drive-up's goal: the target hole's estimate T_odom_hole = T_odom_board T_tag_hole; the base's origin
+``park_distance`` [m] in front of it along the board's normal (its z axis projected on the floor), heading into the
+board. The base drives there along :class:`wbc.moves.DrivePath` under the whole-body controller with the arm's
+joints locked (stowed), the force safety limit riding on the move as on every move.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import py_trees
+from py_trees.common import Access, Status
+
+from wbc.moves import DrivePath, JointPose, MoveConstraint, Velocity
+
+from .context import MoveRequest, RobotContext
+from .move_skill import MoveSkill, completed
+
+
+def mean_pose(poses: list[np.ndarray]) -> np.ndarray:
+    """(4, 4) the mean of rigid transforms: mean position, rotation = polar factor of the mean rotation matrix."""
+    P = np.array(poses, dtype=float)
+    U, _, Vt = np.linalg.svd(P[:, :3, :3].mean(axis=0))
+    R = U @ Vt
+    if np.linalg.det(R) < 0:
+        U[:, -1] *= -1.0
+        R = U @ Vt
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = P[:, :3, 3].mean(axis=0)
+    return T
+
+
+class AverageBoardPose(py_trees.behaviour.Behaviour):
+    """Average ``ctx.params.readings`` board-tag readings (see the module docstring)."""
+
+    def __init__(self, name: str, ctx: RobotContext) -> None:
+        super().__init__(name=name)
+        self.ctx = ctx
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
+
+    def initialise(self) -> None:
+        self._poses: list[np.ndarray] = []
+        self._stamp = -math.inf
+
+    def update(self) -> Status:
+        ctx = self.ctx
+        view = ctx.tracker.latest
+        if view is not None and view.stamp > self._stamp and view.T_base_board is not None:
+            self._stamp = view.stamp
+            self._poses.append(ctx.T_odom_base() @ view.T_base_board)
+        n = ctx.params.readings
+        if len(self._poses) < n:
+            self.feedback_message = f"{len(self._poses)} of {n} readings"
+            return Status.RUNNING
+        T = mean_pose(self._poses)
+        self.bb.set("/wbc/T_odom_board", T, overwrite=True)
+        spread = float(np.max(np.linalg.norm(np.array(self._poses)[:, :3, 3] - T[:3, 3], axis=1)))
+        self.feedback_message = f"board tag averaged over {n} readings (spread {1e3 * spread:.0f} mm)"
+        ctx.event(self.feedback_message)
+        return Status.SUCCESS
+
+
+def park_goal(ctx: RobotContext, T_odom_board: np.ndarray) -> np.ndarray:
+    """(x, y, yaw) of the drive-up's goal in the odometry frame (see the module docstring)."""
+    T_hole = T_odom_board @ ctx.board.T_tag_hole
+    n = T_hole[:3, 2].copy()
+    n[2] = 0.0
+    n /= max(float(np.linalg.norm(n)), 1e-9)
+    p = T_hole[:3, 3] + ctx.params.park_distance * n
+    return np.array([p[0], p[1], math.atan2(-n[1], -n[0])])
+
+
+def drive_up(ctx: RobotContext, name: str = "drive up") -> MoveSkill:
+    skill: MoveSkill
+    p = ctx.params
+
+    def request() -> MoveRequest:
+        goal = park_goal(ctx, skill.bb.get("/wbc/T_odom_board"))
+        prim = DrivePath(goal, speed=p.drive_speed, turn_rate=p.drive_turn, tolerance=(0.03, math.radians(3.0)))
+        d = math.dist(goal[:2], ctx.robot.base_odometry()[:2])
+        return MoveRequest(prim, role="drive", timeout=1.875 * (d / p.drive_speed + 2 * math.pi / p.drive_turn) + 5)
+
+    skill = MoveSkill(name, ctx, request, completed("in front of the board", "drive-up failed"))
+    skill.bb.register_key("/wbc/T_odom_board", access=Access.READ)
+    return skill
+
+
+def back_away(ctx: RobotContext, name: str = "back away") -> MoveSkill:
+    p = ctx.params
+
+    def request() -> MoveRequest:
+        x, y, yaw, _ = ctx.robot.base_odometry()
+        goal = (x - p.back_away * math.cos(yaw), y - p.back_away * math.sin(yaw), yaw)
+        prim = DrivePath(goal, speed=p.drive_speed, turn_rate=p.drive_turn, tolerance=(0.03, math.radians(3.0)))
+        return MoveRequest(prim, role="drive", timeout=1.875 * p.back_away / p.drive_speed + 5.0)
+
+    return MoveSkill(name, ctx, request, completed("backed away", "back-away failed"))
+
+
+def arm_pose(ctx: RobotContext, q_arm, name: str) -> MoveSkill:
+    """Move the arm to a fixed joint pose (deploy, stow)."""
+    def request() -> MoveRequest:
+        return MoveRequest(JointPose(q_arm, max_speed=ctx.params.arm_speed), timeout=15.0)
+
+    return MoveSkill(name, ctx, request, completed(f"{name}: done", f"{name} failed"))
+
+
+def move_in(ctx: RobotContext, name: str = "move in") -> MoveSkill:
+    """Along the tool's axis by ``move_in`` [m] with a hard limit |F| < ``move_in_force`` in every direction."""
+    p = ctx.params
+    guard = MoveConstraint("force", "xyz", "<", p.move_in_force, mode="hard", name="move_in_force")
+
+    def request() -> MoveRequest:
+        return MoveRequest(Velocity([0, 0, 0.05, 0, 0, 0], distance=p.move_in), [guard],
+                           timeout=p.move_in / 0.05 + 2.0)
+
+    return MoveSkill(name, ctx, request, completed("moved in", "move-in stopped"))
+
+
+__all__ = ["AverageBoardPose", "arm_pose", "back_away", "drive_up", "mean_pose", "move_in", "park_goal"]

@@ -1,0 +1,190 @@
+"""The force insertion's skills (SPEC 8, FI): touch the board, find the hole, insert, check, release; and the
+approach to a given rough alignment. Each is a :class:`MoveSkill` over one arm-only constrained move with SPEC 8's
+thresholds (:class:`wbc.insertion.InsertionConfig`; forces in the gripper (ee) frame, pushing into the board reads
+F_z < 0), so FI, VS-FI and :class:`wbc.insertion.ForceInsertion` run the same implementation.
+
+* touch: velocity along the tool's +z at ``touch_speed`` until F_z <= -12 N (hard limit "board_found"), at most
+  ``travel`` [m] (completing that travel: board not found);
+* find hole: :class:`wbc.moves.Spiral` in the tool's X-Y plane from the blackboard's ``/wbc/search_plan`` (start
+  radius and phase), while the "=" regulator holds F_z at -14 N with the rate gain 0.0015 m/(N s); hard limit
+  |F_xy| > 20 N ("hole_found": the nose dropped into a hole and caught); the ee positions seen during it go to
+  ``/wbc/spiral`` (for the next attempt's plan);
+* insert: push along +z until F_z <= -40 N ("bottomed_out"); a push that ends otherwise still succeeds as a skill
+  (the check decides), unless the move faulted;
+* check: pull back along -z until F_z > +20 N ("plug_held": the plug held, success); a pull that completes means the
+  plug came back with the gripper (failure);
+* release: go on pulling back; the spring gripper lets go of the held plug.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from py_trees.common import Access
+
+from wbc.insertion import SearchPlan
+from wbc.moves import GoToPose, MoveConstraint, MoveResult, MoveSample, MoveStatus, Spiral, Velocity
+from wbc.tool_pose import tool_pose_at
+
+from .context import MoveRequest, RobotContext
+from .move_skill import MoveSkill, completed, stopped_by
+
+
+def spiral_for(ctx: RobotContext, plan: SearchPlan) -> Spiral:
+    c = ctx.insertion
+    return Spiral(pitch=c.spiral_pitch, speed=c.spiral_speed, max_radius=c.spiral_radius,
+                  start_radius=plan.start_radius, phase=plan.phase)
+
+
+def plan_offset(ctx: RobotContext, plan: SearchPlan) -> tuple[float, float]:
+    """(x, y) [m] in the tool's X-Y plane of the spiral's starting point from its centre: where the alignment
+    waypoint moves so that the next spiral starts where its plan says."""
+    return spiral_for(ctx, plan).start_offset()
+
+
+def approach(ctx: RobotContext, name: str = "approach") -> MoveSkill:
+    """GoToPose to the tool pose ``standoff`` in front of the spiral's starting point, relative to the blackboard's
+    ``/wbc/alignment`` (T_<frame>_hole, frame) (the rough alignment)."""
+    c = ctx.insertion
+    skill: MoveSkill
+
+    def request() -> MoveRequest:
+        T_fh, frame = skill.bb.get("/wbc/alignment")
+        plan = skill.bb.get("/wbc/search_plan")
+        goal = tool_pose_at(T_fh, c.standoff)
+        ox, oy = plan_offset(ctx, plan)
+        goal[:3, 3] += goal[:3, 0] * ox + goal[:3, 1] * oy
+        prim = GoToPose(goal, max_lin_speed=c.approach_speed, max_ang_speed=0.5,
+                        tolerance=(c.approach_tolerance, math.radians(0.5)), frame=frame)
+        return MoveRequest(prim, timeout=10.0)
+
+    skill = MoveSkill(name, ctx, request, completed("at the stand-off", "approach failed"))
+    skill.bb.register_key("/wbc/alignment", access=Access.READ)
+    skill.bb.register_key("/wbc/search_plan", access=Access.READ)
+    return skill
+
+
+def touch(ctx: RobotContext, travel: float | None = None, name: str = "touch") -> MoveSkill:
+    """Forward until the board is felt (see the module docstring); ``travel`` [m] default standoff + margin."""
+    c = ctx.insertion
+    dist = travel if travel is not None else c.standoff + c.touch_margin
+    until = MoveConstraint.until("force", "z", "<=", c.touch_force, name="board_found")
+
+    def request() -> MoveRequest:
+        return MoveRequest(Velocity([0, 0, c.touch_speed, 0, 0, 0], distance=dist), [until],
+                           timeout=dist / c.touch_speed + 2.0)
+
+    return MoveSkill(name, ctx, request, stopped_by("board_found", "board found", "board not found"))
+
+
+def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
+    """Spiral under the contact hold until the nose catches in a hole (see the module docstring)."""
+    c = ctx.insertion
+    hold = MoveConstraint("force", "z", "=", c.contact_force, mode="regulator", gain=c.contact_gain,
+                          tolerance=c.contact_tolerance, name="contact_hold")
+    found = MoveConstraint.until("force", "xy", ">", c.hole_force, name="hole_found")
+    positions: list[np.ndarray] = []
+    state: dict = {}
+    skill: MoveSkill
+
+    def log(s: MoveSample) -> None:
+        positions.append(s.T_world_ee[:3, 3].copy())
+
+    def request() -> MoveRequest:
+        positions.clear()
+        spiral = spiral_for(ctx, skill.bb.get("/wbc/search_plan"))
+        state["spiral"] = spiral
+        return MoveRequest(spiral, [hold, found], timeout=spiral.duration + 2.0, on_tick=log)
+
+    def judge(res: MoveResult):
+        for e in res.ended_by:
+            if e.name == "hole_found":
+                return True, "hole found", float(e.value)
+        return False, "hole not found" if res.completed else f"search ended: {res.status.value}", None
+
+    def keep(res: MoveResult, ok: bool) -> None:
+        spiral = state["spiral"]
+        center = spiral.center_world
+        axes = res.T_start[:3, :2].copy()
+        pos = np.array(positions) if positions else None
+        info = {"positions": pos, "center": center, "axes": axes, "found": ok}
+        if pos is not None:
+            rel = (pos - center) @ axes
+            info["radius_reached"] = float(np.max(np.hypot(rel[:, 0], rel[:, 1])))
+            info["radius_end"] = float(math.hypot(rel[-1, 0], rel[-1, 1]))
+        skill.bb.set("/wbc/spiral", info, overwrite=True)
+
+    skill = MoveSkill(name, ctx, request, judge, on_result=keep)
+    skill.bb.register_key("/wbc/search_plan", access=Access.READ)
+    skill.bb.register_key("/wbc/spiral", access=Access.WRITE)
+    return skill
+
+
+def insert(ctx: RobotContext, name: str = "insert") -> MoveSkill:
+    """Push until the head bottoms out (see the module docstring)."""
+    c = ctx.insertion
+    until = MoveConstraint.until("force", "z", "<=", c.bottom_force, name="bottomed_out")
+
+    def request() -> MoveRequest:
+        return MoveRequest(Velocity([0, 0, c.insert_speed, 0, 0, 0], distance=c.insert_travel), [until],
+                           timeout=c.insert_travel / c.insert_speed + 2.0)
+
+    def judge(res: MoveResult):
+        for e in res.ended_by:
+            if e.name == "bottomed_out":
+                return True, "plug inserted", float(e.value)
+        return res.status not in (MoveStatus.FAULTED, MoveStatus.HALTED), "no bottom-out", None
+
+    return MoveSkill(name, ctx, request, judge)
+
+
+def push_through(ctx: RobotContext, stop_force: float, travel: float, name: str = "push_through") -> MoveSkill:
+    """VS's last waypoint: along the tool's axis to ``travel`` [m] ahead (beyond the surface), stopped when F_z
+    reaches ``stop_force`` [N] (negative: pushing); success either way unless the move faulted (the check or the
+    force search that follows decides)."""
+    until = MoveConstraint.until("force", "z", "<=", stop_force, name="pushed")
+    speed = ctx.params.through_speed
+
+    def request() -> MoveRequest:
+        return MoveRequest(Velocity([0, 0, speed, 0, 0, 0], distance=travel), [until], timeout=travel / speed + 2.0)
+
+    def judge(res: MoveResult):
+        for e in res.ended_by:
+            if e.name == "pushed":
+                return True, f"stopped at {e.value:.1f} N", float(e.value)
+        ok = res.status not in (MoveStatus.FAULTED, MoveStatus.HALTED)
+        return ok, "reached the waypoint beyond the hole" if res.completed else res.message, None
+
+    return MoveSkill(name, ctx, request, judge)
+
+
+def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
+    """Pull back: a stop on +20 N means the plug held (see the module docstring)."""
+    c = ctx.insertion
+    held = MoveConstraint.until("force", "z", ">", c.check_force, name="plug_held")
+
+    def request() -> MoveRequest:
+        return MoveRequest(Velocity([0, 0, -c.pull_speed, 0, 0, 0], distance=c.pull_distance), [held],
+                           timeout=c.pull_distance / c.pull_speed + 2.0)
+
+    return MoveSkill(name, ctx, request, stopped_by("plug_held", "plug held", "plug came back"))
+
+
+def release(ctx: RobotContext, name: str = "release") -> MoveSkill:
+    """Pull on after a passed check until the gripper has let go (|F_z| < 5 N at the end)."""
+    c = ctx.insertion
+
+    def request() -> MoveRequest:
+        return MoveRequest(Velocity([0, 0, -c.release_speed, 0, 0, 0], distance=c.release_distance),
+                           timeout=c.release_distance / c.release_speed + 2.0)
+
+    def judge(res: MoveResult):
+        let_go = res.completed and abs(float(res.end_wrench[2])) < 5.0
+        return let_go, "gripper let go" if let_go else "gripper still pulled", None
+
+    return MoveSkill(name, ctx, request, judge)
+
+
+__all__ = ["approach", "check", "find_hole", "insert", "plan_offset", "push_through", "release", "spiral_for",
+           "touch"]

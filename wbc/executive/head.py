@@ -1,0 +1,165 @@
+"""Head control (SPEC 9): the visual search that pans and tilts until the board's tag is seen, and the keep-in-view
+monitor that points the head at the tags for the rest of the run.
+
+:class:`VisualSearch` visits a pattern of head angles, nearest first, dwelling ``search_dwell`` [s] at each once the
+head has arrived (within 0.02 rad), and succeeds on the first reading after arrival in which the board tag has a
+pose. Its default pattern covers the pan range (the pans of ``StrategyParams.search_pans`` at each of
+``search_tilts``); a recovery search (``around_estimate=True``) visits offsets of +-0.3 and +-0.6 rad in pan and
++-0.25 rad in tilt around the direction where the tags are expected, and needs every tag the monitor watches.
+It fails when the pattern is exhausted ("board tag not seen").
+
+:class:`TagsInView` is the monitor's condition: SUCCESS while the tags it watches had poses within ``lost_after`` [s]
+(then it keeps the head pointed at them and the board's estimate on the blackboard up to date), FAILURE otherwise.
+:func:`keep_in_view` puts the two together: a selector without memory (the condition is re-checked every tick, and a
+running search is pre-empted as soon as the tags are back) under SuccessIsRunning, so the monitor never ends while
+the tags can be found; it fails only when the recovery search finds nothing.
+
+The board's estimate is kept in the odometry frame: T_odom_board = T_odom_base (odometry) T_base_board (vision).
+The wrist tag's position comes from the arm's kinematics: p_base = T_base_ee T_ee_wrist.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import py_trees
+from py_trees.common import Access, Status
+
+from .context import RobotContext
+from .vision_tracker import MONITOR_RATE, SERVO_RATE
+
+ROLES = ("board", "wrist")
+
+
+def _expected(ctx: RobotContext, bb, watch: tuple[str, ...]) -> np.ndarray | None:
+    """Where (base frame [m]) the head should look: the watched tags' mean expected position."""
+    pts = []
+    if bb.exists("/wbc/T_odom_board") and bb.get("/wbc/T_odom_board") is not None:
+        T = np.linalg.inv(ctx.T_odom_base()) @ bb.get("/wbc/T_odom_board")
+        pts.append(T[:3, 3])
+    if "wrist" in watch and ctx.geometry is not None:
+        pts.append((ctx.T_base_ee() @ ctx.geometry.T_ee_wrist)[:3, 3])
+    return np.mean(pts, axis=0) if pts else None
+
+
+class VisualSearch(py_trees.behaviour.Behaviour):
+    """Pan and tilt until the tags are seen (see the module docstring)."""
+
+    def __init__(self, name: str, ctx: RobotContext, watch: tuple[str, ...] = ("board",),
+                 around_estimate: bool = False) -> None:
+        super().__init__(name=name)
+        self.ctx, self.watch, self.around = ctx, tuple(watch), around_estimate
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
+
+    def _pattern(self) -> list[tuple[float, float]]:
+        ctx, p = self.ctx, self.ctx.params
+        geo = ctx.geometry
+        if self.around:
+            target = _expected(ctx, self.bb, self.watch)
+            pan0, tilt0 = geo.aim(target) if target is not None else ctx.robot.pan_tilt()
+            stops = [(pan0 + dp, tilt0 + dt) for dp in (0.0, 0.3, -0.3, 0.6, -0.6) for dt in (0.0, 0.25, -0.25)]
+        else:
+            pan_now = ctx.robot.pan_tilt()[0]
+            stops = [(pan, tilt) for tilt in p.search_tilts for pan in p.search_pans]
+            stops.sort(key=lambda s: (abs(s[0] - pan_now), s[1]))
+        return [geo.clip(*s) for s in stops]
+
+    def initialise(self) -> None:
+        self._stops = self._pattern()
+        self._k = -1
+        self._arrived = None
+        self.ctx.tracker.rate = SERVO_RATE
+        self._next()
+
+    def _next(self) -> None:
+        self._k += 1
+        self._arrived = None
+        if self._k < len(self._stops):
+            self.ctx.robot.command_pan_tilt(*self._stops[self._k])
+
+    def _seen(self, view) -> bool:
+        if view is None or self._arrived is None or view.stamp < self._arrived:
+            return False
+        if "board" in self.watch and view.T_base_board is None:
+            return False
+        return not ("wrist" in self.watch and view.T_base_wrist is None)
+
+    def update(self) -> Status:
+        ctx = self.ctx
+        view = ctx.tracker.latest
+        if self._seen(view):
+            if view.T_base_board is not None:
+                self.bb.set("/wbc/T_odom_board", ctx.T_odom_base() @ view.T_base_board, overwrite=True)
+            self.feedback_message = f"found at pan {view.pan_tilt[0]:+.2f}, tilt {view.pan_tilt[1]:+.2f} rad"
+            return Status.SUCCESS
+        if self._k >= len(self._stops):
+            self.feedback_message = f"{' and '.join(self.watch)} tag not seen anywhere in the search"
+            return Status.FAILURE
+        target = self._stops[self._k]
+        pt = ctx.robot.pan_tilt()
+        now = ctx.now()
+        if self._arrived is None and abs(pt[0] - target[0]) < 0.02 and abs(pt[1] - target[1]) < 0.02:
+            self._arrived = now
+        if self._arrived is not None and now - self._arrived >= ctx.params.search_dwell:
+            self._next()
+        self.feedback_message = f"looking at stop {self._k + 1} of {len(self._stops)}"
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        self.ctx.tracker.rate = MONITOR_RATE
+
+
+class TagsInView(py_trees.behaviour.Behaviour):
+    """The keep-in-view condition (see the module docstring)."""
+
+    def __init__(self, name: str, ctx: RobotContext, watch: tuple[str, ...] = ("board",)) -> None:
+        super().__init__(name=name)
+        self.ctx, self.watch = ctx, tuple(watch)
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
+        self._seen = {r: -math.inf for r in ROLES}
+        self._last_cmd = None
+        self._started: float | None = None
+
+    def update(self) -> Status:
+        ctx = self.ctx
+        if self._started is None:                       # the first tick: fresh from the search that found them
+            self._started = ctx.now()
+            self._seen = {r: self._started for r in ROLES}
+        view = ctx.tracker.latest
+        if view is not None:
+            if view.T_base_board is not None:
+                self._seen["board"] = view.stamp
+                self.bb.set("/wbc/T_odom_board", ctx.T_odom_base() @ view.T_base_board, overwrite=True)
+            if view.T_base_wrist is not None:
+                self._seen["wrist"] = view.stamp
+        now = ctx.now()
+        lost = [r for r in self.watch if now - self._seen[r] > ctx.params.lost_after]
+        if lost:
+            msg = f"lost the {' and '.join(lost)} tag"
+            if msg != self.feedback_message:
+                ctx.event(msg)
+            self.feedback_message = msg
+            self._last_cmd = None
+            return Status.FAILURE
+        target = _expected(ctx, self.bb, self.watch)
+        if target is not None:
+            cmd = ctx.geometry.aim(target)
+            if self._last_cmd is None or max(abs(cmd[0] - self._last_cmd[0]), abs(cmd[1] - self._last_cmd[1])) > 0.01:
+                ctx.robot.command_pan_tilt(*cmd)
+                self._last_cmd = cmd
+        self.feedback_message = f"{' and '.join(self.watch)} in view"
+        return Status.SUCCESS
+
+
+def keep_in_view(ctx: RobotContext, watch: tuple[str, ...], name: str = "keep in view") -> py_trees.behaviour.Behaviour:
+    """The monitor: tags in view, else a recovery search (see the module docstring)."""
+    sel = py_trees.composites.Selector(name=f"{name}: {' + '.join(watch)}", memory=False, children=[
+        TagsInView(f"{' + '.join(watch)} in view", ctx, watch),
+        VisualSearch(f"search for the {' + '.join(watch)} tag", ctx, watch, around_estimate=True)])
+    return py_trees.decorators.SuccessIsRunning(name=name, child=sel)
+
+
+__all__ = ["TagsInView", "VisualSearch", "keep_in_view"]

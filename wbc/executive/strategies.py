@@ -1,0 +1,128 @@
+"""The strategies of SPEC 8 as behaviour trees built from the same skills (SPEC 9's scenario).
+
+    trial (sequence, memory)
+      visual search                           pan and tilt until the board tag is seen
+      approach (parallel: succeeds with the sequence)
+        keep in view: board                   monitor (never ends while the tag can be found)
+        sequence: average readings -> drive up
+      work (parallel: succeeds with the sequence)
+        keep in view: board + wrist           monitor, with a recovery search when a tag is lost
+        sequence: deploy arm -> move in -> [attempt clock] -> VS far waypoint (base + arm) ->
+                  attempts (<= 3) of the strategy's attempt -> release
+      stow arm -> back away
+
+Attempts (sequence, memory):
+* ``vs``: VS near waypoint (arm) -> push through the hole to the waypoint beyond it (stopped at -40 N) -> check;
+* ``fi``: touch the board from the far waypoint -> find the hole -> insert -> check (vision only as the rough
+  alignment);
+* ``vs-fi``: VS near waypoint -> push through (stopped at F_z <= -12 N: the board, or the fins in the hole, reached:
+  the force insertion's touch) -> find the hole -> insert -> check.
+Each alignment waypoint is shifted by the search plan of the attempt loop (:class:`wbc.executive.attempts.Attempts`)
+so that a retry explores a different part of the board; in FI the first search plan is the shifted far waypoint.
+Every behaviour that can wait is bounded by a :class:`SimTimeout`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+from py_trees.common import Access, ParallelPolicy, Status
+
+from .attempts import Attempts
+from .context import RobotContext
+from .drive_up import AverageBoardPose, arm_pose, back_away, drive_up, move_in
+from .force_skills import check, find_hole, insert, plan_offset, push_through, release, touch
+from .head import VisualSearch, keep_in_view
+from .sim_time import SimTimeout
+from .visual_servo import VisualServo
+
+STRATEGIES = ("vs", "fi", "vs-fi")
+
+
+class MarkAttemptClock(py_trees.behaviour.Behaviour):
+    """Notes the robot time at which attempts are timed from (the end of the rough base move and arm deployment,
+    SPEC 10) on the blackboard's ``/wbc/attempt_clock``."""
+
+    def __init__(self, ctx: RobotContext) -> None:
+        super().__init__(name="start the attempt clock")
+        self.ctx = ctx
+        self.bb = self.attach_blackboard_client(name=self.name)
+        self.bb.register_key("/wbc/attempt_clock", access=Access.WRITE)
+
+    def update(self) -> Status:
+        self.bb.set("/wbc/attempt_clock", self.ctx.now(), overwrite=True)
+        return Status.SUCCESS
+
+
+def _waypoint(ctx: RobotContext, standoff: float, shifted: bool):
+    """T_tag_ee of the tool waypoint ``standoff`` in front of the hole, moved by the search plan if ``shifted``."""
+    bb = py_trees.blackboard.Client(name=f"waypoint {standoff:g}")
+    bb.register_key("/wbc/search_plan", access=Access.READ)
+
+    def waypoint() -> np.ndarray:
+        T = ctx.board.tool_waypoint(standoff)
+        if shifted and bb.exists("/wbc/search_plan"):
+            ox, oy = plan_offset(ctx, bb.get("/wbc/search_plan"))
+            T[:3, 3] += T[:3, 0] * ox + T[:3, 1] * oy
+        return T
+
+    return waypoint
+
+
+def _timed(child, seconds: float, ctx: RobotContext):
+    return SimTimeout(child, seconds, ctx.now, name=f"{child.name} (<= {seconds:g} s)")
+
+
+def attempt_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour:
+    """One attempt of ``strategy`` (see the module docstring)."""
+    p, c = ctx.params, ctx.insertion
+    if strategy == "fi":
+        children = [touch(ctx, travel=p.far_standoff + p.far_tolerance + c.touch_margin), find_hole(ctx),
+                    insert(ctx), check(ctx)]
+        return py_trees.composites.Sequence(name="FI attempt", memory=True, children=children)
+    near = _timed(VisualServo("VS near waypoint", ctx, _waypoint(ctx, p.near_standoff, True), p.near_tolerance,
+                              whole_body=False), p.servo_timeout, ctx)
+    if strategy == "vs":
+        children = [near, push_through(ctx, c.bottom_force, p.near_standoff + p.near_tolerance + p.through_depth),
+                    check(ctx)]
+        return py_trees.composites.Sequence(name="VS attempt", memory=True, children=children)
+    children = [near, push_through(ctx, c.touch_force, p.near_standoff + p.near_tolerance + c.touch_margin,
+                                   name="touch"), find_hole(ctx), insert(ctx), check(ctx)]
+    return py_trees.composites.Sequence(name="VS-FI attempt", memory=True, children=children)
+
+
+def _monitored(name: str, ctx: RobotContext, watch: tuple[str, ...], task) -> py_trees.behaviour.Behaviour:
+    return py_trees.composites.Parallel(name=name, policy=ParallelPolicy.SuccessOnSelected([task]),
+                                        children=[keep_in_view(ctx, watch), task])
+
+
+def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour:
+    """The whole trial's tree for ``strategy`` ("vs", "fi" or "vs-fi"; see the module docstring)."""
+    from wbc.errors import ConfigError
+
+    if strategy not in STRATEGIES:
+        raise ConfigError(f"unknown strategy {strategy!r}; valid: {', '.join(STRATEGIES)}")
+    p, c = ctx.params, ctx.insertion
+    search = _timed(VisualSearch("visual search", ctx, ("board",)), 60.0, ctx)
+    approach = py_trees.composites.Sequence(name="approach", memory=True, children=[
+        _timed(AverageBoardPose("average board readings", ctx), 10.0, ctx), drive_up(ctx)])
+    far = _timed(VisualServo("VS far waypoint", ctx, _waypoint(ctx, p.far_standoff, strategy == "fi"),
+                             p.far_tolerance, whole_body=True), p.servo_timeout, ctx)
+    attempts = Attempts(attempt_tree(strategy, ctx), ctx, max_attempts=c.max_attempts)
+    finish = [release(ctx)]
+    if strategy == "fi":                       # FI's alignment is the far waypoint: it is redone at each attempt
+        attempts = Attempts(py_trees.composites.Sequence(name="FI attempt", memory=True, children=[
+            far, attempt_tree("fi", ctx)]), ctx, max_attempts=c.max_attempts)
+        work_children = [arm_pose(ctx, p.deploy_arm, "deploy arm"), move_in(ctx), MarkAttemptClock(ctx), attempts]
+    else:
+        work_children = [arm_pose(ctx, p.deploy_arm, "deploy arm"), move_in(ctx), MarkAttemptClock(ctx), far,
+                         attempts]
+    work = py_trees.composites.Sequence(name="insert", memory=True, children=work_children + finish)
+    return py_trees.composites.Sequence(name=f"{strategy.upper()} trial", memory=True, children=[
+        search,
+        _monitored("approach with the board in view", ctx, ("board",), approach),
+        _monitored("work with both tags in view", ctx, ("board", "wrist"), work),
+        arm_pose(ctx, p.stow_arm, "stow arm"), back_away(ctx)])
+
+
+__all__ = ["STRATEGIES", "MarkAttemptClock", "attempt_tree", "build_tree"]

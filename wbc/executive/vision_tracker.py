@@ -1,0 +1,111 @@
+"""The robot side's view of the tags: stereo readings at a stated rate, kept with the head angles they were taken at.
+
+:class:`VisionTracker` asks the robot for a stereo frame at ``rate`` [Hz] (the camera's 15 Hz while a visual servo
+needs it, :data:`MONITOR_RATE` otherwise: keeping tags in view needs no more, and a rendered frame costs about 0.1 s
+of computing), runs :class:`wbc.perception.StereoTagPipeline` on it (``mode`` "render": the images through the tag
+detector; "project": the robot's on-board corner detector, :meth:`RobotInterface.camera_tag_corners`) and keeps the
+latest reading, stamped with the robot's time of the request. The robot hands back the same frame object when no
+new frame came (a dropped frame): that gives no new reading. Poses are reported in the
+base frame through the head's kinematics at the head angles read with the frame: T_base_tag =
+T_base_left(pan, tilt) T_left_tag.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wbc.errors import ConfigError
+from wbc.perception import StereoReading, StereoTagPipeline
+from wbc.robot_interface import RobotInterface
+
+from .geometry import RigGeometry
+
+#: vision modes: rendered images through the detector, or the robot's on-board corner detector
+VISION_MODES = ("render", "project")
+#: the camera's frame rate [Hz] (the servo's rate)
+SERVO_RATE = 15.0
+#: the rate [Hz] while only keeping tags in view
+MONITOR_RATE = 5.0
+
+
+@dataclass(frozen=True)
+class TagView:
+    """One reading with its context: ``reading`` (:class:`wbc.perception.StereoReading`), the head angles
+    ``pan_tilt`` [rad] and the base frame poses ``T_base_board`` / ``T_base_wrist`` (None where the tag has no pose)."""
+
+    reading: StereoReading
+    pan_tilt: tuple[float, float]
+    T_base_board: np.ndarray | None
+    T_base_wrist: np.ndarray | None
+
+    @property
+    def stamp(self) -> float:
+        return self.reading.stamp
+
+    @property
+    def both(self) -> bool:
+        """Both tags have poses (a servo may use the reading)."""
+        return self.reading.T_board_wrist is not None
+
+
+class VisionTracker:
+    """Stereo readings at a rate (see the module docstring). ``pipeline`` names the board and wrist fiducials."""
+
+    def __init__(self, robot: RobotInterface, pipeline: StereoTagPipeline, geometry: RigGeometry,
+                 mode: str = "project", rate: float = MONITOR_RATE) -> None:
+        if mode not in VISION_MODES:
+            raise ConfigError(f"unknown vision mode {mode!r}; valid: {', '.join(VISION_MODES)}")
+        if pipeline.board is None or pipeline.wrist is None:
+            raise ConfigError("the pipeline must name a board and a wrist fiducial")
+        self.robot, self.pipeline, self.geometry, self.mode = robot, pipeline, geometry, mode
+        self.rate = rate
+        self.latest: TagView | None = None
+        self.frames = 0
+        self._last_t = -np.inf
+        self._last_frame = None
+        self._hint: StereoReading | None = None
+
+    @property
+    def rate(self) -> float:
+        return self._rate
+
+    @rate.setter
+    def rate(self, hz: float) -> None:
+        if not (isinstance(hz, (int, float)) and np.isfinite(hz) and hz > 0):
+            raise ConfigError(f"vision rate must be a positive number [Hz]; got {hz!r}")
+        self._rate = float(hz)
+
+    def reset(self) -> None:
+        self.latest = None
+        self._last_t = -np.inf
+        self._hint = None
+        self._last_frame = None
+
+    def poll(self) -> TagView | None:
+        """Take and process a frame if one is due (returns the new view, else None)."""
+        t = self.robot.time()
+        if t < self._last_t + 1.0 / self._rate - 1e-9:
+            return None
+        self._last_t = t
+        pan, tilt = self.robot.pan_tilt()
+        left, right = self.robot.camera_tag_corners() if self.mode == "project" else self.robot.camera_images()
+        if left is self._last_frame:
+            return None                                     # the same frame again (a dropped one): nothing new
+        self._last_frame = left
+        if self.mode == "project":
+            reading = self.pipeline.process_corners(left, right, t)
+        else:
+            reading = self.pipeline.process(left, right, t, hint=self._hint)
+        self._hint = reading
+        T_bl = self.geometry.T_base_left(pan, tilt)
+        b, w = reading.tags[self.pipeline.board], reading.tags[self.pipeline.wrist]
+        view = TagView(reading, (pan, tilt), T_bl @ b.T_left_tag if b.has_pose else None,
+                       T_bl @ w.T_left_tag if w.has_pose else None)
+        self.latest = view
+        self.frames += 1
+        return view
+
+
+__all__ = ["MONITOR_RATE", "SERVO_RATE", "VISION_MODES", "TagView", "VisionTracker"]

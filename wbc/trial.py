@@ -1,0 +1,159 @@
+"""One whole simulated trial (SPEC 9-10): the plant from a start pose relative to the board, the robot side built as a
+real robot's would be (its model, calibration, mounts, the task board's drawing), a strategy's tree run by the
+executive, and the verdict from the ground truth.
+
+Start pose (``start`` = (X [m], Y [m], heading [deg])): the base's origin X metres in front of the target hole along
+the board's normal, Y metres to the side (positive: to the robot's left when it faces the board), turned
+``heading`` degrees (counter-clockwise seen from above) from facing the board. Accepted: 0.9 <= X <= 4 m (nearer, the
+base would touch the board), |Y| <= 3 m, |heading| <= 90 deg. The arm starts stowed, the head level and forward.
+
+The robot side gets: the controller's model of the mobile WAM; a stereo calibration made from the cameras' nominal
+model with a seeded calibration error (:meth:`StereoCalibration.with_error`, one per trial as each robot has one);
+the nominal mounts (:func:`wbc.sim.nominal_mounts`); and vision either rendered (``vision="render"``: images through
+the tag detector) or projected (``"project"``: the plant's on-board corner detector). Ground truth is read only for
+the verdict: the plug in the target hole and the gripper let go is a success; the check passing with the plug in a
+neighbour is a failure ("plug in the wrong hole").
+
+Randomness: the plant is seeded with ``seed`` (its sensor and projection noise), the calibration error with
+[seed, 1]. Attempts are timed from the end of the deploy (SPEC 10), the trial from the start.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .errors import ConfigError
+from .executive import (
+    STRATEGIES,
+    VISION_MODES,
+    Executive,
+    RigGeometry,
+    RobotContext,
+    StrategyParams,
+    TaskBoard,
+    VisionTracker,
+    build_tree,
+)
+from .insertion_trial import CONTROLLERS, default_model, default_scene
+from .perception import Fiducial, StereoCalibration, StereoTagPipeline
+from .robot_model import RobotModel
+
+START_LIMITS = {"x": (0.9, 4.0), "y": (-3.0, 3.0), "heading_deg": (-90.0, 90.0)}
+_HEAD: dict = {}
+
+
+def check_start(start) -> tuple[float, float, float]:
+    """(X, Y, heading_deg) checked against :data:`START_LIMITS` (:class:`wbc.ConfigError` naming the bounds)."""
+    try:
+        x, y, h = (float(v) for v in start)
+    except (TypeError, ValueError):
+        raise ConfigError(f"start must be three numbers (X [m], Y [m], heading [deg]); got {start!r}") from None
+    for name, v in zip(("x", "y", "heading_deg"), (x, y, h), strict=True):
+        lo, hi = START_LIMITS[name]
+        if not (math.isfinite(v) and lo <= v <= hi):
+            where = " (the base would be inside or against the board)" if name == "x" and v < lo else ""
+            raise ConfigError(f"start {name} = {v} is out of range [{lo}, {hi}]{where}")
+    return x, y, h
+
+
+def start_base_pose(scene, start) -> tuple[float, float, float]:
+    """The base's world pose (x, y, yaw) for a start relative to the board (module docstring)."""
+    x, y, h = check_start(start)
+    T = scene.hole_pose("target")
+    n = T[:3, 2].copy()
+    n[2] = 0.0
+    n /= np.linalg.norm(n)
+    left = np.array([-n[1], n[0], 0.0])            # to the robot's left when it faces the board (-n)
+    p = T[:3, 3] + x * n - y * left
+    yaw = math.atan2(-n[1], -n[0]) + math.radians(h)
+    return float(p[0]), float(p[1]), float(yaw)
+
+
+def head_model() -> RobotModel:
+    """The pan-tilt chain of the mobile WAM (built once per process)."""
+    if "head" not in _HEAD:
+        from .sim import MOBILE_WAM_XML
+
+        _HEAD["head"] = RobotModel.from_mjcf(MOBILE_WAM_XML, "ptu_tilt", arm_joints=("pan", "tilt"))
+    return _HEAD["head"]
+
+
+def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None) -> RobotContext:
+    """The robot side of a trial over ``plant`` (module docstring)."""
+    from .sim import BOARD_TAG, WRIST_TAG, nominal_mounts
+
+    mounts = nominal_mounts(scene)
+    geometry = RigGeometry(head_model(), mounts["T_tilt_left"], mounts["T_ee_wrist"])
+    board = TaskBoard(mounts["T_tag_hole"], scene.config.hole_spacing)
+    cm = plant.camera_model
+    cal = StereoCalibration.from_pinhole(cm.width, cm.height, cm.fovy_deg, cm.T_left_right)
+    cal = cal.with_error(np.random.default_rng([seed, 1]))
+    fids = [Fiducial("board", BOARD_TAG.tag_id, BOARD_TAG.black_size),
+            Fiducial("wrist", WRIST_TAG.tag_id, WRIST_TAG.black_size)]
+    tracker = VisionTracker(plant, StereoTagPipeline(cal, fids, board="board", wrist="wrist"), geometry, mode=vision)
+    return RobotContext(plant, default_model(), controller=controller, tracker=tracker, geometry=geometry,
+                        board=board, say=say)
+
+
+def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, vision: str = "project",
+              controller: str = "qp", say=None, max_sim_time: float = 150.0, max_wall_time: float = 900.0,
+              trace: bool = False) -> dict:
+    """Run one trial; returns its JSON-ready record: ``success``, ``attempts``, ``sim_time_s``,
+    ``attempt_times_s``, ``seed``, ``strategy``, ``start``, ``hole`` (ground truth: the hole the plug is in, or
+    None), ``reason`` (why it failed; None on success), ``controller``, ``vision``, ``wall_time_s``, ``phases``,
+    ``attempt_results``, ``events``. ``say`` is called with each event's text as it happens."""
+    from .sim import Plant
+
+    if strategy not in STRATEGIES:
+        raise ConfigError(f"unknown strategy {strategy!r}; valid: {', '.join(STRATEGIES)}")
+    if vision not in VISION_MODES:
+        raise ConfigError(f"unknown vision mode {vision!r}; valid: {', '.join(VISION_MODES)}")
+    if controller not in CONTROLLERS:
+        raise ConfigError(f"unknown controller {controller!r}; valid: {', '.join(CONTROLLERS)}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be a non-negative integer; got {seed!r}")
+    seed = int(seed)
+    start = check_start(start)
+    wall0 = time.perf_counter()
+    scene = default_scene()
+    plant = Plant.from_scene(scene, seed=seed, base_pose=start_base_pose(scene, start),
+                             arm_q=np.array(StrategyParams().stow_arm))
+    try:
+        ctx = robot_side(plant, scene, seed, vision, controller, say=say)
+        root = build_tree(strategy, ctx)
+        ex = Executive(ctx, root, max_sim_time=max_sim_time, max_wall_time=max_wall_time)
+        res = ex.run()
+        st = plant.truth.plug_state()
+        hole = st.inserted_hole
+        success = res.success and hole == "target"
+        reason = res.reason
+        if res.success and hole != "target":
+            reason = f"plug in the {hole} hole" if hole else "the check passed but the plug is not in a hole"
+        times = []
+        for k, a in enumerate(ctx.log.attempts):
+            t_from = a.t_start if k else _attempt_clock(ctx, a.t_start)
+            times.append(a.t_end - t_from)
+        return {"success": bool(success), "attempts": len(ctx.log.attempts), "sim_time_s": res.sim_time_s,
+                "attempt_times_s": times, "seed": seed, "strategy": strategy,
+                "start": {"x_m": start[0], "y_m": start[1], "heading_deg": start[2]}, "hole": hole,
+                "reason": None if success else reason, "controller": controller, "vision": vision,
+                "wall_time_s": time.perf_counter() - wall0, "released": bool(st.released) if hasattr(st, "released")
+                else None,
+                "phases": [p.to_dict() for p in ctx.log.phases],
+                "attempt_results": [a.to_dict() for a in ctx.log.attempts],
+                "events": [[t, e] for t, e in ctx.log.events]}
+    finally:
+        plant.close()
+
+
+def _attempt_clock(ctx: RobotContext, fallback: float) -> float:
+    import py_trees
+
+    bb = py_trees.blackboard.Blackboard
+    try:
+        return float(bb.get("/wbc/attempt_clock"))
+    except KeyError:
+        return fallback
