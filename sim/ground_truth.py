@@ -157,3 +157,52 @@ class GroundTruth:
     def hole_pose(self, name: str = "target") -> np.ndarray:
         """(4, 4) T_world_hole (board axes, on the front surface)."""
         return self._p.scene.hole_pose(name)
+
+    def board_tag_view(self, pan_step: float = 0.05) -> tuple[float, float] | None:
+        """(pan, tilt) [rad] from which both cameras would see the whole board tag (in front of them, facing them,
+        inside the images, no corner hidden by other geometry) with the robot as it stands now, or None if no head
+        angle does: a sweep of the pan range in ``pan_step`` with the tilt that levels the pair's axis on the tag.
+        For choosing start poses ("the board tag is visible from here", SPEC 10); the run's state is not touched."""
+        import mujoco
+
+        from .tag_projection import TagProjector
+        from .tags import BOARD_TAG, tag_corners
+
+        p = self._p
+        m = p.model
+        d = mujoco.MjData(m)
+        d.qpos[:] = p.data.qpos
+        proj = TagProjector(p.camera_model, np.random.default_rng(0))
+        corners_tag = np.c_[tag_corners(BOARD_TAG.black_size), np.ones(4)].T
+        lo, hi = p._ptu_lo, p._ptu_hi
+        pan_adr, tilt_adr = (int(a) for a in p._ptu_q)
+        cam = m.camera("left").id
+        best = None
+        for pan in np.arange(lo[0], hi[0] + 1e-9, pan_step):
+            d.qpos[pan_adr], d.qpos[tilt_adr] = pan, 0.0
+            mujoco.mj_forward(m, d)
+            tag = int(m.site(BOARD_TAG.name).id)
+            p_tag = d.site_xpos[tag]
+            eye = d.cam_xpos[cam]
+            tilt = float(np.clip(math.atan2(eye[2] - p_tag[2], math.hypot(*(p_tag[:2] - eye[:2]))), lo[1], hi[1]))
+            d.qpos[tilt_adr] = tilt
+            mujoco.mj_forward(m, d)
+            T_tag = np.eye(4)
+            T_tag[:3, :3] = d.site_xmat[tag].reshape(3, 3)
+            T_tag[:3, 3] = d.site_xpos[tag]
+            T_wl = np.eye(4)
+            T_wl[:3, :3] = d.cam_xmat[cam].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])
+            T_wl[:3, 3] = d.cam_xpos[cam]
+            left, right = proj.project({BOARD_TAG.tag_id: np.linalg.inv(T_wl) @ T_tag},
+                                       {BOARD_TAG.tag_id: BOARD_TAG.black_size})
+            if BOARD_TAG.tag_id not in left or BOARD_TAG.tag_id not in right:
+                continue
+            world = (T_tag @ corners_tag)[:3].T
+            geom = p._tag_geoms[BOARD_TAG.tag_id]
+            eyes = (d.cam_xpos[cam], d.cam_xpos[m.camera("right").id])
+            if any(p._hidden(np.array(e), world, geom, d) for e in eyes):
+                continue
+            if best is None or abs(pan) < abs(best[0]):
+                best = (float(pan), tilt)
+        return best
+

@@ -486,15 +486,26 @@ class Plant(RobotInterface):
         """Time [s] of the latest projection-mode frame (-inf before the first)."""
         return self._corners_stamp
 
-    def _hidden(self, eye: np.ndarray, points: np.ndarray, own_geom: int) -> bool:
-        """Whether any of ``points`` (world) is hidden from ``eye`` by a geom other than ``own_geom`` (the tag's)."""
+    def _hidden(self, eye: np.ndarray, points: np.ndarray, own_geom: int, data: mujoco.MjData | None = None) -> bool:
+        """Whether any of ``points`` (world) is hidden from ``eye`` by a geom other than ``own_geom`` (the tag's), in
+        ``data`` (default: the plant's own). A ray that meets the tag's own geom first goes on through it (the tag is
+        a thin plate: what lies behind it still hides a point behind it)."""
+        data = self.data if data is None else data
         geomid = np.zeros(1, dtype=np.int32)
         for p in points:
             ray = p - eye
             dist = float(np.linalg.norm(ray))
-            hit = mujoco.mj_ray(self.model, self.data, eye, ray / dist, self._ray_groups, 1, self._head_body, geomid)
-            if hit >= 0.0 and hit < dist - 2e-3 and int(geomid[0]) != own_geom:
-                return True
+            u = ray / dist
+            start, travelled = np.array(eye, dtype=float), 0.0
+            for _ in range(4):
+                hit = mujoco.mj_ray(self.model, data, start, u, self._ray_groups, 1, self._head_body, geomid)
+                if hit < 0.0 or travelled + hit >= dist - 2e-3:
+                    break
+                if int(geomid[0]) != own_geom:
+                    return True
+                step = hit + 1e-3                   # through the plate (0.3 mm thick)
+                start = start + step * u
+                travelled += step
         return False
 
     @property

@@ -1,11 +1,13 @@
 """The ``wbc`` command.
 
-``wbc demo`` runs one force insertion (SPEC 8 "FI", :func:`wbc.insertion_trial.run_insertion`) over the MuJoCo plant:
-the base parked in front of the task board, the arm deployed, a rough alignment with a seeded error of up to 20 mm,
-then touch, spiral search, insert and check, retried up to 3 times. It prints each attempt's phases with their times
-and the forces that ended them, and the verdict (judged with the plant's ground truth: a plug in a neighbouring hole
-is a failure). ``--json`` makes the last line printed one JSON object: ``success`` (bool), ``attempts`` (int),
-``sim_time_s`` (float), ``seed`` and the rest of the result (no force trace).
+``wbc run --strategy {vs,fi,vs-fi} --start X Y HEADING_DEG`` runs one whole trial (:func:`wbc.trial.run_trial`):
+the robot starts X m in front of the board, Y m to its side, turned HEADING_DEG, and the py_trees executive runs the
+visual search, drive-up, deploy, visual servo, the strategy's insertion attempts (up to 3), check, stow and back-away
+in simulated time. Each phase is printed as it happens; the verdict is judged with the plant's ground truth (a plug in a
+neighbouring hole is a failure). ``--vision {render,project}``, ``--controller {qp,rmrc}``, ``--seed N``,
+``--show-tree`` (print the tree first); with ``--json`` the last line is one JSON object with ``success``,
+``attempts``, ``sim_time_s``, ``attempt_times_s``, ``seed``, ``strategy``, ``start``, ``hole``, ``reason`` (null on
+success) and the attempts' phases. ``wbc demo`` is ``wbc run --strategy vs-fi --vision render`` from the default start.
 
 ``wbc reach`` runs :func:`wbc.demo.reach_demo` (an RMRC reach of the mobile WAM to the edge of the arm's reach, the
 demo before the insertion existed), prints the tracking errors and manipulabilities about every 0.5 s and a summary,
@@ -33,7 +35,11 @@ from collections.abc import Sequence
 from . import __version__
 from .demo import BASES, ORIENTATION_TOL_DEG, POSITION_TOL_MM, reach_demo
 from .errors import WbcError
-from .insertion_trial import CONTROLLERS, MAX_OFFSET
+from .insertion_trial import CONTROLLERS
+
+# the trial's choices, kept here so that the parser does not import the executive (a test holds them equal)
+STRATEGIES = ("vs", "fi", "vs-fi")
+DEFAULT_START = (2.0, 0.5, 20.0)
 
 # the vision experiment's constants, kept here so that the parser does not import it (it loads MuJoCo and OpenCV);
 # a test holds them equal to wbc.experiments.vision's
@@ -49,18 +55,23 @@ def _build_parser() -> argparse.ArgumentParser:
                                 "RMRC reach, stereo vision accuracy.")
     parser.add_argument("--version", action="version", version=f"wbc {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    run = sub.add_parser(
+        "run", help="one whole trial: find the board, drive up, insert the plug (VS, FI or VS-FI), stow, back away",
+        description="Run one trial of an insertion strategy (SPEC 8-9) from a start pose relative to the board: "
+                    "visual search, drive-up, deploy, visual servo, force insertion with retries, check, stow and "
+                    "back-away, ticked by the py_trees executive in simulated time over the MuJoCo plant. Prints "
+                    "the phases as they happen; the verdict is judged with the plant's ground truth.")
+    _trial_options(run, default_vision="project")
+    run.add_argument("--strategy", choices=STRATEGIES, default="vs-fi", help="insertion strategy (default: vs-fi)")
+    run.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "HEADING_DEG"), default=DEFAULT_START,
+                     help="start pose: X m in front of the board, Y m to its side (+: the robot's left), heading "
+                          f"in degrees (0: facing it); default {' '.join(f'{v:g}' for v in DEFAULT_START)}")
     demo = sub.add_parser(
-        "demo", help="force insertion of the plug into the task board's target hole (MuJoCo plant)",
-        description="Insert the Christmas-tree plug into the target hole by force (SPEC 8 FI): touch the board, spiral "
-                    "for the hole under a -14 N contact hold, push to -40 N, pull back to check, retried up to 3 "
-                    "times; the rough alignment is the true hole pose plus a seeded error of up to 20 mm.")
-    demo.add_argument("--seed", type=int, default=0, help="seed of the alignment error and the plant's noise "
-                                                          "(default: 0)")
-    demo.add_argument("--controller", choices=CONTROLLERS, default="qp",
-                      help="controller of the arm-only moves (default: qp)")
-    demo.add_argument("--max-offset", type=float, default=1e3 * MAX_OFFSET, metavar="MM",
-                      help=f"radius of the alignment error disc [mm] (default: {1e3 * MAX_OFFSET:g})")
-    demo.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
+        "demo", help="the VS-FI strategy with rendered vision from a default start pose (wbc run preset)",
+        description="Run VS-FI (visual servo, then force insertion) with rendered stereo vision from the default "
+                    f"start pose ({' '.join(f'{v:g}' for v in DEFAULT_START)}); the same as wbc run --strategy "
+                    "vs-fi --vision render.")
+    _trial_options(demo, default_vision="render")
     reach = sub.add_parser(
         "reach", help="RMRC reach of the mobile WAM to a target at the edge of the arm's reach",
         description="Drive the mobile WAM's plug tip with RMRC to a seeded random target about 1 m from the shoulder, "
@@ -110,6 +121,17 @@ def _print_table(result: dict) -> None:
               f"{s['base_travel_m']:10.3f}")
 
 
+def _trial_options(p: argparse.ArgumentParser, default_vision: str) -> None:
+    p.add_argument("--seed", type=int, default=0, help="seed of the plant's noise and the calibration error "
+                                                      "(default: 0)")
+    p.add_argument("--vision", choices=VISION_MODES, default=default_vision,
+                   help=f"rendered images through the tag detector, or projected corners (default: {default_vision})")
+    p.add_argument("--controller", choices=CONTROLLERS, default="qp",
+                   help="controller of the arm and whole-body moves (default: qp)")
+    p.add_argument("--show-tree", action="store_true", help="print the behaviour tree before the run")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
+
+
 def _print_summary(r: dict) -> None:
     p = r["target_position_m"]
     print(f"base {r['base']}, seed {r['seed']}: target at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, "
@@ -149,42 +171,33 @@ def _reach(args: argparse.Namespace) -> int:
     return 0
 
 
-_PHASE_NAMES = {"approach": "approach", "touch": "touch", "find_hole": "find hole", "insert": "insert",
-                "check": "check", "release": "release"}
-_ENDING = {"touch": "F_z", "find_hole": "|F_xy|", "insert": "F_z", "check": "F_z"}
+def print_trial(r: dict) -> None:
+    """The human summary of a trial: attempts and the verdict."""
+    for a in r["attempt_results"]:
+        print(f"attempt {a['index']}: {a['outcome']} ({a['duration']:.2f} s)")
+    verdict = "SUCCESS" if r["success"] else "FAILURE"
+    where = f"the plug is in the {r['hole']} hole" if r["hole"] else "no plug in the board"
+    times = ", ".join(f"{t:.2f}" for t in r["attempt_times_s"]) or "-"
+    print(f"{verdict}: {where} (ground truth); {r['attempts']} attempt{'s' if r['attempts'] != 1 else ''} "
+          f"(times {times} s), {r['sim_time_s']:.1f} s simulated in {r['wall_time_s']:.1f} s"
+          + ("" if r["success"] else f"; reason: {r['reason']}"))
 
 
-def print_insertion(res) -> None:
-    """The human summary of a force insertion: set-up, each attempt's phases, the verdict."""
-    print(f"Force insertion (SPEC 8 FI), mobile WAM on the MuJoCo plant, {res.controller.upper()} controller, "
-          f"seed {res.seed}")
-    ox, oy = (1e3 * v for v in res.offset)
-    print(f"base parked in front of the board, arm deployed in {res.deploy_time_s:.2f} s; rough alignment = the "
-          f"target hole + ({ox:+.1f}, {oy:+.1f}) mm ({res.offset_mm:.1f} mm)")
-    t0 = res.attempt_results[0].t_start if res.attempt_results else 0.0
-    for a in res.attempt_results:
-        print(f"attempt {a.index}: {a.outcome}" + (f" (spiral from r = {a.spiral['start_radius'] * 1e3:.1f} mm, "
-                                                   f"turned {a.spiral['phase']:.2f} rad)" if a.index > 1 else ""))
-        print(f"  {'phase':10s} {'result':22s} {'from [s]':>8s} {'to [s]':>7s}  ended by")
-        for p in a.phases:
-            ended = "" if p.value is None else (f"|F_xy| {p.value:.1f} N" if p.name == "find_hole" else
-                                                f"{_ENDING.get(p.name, 'F')} {p.value:+.1f} N")
-            print(f"  {_PHASE_NAMES.get(p.name, p.name):10s} {p.label:22s} {p.t_start - t0:8.2f} {p.t_end - t0:7.2f}"
-                  f"  {ended}".rstrip())
-    verdict = "SUCCESS" if res.success else "FAILURE"
-    where = f"the plug is in the {res.hole} hole" if res.hole else "no plug in the board"
-    print(f"{verdict}: check {'passed' if res.check_passed else 'failed'}, {where} (ground truth); {res.attempts} "
-          f"attempt{'s' if res.attempts != 1 else ''}, {res.sim_time_s:.2f} s simulated")
+def _run(args: argparse.Namespace, strategy: str | None = None, start=None) -> int:
+    from .trial import run_trial
+
+    rec = run_trial(strategy or args.strategy, start if start is not None else args.start, seed=args.seed,
+                    vision=args.vision, controller=args.controller, say=lambda text: print(text, flush=True),
+                    on_tree=print if args.show_tree else None)
+    print_trial(rec)
+    if args.json:
+        keep = {k: v for k, v in rec.items() if k not in ("phases", "events")}
+        print(json.dumps(keep, allow_nan=False))
+    return 0
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from .insertion_trial import run_insertion
-
-    res = run_insertion(seed=args.seed, controller=args.controller, max_offset=args.max_offset * 1e-3, record=False)
-    print_insertion(res)
-    if args.json:
-        print(json.dumps(res.to_dict(), allow_nan=False))
-    return 0
+    return _run(args, "vs-fi", DEFAULT_START)
 
 
 def _mm(v: float | None, fmt: str = ".2f") -> str:
@@ -227,7 +240,7 @@ def _vision(args: argparse.Namespace) -> int:
     return 0
 
 
-_COMMANDS = {"demo": _demo, "reach": _reach, "vision": _vision}
+_COMMANDS = {"run": _run, "demo": _demo, "reach": _reach, "vision": _vision}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -4,7 +4,8 @@ and check that it held; retried from a shifted search when the check fails.
 :class:`ForceInsertion` runs the strategy over the robot interface only (boundary 1 of DESIGN.md): it is given a rough
 alignment, T_<frame>_hole, the pose of the hole in a frame of the robot (``config.alignment_frame``, the base by
 default: what a visual servo or, until vision exists, the simulation's ground truth provides; board axes, z out of the
-surface towards the robot), and runs arm-only constrained moves (:func:`wbc.moves.run_move`). One attempt:
+surface towards the robot), and runs the force insertion's skills (:mod:`wbc.executive.force_skills`, the same the FI and VS-FI trees run),
+each one arm-only constrained move. One attempt:
 
 1. **approach**: :class:`wbc.moves.GoToPose` to the tool pose ``standoff`` in front of the spiral's starting point,
    plug axis along the hole's (the ee's z into the board), relative to the alignment frame (so that the base's coarse
@@ -68,8 +69,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .errors import ConfigError
-from .moves import GoToPose, MoveResult, MoveStatus, Spiral, Velocity, run_move
-from .moves.conditions import MoveConstraint, MoveSample
+from .moves import MoveResult, MoveStatus
+from .moves.conditions import MoveSample
 from .pose_error import check_target
 from .robot_interface import RobotInterface
 from .robot_model import RobotModel
@@ -323,11 +324,15 @@ def next_search(plan: SearchPlan, attempt: AttemptResult, positions: np.ndarray 
 
 # ================================================================================ the strategy
 class ForceInsertion:
-    """SPEC 8's force insertion over a robot (see the module docstring).
+    """SPEC 8's force insertion over a robot from a given rough alignment (see the module docstring).
 
     ``model``: the controller's :class:`wbc.RobotModel` (with a base, for the base-frame alignment); ``controller``:
     an arm-only controller over it (:func:`wbc.moves.make_controller`: the QP controller with the base locked, or
     RMRC with ``lock_base=True``); ``config``: :class:`InsertionConfig`.
+
+    It runs the same skills as the FI and VS-FI trees (:mod:`wbc.executive.force_skills`, one implementation): the
+    tree attempts(approach -> touch -> find hole -> insert -> check), then release, ticked by
+    :class:`wbc.executive.Executive` in robot time.
     """
 
     def __init__(self, model: RobotModel, controller, config: InsertionConfig | None = None) -> None:
@@ -340,176 +345,64 @@ class ForceInsertion:
         c = self.config
         if c.alignment_frame not in ("world", "ee"):
             model.frame_id(c.alignment_frame)          # a ModelError naming the valid frames
-        self.touch = MoveConstraint.until("force", "z", "<=", c.touch_force, name="board_found")
-        self.hold = MoveConstraint("force", "z", "=", c.contact_force, mode="regulator", gain=c.contact_gain,
-                                   tolerance=c.contact_tolerance, name="contact_hold")
-        self.hole_found = MoveConstraint.until("force", "xy", ">", c.hole_force, name="hole_found")
-        self.bottomed = MoveConstraint.until("force", "z", "<=", c.bottom_force, name="bottomed_out")
-        self.held = MoveConstraint.until("force", "z", ">", c.check_force, name="plug_held")
 
-    # ------------------------------------------------------------------ one move
-    def _move(self, primitive, constraints=(), *, timeout: float) -> MoveResult:
-        return run_move(self._robot, self.controller, self.model, primitive, constraints, timeout=timeout,
-                        safety_force=self.config.safety_force, record=False, on_tick=self._on_tick)
+    def tree(self, ctx):
+        """The insertion's tree over a :class:`wbc.executive.RobotContext`."""
+        import py_trees
 
-    @staticmethod
-    def _phase(name: str, res: MoveResult, ok: bool, label: str, value: float | None = None) -> PhaseOutcome:
-        return PhaseOutcome(name=name, status=res.status.value, ok=ok, label=label, t_start=res.start_time,
-                            t_end=res.end_time, value=value, force=[float(x) for x in res_force(res)],
-                            distance=res.distance, message=res.message)
+        from .executive import Attempts
+        from .executive import force_skills as fs
 
-    # ------------------------------------------------------------------ the run
+        attempt = py_trees.composites.Sequence(name="FI attempt", memory=True, children=[
+            fs.approach(ctx), fs.touch(ctx), fs.find_hole(ctx), fs.insert(ctx), fs.check(ctx)])
+        return py_trees.composites.Sequence(name="force insertion", memory=True, children=[
+            Attempts(attempt, ctx, max_attempts=self.config.max_attempts), fs.release(ctx)])
+
     def run(self, robot: RobotInterface, T_frame_hole: np.ndarray, *, record: bool = True,
             on_tick: Callable[[MoveSample], None] | None = None) -> InsertionResult:
         """Run the insertion on ``robot`` from the rough alignment ``T_frame_hole`` (4, 4), the hole's pose in
         ``config.alignment_frame`` (board axes, z out of the surface). ``record``: keep the force trace;
-        ``on_tick``: called after every control tick with its sample (e.g. to log ground truth alongside)."""
+        ``on_tick``: called after every control tick of a move with its sample (e.g. to log ground truth)."""
+        from .executive import Executive, RobotContext
+
         T_fh = check_target(T_frame_hole)
         c = self.config
-        self._robot = robot
-        self._user_tick = on_tick
-        self._record = record
-        self._rows: list[tuple] = []
-        self._phase_idx = 0
-        self._attempt = 1
-        self._spiral_pos: list[np.ndarray] | None = None
-        frame = c.alignment_frame
-        plan = SearchPlan()
-        attempts: list[AttemptResult] = []
-        aborted = None
+        ctx = RobotContext(robot, self.model, insertion=c, controllers={"arm": self.controller})
+        rows: list[tuple] = []
+        names = list(PHASES) + [RELEASE]
+        if record:
+            def trace_tick(s: MoveSample) -> None:
+                f = s.wrench_ee
+                k = names.index(ctx.phase) if ctx.phase in names else 0
+                rows.append((s.t, float(f[0]), float(f[1]), float(f[2]), k, max(ctx.attempt, 1)))
+            ctx.tick_hooks.append(trace_tick)
+        if on_tick is not None:
+            ctx.tick_hooks.append(on_tick)
+        ex = Executive(ctx, self.tree(ctx), max_sim_time=c.max_attempts * 60.0 + 30.0)
         t_first = robot.time()
-        check_passed = False
-        for k in range(1, c.max_attempts + 1):
-            self._attempt = k
-            att, info = self._attempt_once(k, T_fh, frame, plan)
-            attempts.append(att)
-            if att.check_passed:
-                check_passed = True
-                break
-            last = att.phases[-1]
-            if last.status in (MoveStatus.FAULTED.value, MoveStatus.HALTED.value):
-                aborted = f"attempt {k}, {last.name}: {last.message}"
-                break
-            if k < c.max_attempts:
-                plan = next_search(plan, att, info["positions"], info["center"], info["axes"], c)
-                att.spiral["next"] = asdict(plan)
-        t_end = robot.time()
+        ex.run({"/wbc/alignment": (T_fh, c.alignment_frame), "/wbc/search_plan": SearchPlan()})
+        attempts = ctx.log.attempts
+        check_passed = bool(attempts) and attempts[-1].check_passed
+        t_end = attempts[-1].t_end if attempts else robot.time()
+        aborted = None
+        if attempts and not check_passed:
+            last = attempts[-1].phases[-1] if attempts[-1].phases else None
+            if last is not None and last.status in (MoveStatus.FAULTED.value, MoveStatus.HALTED.value):
+                aborted = f"attempt {attempts[-1].index}, {last.name}: {last.message}"
         release_time, released = 0.0, None
-        if check_passed:
-            self._phase_idx = len(PHASES)
-            res = self._move(Velocity([0, 0, -c.release_speed, 0, 0, 0], distance=c.release_distance),
-                             timeout=c.release_distance / c.release_speed + 2.0)
-            fz = float(res_force(res)[2])
-            released = res.completed and abs(fz) < 5.0
-            attempts[-1].phases.append(self._phase(RELEASE, res, bool(released),
-                                                   "gripper let go" if released else "gripper still pulled"))
-            release_time = res.end_time - t_end
-        trace = self._trace() if record else None
+        rel = [p for p in ctx.log.phases if p.name == RELEASE]
+        if check_passed and rel:
+            released = rel[-1].ok
+            attempts[-1].phases.append(rel[-1])
+            release_time = rel[-1].t_end - t_end
+        trace = None
+        if record:
+            a = np.array(rows, dtype=float).reshape(-1, 6)
+            trace = ForceTrace(t=a[:, 0].copy(), force=a[:, 1:4].copy(), phase=a[:, 4].astype(int),
+                               attempt=a[:, 5].astype(int))
         return InsertionResult(success=check_passed, check_passed=check_passed, attempts=len(attempts),
-                               sim_time_s=t_end - t_first, attempt_results=attempts, config=c.to_dict(),
+                               sim_time_s=t_end - t_first, attempt_results=list(attempts), config=c.to_dict(),
                                release_time_s=release_time, released=released, aborted=aborted, trace=trace)
-
-    def _attempt_once(self, k: int, T_fh: np.ndarray, frame: str, plan: SearchPlan) -> tuple[AttemptResult, dict]:
-        c = self.config
-        robot = self._robot
-        t0 = robot.time()
-        phases: list[PhaseOutcome] = []
-        events: dict = {}
-        info = {"positions": None, "center": None, "axes": None}
-        spiral = Spiral(pitch=c.spiral_pitch, speed=c.spiral_speed, max_radius=c.spiral_radius,
-                        start_radius=plan.start_radius, phase=plan.phase)
-        att = AttemptResult(index=k, phases=phases, outcome="", check_passed=False, t_start=t0, t_end=t0,
-                            spiral={"start_radius": plan.start_radius, "phase": plan.phase, "reason": plan.reason},
-                            events=events)
-
-        def end(outcome: str) -> tuple[AttemptResult, dict]:
-            att.outcome = outcome
-            att.t_end = robot.time()
-            return att, info
-
-        # 1. approach the stand-off in front of the spiral's starting point
-        self._phase_idx = 0
-        goal = tool_pose_at(T_fh, c.standoff)
-        ox, oy = spiral.start_offset()
-        goal[:3, 3] += goal[:3, 0] * ox + goal[:3, 1] * oy
-        prim = GoToPose(goal, max_lin_speed=c.approach_speed, max_ang_speed=0.5,
-                        tolerance=(c.approach_tolerance, math.radians(0.5)), frame=frame)
-        res = self._move(prim, timeout=10.0)
-        if not res.completed:
-            phases.append(self._phase("approach", res, False, "approach failed"))
-            return end("approach failed")
-        phases.append(self._phase("approach", res, True, "at the stand-off"))
-
-        # 2. touch the board
-        self._phase_idx = 1
-        travel = c.standoff + c.touch_margin
-        res = self._move(Velocity([0, 0, c.touch_speed, 0, 0, 0], distance=travel), [self.touch],
-                         timeout=travel / c.touch_speed + 2.0)
-        ev = res.event(self.touch)
-        phases.append(self._phase("touch", res, ev is not None, "board found" if ev else "board not found",
-                                  ev.value if ev else None))
-        if ev is None:
-            return end("board not found")
-        events["board_found"] = ev.time
-
-        # 3. find the hole: spiral under the contact hold
-        self._phase_idx = 2
-        self._spiral_pos = []
-        res = self._move(spiral, [self.hold, self.hole_found], timeout=spiral.duration + 2.0)
-        info["positions"] = np.array(self._spiral_pos) if self._spiral_pos else None
-        self._spiral_pos = None
-        info["center"] = spiral.center_world
-        T0 = res.T_start
-        info["axes"] = T0[:3, :2].copy()
-        if info["positions"] is not None:
-            rel = (info["positions"] - info["center"]) @ info["axes"]
-            att.spiral["radius_reached"] = float(np.max(np.hypot(rel[:, 0], rel[:, 1])))
-            att.spiral["radius_end"] = float(math.hypot(rel[-1, 0], rel[-1, 1]))
-        ev = res.event(self.hole_found)
-        phases.append(self._phase("find_hole", res, ev is not None, "hole found" if ev else
-                                  ("hole not found" if res.completed else f"search ended: {res.status.value}"),
-                                  ev.value if ev else None))
-        if ev is None:
-            return end(phases[-1].label)
-        events["hole_found"] = ev.time
-
-        # 4. insert: push until the head bottoms out
-        self._phase_idx = 3
-        res = self._move(Velocity([0, 0, c.insert_speed, 0, 0, 0], distance=c.insert_travel), [self.bottomed],
-                         timeout=c.insert_travel / c.insert_speed + 2.0)
-        ev = res.event(self.bottomed)
-        phases.append(self._phase("insert", res, ev is not None, "plug inserted" if ev else "no bottom-out",
-                                  ev.value if ev else None))
-        if ev is not None:
-            events["plug_inserted"] = ev.time
-        elif res.status in (MoveStatus.FAULTED, MoveStatus.HALTED):
-            return end(phases[-1].label)
-        # 5. check: pull back; a stop on +20 N means the plug held (run after a failed insert too: it backs the tool
-        # out before the next attempt, and it is the check that decides)
-        self._phase_idx = 4
-        res = self._move(Velocity([0, 0, -c.pull_speed, 0, 0, 0], distance=c.pull_distance), [self.held],
-                         timeout=c.pull_distance / c.pull_speed + 2.0)
-        ev = res.event(self.held)
-        att.check_passed = ev is not None
-        phases.append(self._phase("check", res, att.check_passed,
-                                  "plug held" if ev else "plug came back", ev.value if ev else None))
-        events["check"] = res.end_time
-        return end(phases[-1].label)
-
-    # ------------------------------------------------------------------ trace
-    def _on_tick(self, s: MoveSample) -> None:
-        if self._record:
-            f = s.wrench_ee
-            self._rows.append((s.t, float(f[0]), float(f[1]), float(f[2]), self._phase_idx, self._attempt))
-        if self._spiral_pos is not None:
-            self._spiral_pos.append(s.T_world_ee[:3, 3].copy())
-        if self._user_tick is not None:
-            self._user_tick(s)
-
-    def _trace(self) -> ForceTrace:
-        a = np.array(self._rows, dtype=float).reshape(-1, 6)
-        return ForceTrace(t=a[:, 0].copy(), force=a[:, 1:4].copy(), phase=a[:, 4].astype(int),
-                          attempt=a[:, 5].astype(int))
 
 
 def res_force(res: MoveResult) -> np.ndarray:

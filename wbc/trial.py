@@ -99,12 +99,14 @@ def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None) 
 
 
 def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, vision: str = "project",
-              controller: str = "qp", say=None, max_sim_time: float = 150.0, max_wall_time: float = 900.0,
-              trace: bool = False) -> dict:
+              controller: str = "qp", say=None, on_tree=None, max_sim_time: float = 150.0,
+              max_wall_time: float = 900.0) -> dict:
     """Run one trial; returns its JSON-ready record: ``success``, ``attempts``, ``sim_time_s``,
     ``attempt_times_s``, ``seed``, ``strategy``, ``start``, ``hole`` (ground truth: the hole the plug is in, or
     None), ``reason`` (why it failed; None on success), ``controller``, ``vision``, ``wall_time_s``, ``phases``,
-    ``attempt_results``, ``events``. ``say`` is called with each event's text as it happens."""
+    ``attempt_results``, ``events``. ``say`` is called with each event's text as it happens, ``on_tree`` (if given)
+    with the tree's text before the run; the run is bounded by ``max_sim_time`` [s] of robot time and
+    ``max_wall_time`` [s] of computing."""
     from .sim import Plant
 
     if strategy not in STRATEGIES:
@@ -121,10 +123,22 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     scene = default_scene()
     plant = Plant.from_scene(scene, seed=seed, base_pose=start_base_pose(scene, start),
                              arm_q=np.array(StrategyParams().stow_arm))
+    truth: dict = {}
+    T_hole = scene.hole_pose("target")
+
+    def watch(text: str) -> None:
+        # ground truth for the record only: where the base really parked, relative to the hole
+        if "drive up:" in text or "refine the park:" in text:
+            truth["park" if "refine" in text else "park_first"] = _base_in_hole_frame(plant.truth.base_pose(), T_hole)
+        if say is not None:
+            say(text)
+
     try:
-        ctx = robot_side(plant, scene, seed, vision, controller, say=say)
+        ctx = robot_side(plant, scene, seed, vision, controller, say=watch)
         root = build_tree(strategy, ctx)
         ex = Executive(ctx, root, max_sim_time=max_sim_time, max_wall_time=max_wall_time)
+        if on_tree is not None:
+            on_tree(ex.show())
         res = ex.run()
         st = plant.truth.plug_state()
         hole = st.inserted_hole
@@ -142,11 +156,25 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
                 "reason": None if success else reason, "controller": controller, "vision": vision,
                 "wall_time_s": time.perf_counter() - wall0, "released": bool(st.released) if hasattr(st, "released")
                 else None,
+                "truth": truth,
                 "phases": [p.to_dict() for p in ctx.log.phases],
                 "attempt_results": [a.to_dict() for a in ctx.log.attempts],
                 "events": [[t, e] for t, e in ctx.log.events]}
     finally:
         plant.close()
+
+
+def _base_in_hole_frame(base_pose, T_hole: np.ndarray) -> dict:
+    """The true base pose as (X in front [m], Y to the side [m], heading [deg]) relative to the hole (the start's
+    convention)."""
+    n = T_hole[:3, 2].copy()
+    n[2] = 0.0
+    n /= np.linalg.norm(n)
+    left = np.array([-n[1], n[0], 0.0])
+    d = np.array([base_pose[0], base_pose[1], 0.0]) - T_hole[:3, 3] * np.array([1.0, 1.0, 0.0])
+    yaw0 = math.atan2(-n[1], -n[0])
+    h = (base_pose[2] - yaw0 + math.pi) % (2 * math.pi) - math.pi
+    return {"x_m": float(d @ n), "y_m": float(-(d @ left)), "heading_deg": math.degrees(h)}
 
 
 def _attempt_clock(ctx: RobotContext, fallback: float) -> float:

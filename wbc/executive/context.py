@@ -27,6 +27,7 @@ from .geometry import RigGeometry, TaskBoard
 from .vision_tracker import VisionTracker
 
 CONTROLLER_ROLES = ("arm", "whole", "drive")
+_ROBOT_METHODS = [name for name in dir(RobotInterface) if not name.startswith("_") and name != "control_period"]
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ class StrategyParams:
     ``servo_speed`` / ``servo_speed_whole`` [m/s] and ``servo_turn`` [rad/s] the speed limits of each servo step;
     ``hold_time`` [s] without a usable reading before the servo stops the arm, ``lost_time`` [s] before it fails.
     Drive-up: ``park_distance`` [m] from the hole to the base's origin along the board's normal, ``readings`` averaged
-    first, ``drive_speed`` [m/s], ``drive_turn`` [rad/s]; ``move_in`` [m] along the tool's axis after the deploy, under
+    first, ``park_tolerance`` (distance [m], angle [rad]) beyond which the park is refined from near readings, ``drive_speed`` [m/s], ``drive_turn`` [rad/s]; ``move_in`` [m] along the tool's axis after the deploy, under
     ``move_in_force`` [N] on |F| in every direction; ``back_away`` [m]; ``deploy_arm`` / ``stow_arm`` joint poses
     [rad] and ``arm_speed`` [rad/s]."""
 
@@ -74,6 +75,7 @@ class StrategyParams:
     lost_time: float = 4.0
     servo_timeout: float = 20.0
     park_distance: float = 1.13
+    park_tolerance: tuple[float, float] = (0.03, math.radians(2.0))
     readings: int = 5
     drive_speed: float = 0.4
     drive_turn: float = 0.6
@@ -84,7 +86,7 @@ class StrategyParams:
     stow_arm: tuple[float, ...] = (0.0, -1.4, 0.0, 2.9, 0.0, -1.4, 0.0)
     arm_speed: float = 1.0
     search_pans: tuple[float, ...] = (0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.5, -2.5)
-    search_tilts: tuple[float, ...] = (-0.15, -0.45)
+    search_tilts: tuple[float, ...] = (0.0, -0.35)
     search_dwell: float = 0.4
     lost_after: float = 1.0
 
@@ -127,15 +129,19 @@ class RobotContext:
     always uses the QP, the one controller that can lock the arm); ``tracker``: a :class:`VisionTracker` (None: no
     vision); ``geometry`` / ``board``: :class:`RigGeometry` / :class:`TaskBoard`; ``insertion`` /
     ``params``: the force insertion's :class:`wbc.insertion.InsertionConfig` and :class:`StrategyParams`;
-    ``say``: called with each event's text (e.g. ``print``).
+    ``say``: called with each event's text (e.g. ``print``); ``controllers``: {role: controller} to use instead of
+    building them (at least "arm"). The current skill's name is :attr:`phase` (set by the skills).
     """
 
     def __init__(self, robot: RobotInterface, model: RobotModel, *, controller: str = "qp",
                  tracker: VisionTracker | None = None, geometry: RigGeometry | None = None,
                  board: TaskBoard | None = None, insertion: InsertionConfig | None = None,
-                 params: StrategyParams | None = None, say: Callable[[str], None] | None = None) -> None:
-        if not isinstance(robot, RobotInterface):
-            raise ConfigError(f"robot must implement wbc.robot_interface.RobotInterface; got {type(robot).__name__}")
+                 params: StrategyParams | None = None, say: Callable[[str], None] | None = None,
+                 controllers: dict | None = None) -> None:
+        missing = [m for m in _ROBOT_METHODS if not callable(getattr(robot, m, None))]
+        if missing:
+            raise ConfigError(f"robot must implement wbc.robot_interface.RobotInterface; {type(robot).__name__} lacks "
+                              f"{', '.join(missing)}")
         if not isinstance(model, RobotModel):
             raise ConfigError(f"model must be a wbc.RobotModel; got {type(model).__name__}")
         self.robot, self.model = robot, model
@@ -146,14 +152,22 @@ class RobotContext:
         self.tracker, self.geometry, self.board = tracker, geometry, board
         self.controller_kind = controller
         dt = robot.control_period
-        self.controllers = {"arm": make_controller(model, controller, dt=dt)}
-        if model.base is not None and model.n_base == 2:
-            self.controllers["whole"] = make_controller(model, controller, arm_only=False, dt=dt)
-            self.controllers["drive"] = make_controller(model, "qp", arm_only=False, lock_arm=True, dt=dt)
+        if controllers is not None:
+            bad = set(controllers) - set(CONTROLLER_ROLES)
+            if bad or "arm" not in controllers:
+                raise ConfigError(f"controllers must map roles {', '.join(CONTROLLER_ROLES)} (at least 'arm') to "
+                                  f"controllers; got {sorted(controllers)}")
+            self.controllers = dict(controllers)
+        else:
+            self.controllers = {"arm": make_controller(model, controller, dt=dt)}
+            if model.base is not None and model.n_base == 2:
+                self.controllers["whole"] = make_controller(model, controller, arm_only=False, dt=dt)
+                self.controllers["drive"] = make_controller(model, "qp", arm_only=False, lock_arm=True, dt=dt)
         self.say = say
         self.log = RunLog()
         self.move: MoveExecution | None = None
         self.attempt = 0
+        self.phase = ""
         self.tick_hooks: list[Callable[[MoveSample], None]] = []
         self._arm_zero = np.zeros(len(model.arm_idx))
 

@@ -5,6 +5,10 @@ waypoint in front of the board, deploy the arm, move in; and at the end stow the
 per new reading) and keeps their mean on the blackboard's ``/wbc/T_odom_board``: the mean position, and the rotation
 nearest (in the Frobenius sense) to the mean of the rotation matrices (its polar factor, by SVD).
 
+The approach runs twice: from the start (a far, coarse estimate), then, once in front of the board, from readings
+taken there (about 1.2 m from the tag: millimetres instead of centimetres), driving again only when the base is more
+than ``park_tolerance`` away from the refined goal.
+
 The drive-up's goal: the target hole's estimate T_odom_hole = T_odom_board T_tag_hole; the base's origin
 ``park_distance`` [m] in front of it along the board's normal (its z axis projected on the floor), heading into the
 board. The base drives there along :class:`wbc.moves.DrivePath` under the whole-body controller with the arm's
@@ -80,15 +84,21 @@ def park_goal(ctx: RobotContext, T_odom_board: np.ndarray) -> np.ndarray:
     return np.array([p[0], p[1], math.atan2(-n[1], -n[0])])
 
 
-def drive_up(ctx: RobotContext, name: str = "drive up") -> MoveSkill:
+def drive_up(ctx: RobotContext, name: str = "drive up", within: tuple[float, float] | None = None) -> MoveSkill:
+    """Drive to the park goal from the blackboard's board estimate; with ``within`` (distance [m], angle [rad]),
+    nothing is done when the base is already that close to the goal (the refining drive after a near reading)."""
     skill: MoveSkill
     p = ctx.params
 
-    def request() -> MoveRequest:
+    def request() -> MoveRequest | str:
         goal = park_goal(ctx, skill.bb.get("/wbc/T_odom_board"))
+        x, y, yaw, _ = ctx.robot.base_odometry()
+        off = math.hypot(goal[0] - x, goal[1] - y)
+        turn = abs((goal[2] - yaw + math.pi) % (2 * math.pi) - math.pi)
+        if within is not None and off <= within[0] and turn <= within[1]:
+            return f"already in front of the board ({1e3 * off:.0f} mm, {math.degrees(turn):.1f} deg off)"
         prim = DrivePath(goal, speed=p.drive_speed, turn_rate=p.drive_turn, tolerance=(0.03, math.radians(3.0)))
-        d = math.dist(goal[:2], ctx.robot.base_odometry()[:2])
-        return MoveRequest(prim, role="drive", timeout=1.875 * (d / p.drive_speed + 2 * math.pi / p.drive_turn) + 5)
+        return MoveRequest(prim, role="drive", timeout=1.875 * (off / p.drive_speed + 2 * math.pi / p.drive_turn) + 5)
 
     skill = MoveSkill(name, ctx, request, completed("in front of the board", "drive-up failed"))
     skill.bb.register_key("/wbc/T_odom_board", access=Access.READ)

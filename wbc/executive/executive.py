@@ -2,7 +2,7 @@
 
 Every control period the context ticks (vision, the running move, heartbeat, step); every ``tree_period`` [s]
 (20 ms, 50 Hz: the executive's rate, slower than the 500 Hz arm loop that checks the moves' hard limits) the tree
-ticks once. The run ends when the root succeeds or fails, after ``max_sim_time`` [s] of robot time, or after
+ticks once, and also right after a move has ended, so that the next move starts in the same control period. The run ends when the root succeeds or fails, after ``max_sim_time`` [s] of robot time, or after
 ``max_wall_time`` [s] of computing, whichever comes first; the motion is then stopped. The blackboard is process-
 global in py_trees: :meth:`Executive.run` clears it before the run.
 """
@@ -68,17 +68,22 @@ class Executive:
         """The tree as text (py_trees' unicode rendering)."""
         return py_trees.display.unicode_tree(self.root, show_status=status)
 
-    def run(self) -> ExecutiveResult:
+    def run(self, blackboard: dict | None = None) -> ExecutiveResult:
+        """Tick the tree until it ends or a bound passes; ``blackboard``: {key: value} set after the clear (the
+        run's inputs, e.g. a rough alignment)."""
         ctx = self.ctx
         py_trees.blackboard.Blackboard.clear()
+        for key, value in (blackboard or {}).items():
+            py_trees.blackboard.Blackboard.set(key, value)
         self.tree.setup()
         t0, w0 = ctx.now(), time.perf_counter()
         ticks, k = 0, 0
         status = Status.RUNNING
         reason = None
+        due = True
         try:
             while True:
-                if k % self.every == 0:
+                if due or k % self.every == 0:
                     self.tree.tick()
                     ticks += 1
                     status = self.root.status
@@ -90,8 +95,11 @@ class Executive:
                 if k % 500 == 0 and time.perf_counter() - w0 >= self.max_wall_time:
                     reason = f"the run exceeded its {self.max_wall_time:g} s of wall time"
                     break
+                mv = ctx.move
+                running = mv is not None and not mv.done
                 ctx.tick()
                 k += 1
+                due = running and mv.done           # a move ended: the tree reacts in the same control period
         finally:
             if self.root.status == Status.RUNNING:
                 self.root.stop(Status.INVALID)

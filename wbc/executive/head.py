@@ -1,10 +1,11 @@
 """Head control (SPEC 9): the visual search that pans and tilts until the board's tag is seen, and the keep-in-view
 monitor that points the head at the tags for the rest of the run.
 
-:class:`VisualSearch` visits a pattern of head angles, nearest first, dwelling ``search_dwell`` [s] at each once the
-head has arrived (within 0.02 rad), and succeeds on the first reading after arrival in which the board tag has a
-pose. Its default pattern covers the pan range (the pans of ``StrategyParams.search_pans`` at each of
-``search_tilts``); a recovery search (``around_estimate=True``) visits offsets of +-0.3 and +-0.6 rad in pan and
+:class:`VisualSearch` visits a pattern of head angles, dwelling ``search_dwell`` [s] at each once the head has
+arrived (within 0.02 rad), and succeeds on the first reading taken since it began (on the way between stops too: each
+reading carries the head angles it was taken at) in which the watched tags have poses. Its default pattern sweeps the
+pans of ``StrategyParams.search_pans`` outwards from straight ahead, right then left, at each of ``search_tilts`` in
+turn; a recovery search (``around_estimate=True``) visits offsets of +-0.3 and +-0.6 rad in pan and
 +-0.25 rad in tilt around the direction where the tags are expected, and needs every tag the monitor watches.
 It fails when the pattern is exhausted ("board tag not seen").
 
@@ -60,14 +61,19 @@ class VisualSearch(py_trees.behaviour.Behaviour):
             target = _expected(ctx, self.bb, self.watch)
             pan0, tilt0 = geo.aim(target) if target is not None else ctx.robot.pan_tilt()
             stops = [(pan0 + dp, tilt0 + dt) for dp in (0.0, 0.3, -0.3, 0.6, -0.6) for dt in (0.0, 0.25, -0.25)]
-        else:
-            pan_now = ctx.robot.pan_tilt()[0]
-            stops = [(pan, tilt) for tilt in p.search_tilts for pan in p.search_pans]
-            stops.sort(key=lambda s: (abs(s[0] - pan_now), s[1]))
+        else:                                       # a sweep per tilt, outwards from the middle, to and fro
+            pans = sorted(p.search_pans)
+            right = [v for v in pans if v <= 0.0][::-1]
+            left = [v for v in pans if v > 0.0]
+            stops = []
+            for k, tilt in enumerate(p.search_tilts):
+                order = right + left if k % 2 == 0 else left[::-1] + right[::-1]
+                stops.extend((pan, tilt) for pan in order)
         return [geo.clip(*s) for s in stops]
 
     def initialise(self) -> None:
         self._stops = self._pattern()
+        self._t0 = self.ctx.now()
         self._k = -1
         self._arrived = None
         self.ctx.tracker.rate = SERVO_RATE
@@ -80,7 +86,7 @@ class VisualSearch(py_trees.behaviour.Behaviour):
             self.ctx.robot.command_pan_tilt(*self._stops[self._k])
 
     def _seen(self, view) -> bool:
-        if view is None or self._arrived is None or view.stamp < self._arrived:
+        if view is None or view.stamp < self._t0:
             return False
         if "board" in self.watch and view.T_base_board is None:
             return False

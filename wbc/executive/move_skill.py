@@ -43,21 +43,30 @@ def stopped_by(name: str, label_ok: str, label_fail: str) -> Judge:
 
 class MoveSkill(py_trees.behaviour.Behaviour):
     """Run the move ``request()`` builds; ``judge`` decides success (see the module docstring); ``on_result`` (if
-    given) sees every result (e.g. to keep it on the blackboard)."""
+    given) sees every result (e.g. to keep it on the blackboard). A request factory may return a sentence instead
+    of a move: there is nothing to do, and the skill succeeds with that sentence as its feedback."""
 
-    def __init__(self, name: str, ctx: RobotContext, request: Callable[[], MoveRequest], judge: Judge,
+    def __init__(self, name: str, ctx: RobotContext, request: Callable[[], MoveRequest | str], judge: Judge,
                  on_result: Callable[[MoveResult, bool], None] | None = None) -> None:
         super().__init__(name=name)
         self.ctx, self.request, self.judge, self.on_result = ctx, request, judge, on_result
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key("/wbc/fatal", access=Access.WRITE)
         self._move = None
+        self._skip: str | None = None
 
     def initialise(self) -> None:
         self.feedback_message = "starting"
-        self._move = self.ctx.start_move(self.request())
+        self.ctx.phase = self.name
+        req = self.request()
+        self._skip = req if isinstance(req, str) else None
+        self._move = None if self._skip is not None else self.ctx.start_move(req)
 
     def update(self) -> Status:
+        if self._skip is not None:
+            self.feedback_message = self._skip
+            self.ctx.event(f"{self.name}: {self._skip}")
+            return Status.SUCCESS
         mv = self._move
         if mv is None:
             return Status.FAILURE

@@ -4,7 +4,7 @@
       visual search                           pan and tilt until the board tag is seen
       approach (parallel: succeeds with the sequence)
         keep in view: board                   monitor (never ends while the tag can be found)
-        sequence: average readings -> drive up
+        sequence: average readings -> drive up -> average near readings -> refine the park (if off)
       work (parallel: succeeds with the sequence)
         keep in view: board + wrist           monitor, with a recovery search when a tag is lost
         sequence: deploy arm -> move in -> [attempt clock] -> VS far waypoint (base + arm) ->
@@ -105,7 +105,9 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     p, c = ctx.params, ctx.insertion
     search = _timed(VisualSearch("visual search", ctx, ("board",)), 60.0, ctx)
     approach = py_trees.composites.Sequence(name="approach", memory=True, children=[
-        _timed(AverageBoardPose("average board readings", ctx), 10.0, ctx), drive_up(ctx)])
+        _timed(AverageBoardPose("average board readings", ctx), 10.0, ctx), drive_up(ctx),
+        _timed(AverageBoardPose("average near readings", ctx), 10.0, ctx),
+        drive_up(ctx, "refine the park", within=p.park_tolerance)])
     far = _timed(VisualServo("VS far waypoint", ctx, _waypoint(ctx, p.far_standoff, strategy == "fi"),
                              p.far_tolerance, whole_body=True), p.servo_timeout, ctx)
     attempts = Attempts(attempt_tree(strategy, ctx), ctx, max_attempts=c.max_attempts)
