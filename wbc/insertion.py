@@ -4,8 +4,8 @@ and check that it held; retried from a shifted search when the check fails.
 :class:`ForceInsertion` runs the strategy over the robot interface only (boundary 1 of DESIGN.md): it is given a rough
 alignment, T_<frame>_hole, the pose of the hole in a frame of the robot (``config.alignment_frame``, the base by
 default: what a visual servo or, until vision exists, the simulation's ground truth provides; board axes, z out of the
-surface towards the robot), and runs the force insertion's skills (:mod:`wbc.executive.force_skills`, the same the FI and VS-FI trees run),
-each one arm-only constrained move. One attempt:
+surface towards the robot), and runs the force insertion's skills (:mod:`wbc.executive.force_skills`, the same the FI
+and VS-FI trees run), each one arm-only constrained move. One attempt:
 
 1. **approach**: :class:`wbc.moves.GoToPose` to the tool pose ``standoff`` in front of the spiral's starting point,
    plug axis along the hole's (the ee's z into the board), relative to the alignment frame (so that the base's coarse

@@ -54,7 +54,8 @@ class StrategyParams:
     ``servo_speed`` / ``servo_speed_whole`` [m/s] and ``servo_turn`` [rad/s] the speed limits of each servo step;
     ``hold_time`` [s] without a usable reading before the servo stops the arm, ``lost_time`` [s] before it fails.
     Drive-up: ``park_distance`` [m] from the hole to the base's origin along the board's normal, ``readings`` averaged
-    first, ``park_tolerance`` (distance [m], angle [rad]) beyond which the park is refined from near readings, ``drive_speed`` [m/s], ``drive_turn`` [rad/s]; ``move_in`` [m] along the tool's axis after the deploy, under
+    first, ``park_tolerance`` (distance [m], angle [rad]) beyond which the park is refined from near readings,
+    ``drive_speed`` [m/s], ``drive_turn`` [rad/s]; ``move_in`` [m] along the tool's axis after the deploy, under
     ``move_in_force`` [N] on |F| in every direction; ``back_away`` [m]; ``deploy_arm`` / ``stow_arm`` joint poses
     [rad] and ``arm_speed`` [rad/s]."""
 
