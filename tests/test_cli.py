@@ -1,4 +1,4 @@
-"""The ``wbc`` command: help, the force-insertion demo's phases and JSON line, the reach's table, one-line errors."""
+"""The ``wbc`` command: help, a whole trial's phases and JSON line (run, demo), the reach's table, one-line errors."""
 
 from __future__ import annotations
 
@@ -24,11 +24,13 @@ def test_help_names_the_commands(capsys):
         main(["--help"])
     assert info.value.code == 0
     out = capsys.readouterr().out
-    assert "demo" in out and "reach" in out and "force insertion" in out
+    assert "run" in out and "demo" in out and "reach" in out and "vision" in out
 
 
 @pytest.mark.parametrize("command,flags", [
-    ("demo", ("--seed", "--controller", "--max-offset", "--json", "qp", "rmrc")),
+    ("run", ("--strategy", "--start", "--seed", "--vision", "--controller", "--show-tree", "--json", "vs-fi",
+             "render", "project", "rmrc")),
+    ("demo", ("--seed", "--vision", "--controller", "--show-tree", "--json")),
     ("reach", ("--seed", "--base", "--json", "differential", "holonomic", "locked")),
 ])
 def test_subcommand_help_names_its_flags(capsys, command, flags):
@@ -45,34 +47,56 @@ def test_no_command_prints_help(capsys):
     assert "usage: wbc" in capsys.readouterr().out
 
 
-def test_demo_runs_the_force_insertion_and_its_json_agrees(capsys):
-    assert main(["demo", "--seed", "0", "--json"]) == 0
+RUN_KEYS = ("success", "attempts", "sim_time_s", "attempt_times_s", "seed", "strategy", "start", "hole", "reason")
+
+
+def test_run_prints_the_tree_the_phases_and_one_json_line(capsys):
+    assert main(["run", "--strategy", "vs-fi", "--start", "2", "0.5", "20", "--seed", "0", "--show-tree",
+                 "--json"]) == 0
     out = capsys.readouterr().out
     lines = out.splitlines()
-    # the human summary came first: every phase of the attempt, with its result and the force that ended it
-    for phase, result in (("approach", "at the stand-off"), ("touch", "board found"), ("find hole", "hole found"),
-                          ("insert", "plug inserted"), ("check", "plug held"), ("release", "gripper let go")):
-        assert any(line.strip().startswith(phase) and result in line for line in lines), (phase, out)
-    touch = [float(line.split("F_z")[1].split("N")[0]) for line in lines if line.strip().startswith("touch")]
-    assert touch and -14.0 < touch[0] <= -12.0     # stopped at the first reading past the -12 N threshold
+    assert "VS-FI trial" in out and "visual search" in out and "keep in view" in out     # the tree came first
+    # the phases as they happened, in robot time
+    for phase in ("drive up: in front of the board", "deploy arm", "VS far waypoint: at the waypoint",
+                  "touch: stopped at", "find_hole: hole found", "insert: plug inserted", "check: plug held",
+                  "back away: backed away"):
+        assert any(phase in line for line in lines), (phase, out)
     fig = _last_json(out)
-    assert isinstance(fig["success"], bool) and isinstance(fig["attempts"], int)
-    assert isinstance(fig["sim_time_s"], float) and math.isfinite(fig["sim_time_s"]) and fig["seed"] == 0
-    assert "trace" not in fig
-    # seed 0 succeeds (as do all 100 seeds of the committed campaign), and the verdict line says the same
-    assert fig["success"] and fig["hole"] == "target" and fig["attempts"] == 1 and fig["sim_time_s"] < 15.0
+    assert all(k in fig for k in RUN_KEYS) and "events" not in fig
+    assert fig["success"] and fig["hole"] == "target" and fig["reason"] is None and fig["strategy"] == "vs-fi"
+    assert fig["start"] == {"x_m": 2.0, "y_m": 0.5, "heading_deg": 20.0} and fig["seed"] == 0
+    assert fig["vision"] == "project" and fig["controller"] == "qp"
     verdict = [line for line in lines if line.startswith(("SUCCESS", "FAILURE"))]
-    assert verdict == [f"SUCCESS: check passed, the plug is in the target hole (ground truth); 1 attempt, "
-                       f"{fig['sim_time_s']:.2f} s simulated"]
-    phases = fig["attempt_results"][0]["phases"]
-    assert [p["name"] for p in phases] == ["approach", "touch", "find_hole", "insert", "check", "release"]
+    assert len(verdict) == 1 and verdict[0].startswith("SUCCESS: the plug is in the target hole")
 
 
-def test_demo_with_rmrc(capsys):
-    assert main(["demo", "--seed", "1", "--controller", "rmrc", "--max-offset", "10", "--json"]) == 0
+def test_run_fi_with_rmrc(capsys):
+    assert main(["run", "--strategy", "fi", "--start", "1.8", "-0.3", "-15", "--controller", "rmrc", "--seed", "2",
+                 "--json"]) == 0
     fig = _last_json(capsys.readouterr().out)
-    assert fig["controller"] == "rmrc" and fig["seed"] == 1 and fig["offset_mm"] <= 10.0
-    assert isinstance(fig["success"], bool)
+    assert fig["controller"] == "rmrc" and fig["strategy"] == "fi" and isinstance(fig["success"], bool)
+
+
+def test_demo_is_vs_fi_with_rendered_vision(capsys):
+    """The demo renders both cameras at the vision rate and runs the whole VS-FI trial (about 35-60 s here)."""
+    assert main(["demo", "--json"]) == 0
+    fig = _last_json(capsys.readouterr().out)
+    assert fig["strategy"] == "vs-fi" and fig["vision"] == "render" and fig["success"] and fig["hole"] == "target"
+    assert fig["start"] == {"x_m": 2.0, "y_m": 0.5, "heading_deg": 20.0}
+    assert all(0.0 < t <= 10.0 for t in fig["attempt_times_s"])
+
+
+def test_bad_start_is_a_package_error(capsys):
+    assert main(["run", "--start", "0.2", "0", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("wbc: error: ") and "inside or against the board" in err
+
+
+def test_cli_choices_match_the_package():
+    from wbc import cli
+    from wbc.executive import STRATEGIES, VISION_MODES
+
+    assert cli.STRATEGIES == STRATEGIES and cli.VISION_MODES == VISION_MODES
 
 
 def test_reach_json_in_process(capsys):
@@ -113,17 +137,11 @@ def test_package_error_is_one_line_and_exit_2(capsys):
     assert "Traceback" not in captured.err + captured.out
 
 
-@pytest.mark.parametrize("command", [["demo"], ["reach"]])
+@pytest.mark.parametrize("command", [["run"], ["reach"]])
 def test_negative_seed_is_a_package_error(capsys, command):
     assert main([*command, "--seed", "-1"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("wbc: error: ") and "seed" in err and "Traceback" not in err
-
-
-def test_negative_offset_is_a_package_error(capsys):
-    assert main(["demo", "--max-offset", "-5"]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("wbc: error: ") and "max_offset" in err
 
 
 def test_bad_choice_is_a_usage_error(capsys):
@@ -142,7 +160,7 @@ def test_console_script_in_a_subprocess(tmp_path):
     if not script.exists():
         script = shutil.which("wbc")
     cmd = [str(script)] if script else [sys.executable, "-m", "wbc.cli"]
-    proc = subprocess.run([*cmd, "demo", "--seed", "2", "--json"], capture_output=True, text=True, cwd=tmp_path,
+    proc = subprocess.run([*cmd, "run", "--seed", "2", "--json"], capture_output=True, text=True, cwd=tmp_path,
                           timeout=300)
     assert proc.returncode == 0, proc.stderr
     fig = _last_json(proc.stdout)

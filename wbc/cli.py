@@ -179,7 +179,7 @@ def print_trial(r: dict) -> None:
     where = f"the plug is in the {r['hole']} hole" if r["hole"] else "no plug in the board"
     times = ", ".join(f"{t:.2f}" for t in r["attempt_times_s"]) or "-"
     print(f"{verdict}: {where} (ground truth); {r['attempts']} attempt{'s' if r['attempts'] != 1 else ''} "
-          f"(times {times} s), {r['sim_time_s']:.1f} s simulated in {r['wall_time_s']:.1f} s"
+          f"(times {times} s), {r['sim_time_s']:.2f} s simulated"
           + ("" if r["success"] else f"; reason: {r['reason']}"))
 
 

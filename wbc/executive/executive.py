@@ -1,11 +1,11 @@
 """Executive: tick a strategy's tree from the robot's control loop, in robot time, until it ends or a bound passes.
 
-Every control period the context ticks (vision, the running move, heartbeat, step); every ``tree_period`` [s] (20 ms,
-50 Hz: the executive's rate, slower than the 500 Hz arm loop that checks the moves' hard limits) the tree ticks once, and
+Every control period the context ticks (vision, the running move, heartbeat, step); every ``tree_period`` [s] (20 ms, 50
+Hz: the executive's rate, slower than the 500 Hz arm loop that checks the moves' hard limits) the tree ticks once, and
 also right after a move has ended, so that the next move starts in the same control period. The run ends when the root
 succeeds or fails, after ``max_sim_time`` [s] of robot time, or after ``max_wall_time`` [s] of computing, whichever
-comes first; the motion is then stopped. The blackboard is
-process-global in py_trees: :meth:`Executive.run` clears it before the run.
+comes first; the motion is then stopped. The blackboard is process-global in py_trees: :meth:`Executive.run` clears it
+before the run.
 """
 
 from __future__ import annotations

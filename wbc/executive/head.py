@@ -10,7 +10,9 @@ turn; a recovery search (``around_estimate=True``) visits offsets of +-0.3 and +
 It fails when the pattern is exhausted ("board tag not seen").
 
 :class:`TagsInView` is the monitor's condition: SUCCESS while the tags it watches had poses within ``lost_after`` [s]
-(then it keeps the head pointed at them and the board's estimate on the blackboard up to date), FAILURE otherwise.
+(then it keeps the head pointed at them and the board's estimate on the blackboard up to date), FAILURE otherwise. A
+watched tag counts once it has come into view (the board's from the search that found it; the wrist's when the
+deployed arm brings it into the images), and only such tags steer the head.
 :func:`keep_in_view` puts the two together: a selector without memory (the condition is re-checked every tick, and a
 running search is pre-empted as soon as the tags are back) under SuccessIsRunning, so the monitor never ends while
 the tags can be found; it fails only when the recovery search finds nothing.
@@ -98,10 +100,13 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         if self._seen(view):
             if view.T_base_board is not None:
                 self.bb.set("/wbc/T_odom_board", ctx.T_odom_base() @ view.T_base_board, overwrite=True)
-            self.feedback_message = f"found at pan {view.pan_tilt[0]:+.2f}, tilt {view.pan_tilt[1]:+.2f} rad"
+            self.feedback_message = (f"{' and '.join(self.watch)} tag found at pan {view.pan_tilt[0]:+.2f}, "
+                                     f"tilt {view.pan_tilt[1]:+.2f} rad")
+            ctx.event(f"{self.name}: {self.feedback_message}")
             return Status.SUCCESS
         if self._k >= len(self._stops):
             self.feedback_message = f"{' and '.join(self.watch)} tag not seen anywhere in the search"
+            ctx.event(f"{self.name}: {self.feedback_message}")
             return Status.FAILURE
         target = self._stops[self._k]
         pt = ctx.robot.pan_tilt()
@@ -131,9 +136,10 @@ class TagsInView(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         ctx = self.ctx
-        if self._started is None:                       # the first tick: fresh from the search that found them
+        if self._started is None:                       # the first tick: fresh from the search that found it
             self._started = ctx.now()
-            self._seen = {r: self._started for r in ROLES}
+            self._seen = {r: -math.inf for r in ROLES}
+            self._seen["board"] = self._started
         view = ctx.tracker.latest
         if view is not None:
             if view.T_base_board is not None:
@@ -142,7 +148,9 @@ class TagsInView(py_trees.behaviour.Behaviour):
             if view.T_base_wrist is not None:
                 self._seen["wrist"] = view.stamp
         now = ctx.now()
-        lost = [r for r in self.watch if now - self._seen[r] > ctx.params.lost_after]
+        # a tag is kept in view once it has come into view (the wrist tag, once the arm has deployed)
+        active = tuple(r for r in self.watch if self._seen[r] > -math.inf)
+        lost = [r for r in active if now - self._seen[r] > ctx.params.lost_after]
         if lost:
             msg = f"lost the {' and '.join(lost)} tag"
             if msg != self.feedback_message:
@@ -150,13 +158,13 @@ class TagsInView(py_trees.behaviour.Behaviour):
             self.feedback_message = msg
             self._last_cmd = None
             return Status.FAILURE
-        target = _expected(ctx, self.bb, self.watch)
+        target = _expected(ctx, self.bb, active)
         if target is not None:
             cmd = ctx.geometry.aim(target)
             if self._last_cmd is None or max(abs(cmd[0] - self._last_cmd[0]), abs(cmd[1] - self._last_cmd[1])) > 0.01:
                 ctx.robot.command_pan_tilt(*cmd)
                 self._last_cmd = cmd
-        self.feedback_message = f"{' and '.join(self.watch)} in view"
+        self.feedback_message = f"{' and '.join(active)} in view"
         return Status.SUCCESS
 
 

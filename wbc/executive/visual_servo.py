@@ -93,10 +93,14 @@ class VisualServo(py_trees.behaviour.Behaviour):
             if idle >= p.hold_time and not self._holding:
                 ctx.cancel_move("holding: no usable reading")
                 self._holding = True
+                why = view.reading.status if view is not None else "no reading"
+                ctx.event(f"{self.name}: holding, no usable reading for {idle:.1f} s ({why})")
             self.feedback_message = "holding" if self._holding else "waiting for a reading"
             return Status.RUNNING
         self._stamp = view.stamp
         self._t_usable = now
+        if self._holding:
+            ctx.event(f"{self.name}: both tags back, servoing again")
         self._holding = False
         T_m = view.reading.T_board_wrist @ np.linalg.inv(ctx.geometry.T_ee_wrist)     # T_tag_ee measured
         R_m = T_m[:3, :3]

@@ -1,0 +1,136 @@
+"""Whole trials (wbc.trial.run_trial) on the real scene with seeds: the strategies end to end, the JSON record, bad
+starts, lost tags, and the honesty of the robot side (ground truth only in the verdict)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import wbc
+from wbc.trial import START_LIMITS, run_trial
+
+REQUIRED = ("success", "attempts", "sim_time_s", "attempt_times_s", "seed", "strategy", "start", "hole", "reason")
+
+
+@pytest.fixture(scope="module")
+def vsfi():
+    return run_trial("vs-fi", (1.9, -0.6, 25.0), seed=3, vision="project")
+
+
+def test_vs_fi_from_a_start_to_the_side_succeeds_and_reports_every_field(vsfi):
+    r = vsfi
+    assert all(k in r for k in REQUIRED)
+    assert r["success"] and r["hole"] == "target" and r["reason"] is None and r["attempts"] >= 1
+    assert r["strategy"] == "vs-fi" and r["seed"] == 3
+    assert r["start"] == {"x_m": 1.9, "y_m": -0.6, "heading_deg": 25.0}
+    assert len(r["attempt_times_s"]) == r["attempts"] and all(0.0 < t <= 10.0 for t in r["attempt_times_s"])
+    json.dumps(r, allow_nan=False)
+    names = [p["name"] for p in r["phases"]]
+    for phase in ("drive up", "deploy arm", "move in", "VS far waypoint", "VS near waypoint", "touch", "find_hole",
+                  "insert", "check", "release", "stow arm", "back away"):
+        assert phase in names, (phase, names)
+    # the phases ran in the tree's order and the check passed on the last attempt
+    assert names.index("drive up") < names.index("deploy arm") < names.index("VS far waypoint") < names.index("check")
+    assert r["attempt_results"][-1]["check_passed"]
+    # ground truth sits in the record's "truth" (the verdict's side), where the base really parked
+    assert abs(r["truth"]["park"]["y_m"]) < 0.05 and abs(r["truth"]["park"]["heading_deg"]) < 3.0
+
+
+def test_fi_and_vs_run_end_to_end():
+    for strategy, last in (("fi", "check"), ("vs", "check")):
+        r = run_trial(strategy, (2.0, 0.3, -10.0), seed=1, vision="project")
+        assert r["strategy"] == strategy and r["attempts"] >= 1
+        assert any(p["name"] == last for p in r["phases"])
+        if r["success"]:
+            assert r["hole"] == "target" and r["reason"] is None
+        else:
+            assert isinstance(r["reason"], str) and r["reason"]
+        if strategy == "vs":
+            assert any(p["name"] == "push_through" for p in r["phases"])
+            assert not any(p["name"] == "find_hole" for p in r["phases"])      # vision only: no force search
+        else:
+            assert any(p["name"] == "find_hole" for p in r["phases"])
+
+
+def test_a_start_from_which_the_tag_is_never_seen_ends_with_that_reason():
+    r = run_trial("vs-fi", (2.34, 1.67, 35.97), seed=13, vision="project")
+    assert not r["success"] and r["attempts"] == 0 and "not seen" in r["reason"]
+    assert r["sim_time_s"] < 90.0
+
+
+@pytest.mark.parametrize("start,match", [((0.3, 0.0, 0.0), "inside or against the board"),
+                                         ((2.0, 5.0, 0.0), "y = 5.0 is out of range"),
+                                         ((2.0, 0.0, 120.0), "heading_deg = 120.0 is out of range"),
+                                         ((2.0, math.nan, 0.0), "out of range"),
+                                         ((2.0, 0.0), "three numbers")])
+def test_bad_starts_are_refused(start, match):
+    with pytest.raises(wbc.ConfigError, match=match):
+        run_trial("vs-fi", start)
+
+
+@pytest.mark.parametrize("kw,match", [({"strategy": "vsfi"}, "vs, fi, vs-fi"), ({"vision": "x"}, "render, project"),
+                                      ({"controller": "placo"}, "qp, rmrc"), ({"seed": -1}, "non-negative")])
+def test_bad_choices_name_the_valid_ones(kw, match):
+    with pytest.raises(wbc.ConfigError, match=match):
+        run_trial(**kw)
+
+
+def test_start_limits_are_stated():
+    assert START_LIMITS["x"][0] > 0.5 and START_LIMITS["heading_deg"] == (-90.0, 90.0)
+
+
+class _HideWrist:
+    """The plant with the wrist tag hidden from both cameras for ``width`` [s] once ``armed`` is set (a hand over
+    the tag): the visual servo must hold and then resume, never servo on a reading without it."""
+
+    def __init__(self, plant, width: float) -> None:
+        self._p, self.width, self.start = plant, width, None
+
+    def __getattr__(self, name):
+        return getattr(self._p, name)
+
+    def camera_tag_corners(self):
+        left, right = self._p.camera_tag_corners()
+        t = self._p.time()
+        if self.start is not None and self.start <= t < self.start + self.width:
+            left = {k: v for k, v in left.items() if k != 1}
+            right = {k: v for k, v in right.items() if k != 1}
+        return left, right
+
+
+def test_the_servo_holds_while_a_tag_is_missing_and_resumes(monkeypatch):
+    import wbc.trial as trial
+
+    made = {}
+    real = trial.robot_side
+
+    def robot_side(plant, scene, seed, vision, controller, say=None):
+        robot = _HideWrist(plant, 1.5)
+        made["robot"] = robot
+
+        def watch(text):
+            if "VS far waypoint: at the waypoint" in text and robot.start is None:
+                robot.start = plant.time()
+            if say is not None:
+                say(text)
+
+        ctx = real(robot, scene, seed, vision, controller, say=watch)
+        return ctx
+
+    monkeypatch.setattr(trial, "robot_side", robot_side)
+    r = trial.run_trial("vs-fi", (1.8, 0.2, 0.0), seed=5, vision="project")
+    texts = [e for _, e in r["events"]]
+    hold = [k for k, e in enumerate(texts) if "VS near waypoint: holding" in e]
+    back = [k for k, e in enumerate(texts) if "VS near waypoint: both tags back" in e]
+    assert hold and back and hold[0] < back[0], texts
+    assert r["success"] and r["attempts"] == 1
+
+
+def test_a_trial_reruns_from_its_seed_and_the_blackboard_starts_clean(vsfi):
+    again = run_trial("vs-fi", (1.9, -0.6, 25.0), seed=3, vision="project")
+    assert again["sim_time_s"] == pytest.approx(vsfi["sim_time_s"]) and again["attempts"] == vsfi["attempts"]
+    assert np.allclose(again["attempt_times_s"], vsfi["attempt_times_s"])
+    assert "first attempt" in again["attempt_results"][0]["spiral"]["reason"]
