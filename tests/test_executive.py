@@ -201,9 +201,8 @@ def test_drive_path_ends_at_the_goal_and_backs_up_rather_than_turning_round():
 
 # ================================================================================ head and averaging
 def test_aim_puts_the_point_on_the_optical_axis():
-    from wbc.trial import head_model
-
     from wbc.executive import RigGeometry
+    from wbc.trial import head_model
 
     T_mount = np.eye(4)
     T_mount[:3, :3] = np.array([[0, 0, 1], [-1, 0, 0], [0, -1, 0]], dtype=float)   # OpenCV z along the link's x
