@@ -1,20 +1,17 @@
 """Arm configurations for setting up scenes: the plug aligned with a hole, at a stand-off (tests, benchmarks, demos).
 
-Kinematics only, over the controller's own model (:class:`wbc.RobotModel` of the same description), with the base
-where it is parked: a damped least-squares solve of the arm joints, started from an elbow-up seed.
+The arm's joints for such a pose come from :func:`wbc.arm_ik.solve_arm` (the core's inverse kinematics, re-exported
+here for the scene builders' convenience); this module holds only the scene's geometry.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..errors import TargetError
-from ..pose_error import pose_error
-from ..robot_model import RobotModel
+from ..arm_ik import ELBOW_UP_SEED, solve_arm
 from .scene import Scene
 
-#: elbow-up seed that reaches a board in front of the base with the plug level
-ELBOW_UP_SEED = np.array([0.0, 0.7, 0.0, 1.9, 0.0, -1.0, 0.0])
+__all__ = ["ELBOW_UP_SEED", "approach_pose", "solve_arm"]
 
 
 def approach_pose(scene: Scene, hole: str = "target", standoff: float = 0.02,
@@ -26,27 +23,3 @@ def approach_pose(scene: Scene, hole: str = "target", standoff: float = 0.02,
     from ..tool_pose import tool_pose_at
 
     return tool_pose_at(scene.hole_pose(hole), standoff, offset)
-
-
-def solve_arm(robot: RobotModel, T_world_ee: np.ndarray, base_pose=(0.0, 0.0, 0.0), seed: np.ndarray | None = None,
-              iterations: int = 300, tol: float = 1e-9) -> np.ndarray:
-    """(7,) arm joints [rad] putting ``robot``'s ee at ``T_world_ee`` with the base at ``base_pose`` (x, y, yaw);
-    :class:`wbc.TargetError` if the pose is out of reach (error above 1e-6 after ``iterations``)."""
-    q = robot.neutral()
-    if robot.base is not None:
-        q[robot.base_idx] = base_pose
-    q[robot.arm_idx] = ELBOW_UP_SEED if seed is None else seed
-    lo, hi = robot.q_min[robot.arm_idx], robot.q_max[robot.arm_idx]
-    e = np.zeros(6)
-    for _ in range(iterations):
-        kin = robot.kinematics(q)
-        pose_error(kin.T, T_world_ee, e)
-        if float(e @ e) < tol * tol:
-            break
-        J = kin.Jq[:, robot.arm_idx]
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), e)
-        q[robot.arm_idx] = np.clip(q[robot.arm_idx] + dq, lo, hi)
-    err = float(np.linalg.norm(e))
-    if err > 1e-6:
-        raise TargetError(f"no arm configuration reaches the pose (residual {err:.2e}); move the base closer")
-    return q[robot.arm_idx].copy()

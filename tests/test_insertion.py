@@ -192,7 +192,11 @@ def test_a_plug_in_the_neighbouring_hole_is_a_failure():
 def test_the_robot_alone_cannot_verify_the_hole():
     plant, model, ctrl = _deployed_plant(seed=4)
     res = ForceInsertion(model, ctrl).run(plant, rough_alignment(plant, model, (0.004, -0.002)), record=False)
-    assert res.check_passed and res.success and not res.verified and res.hole is None
+    assert res.check_passed and res.success
+    # the strategy's result holds what the robot knows: no ground truth, no simulator-only field
+    assert type(res) is wbc.InsertionResult
+    for sim_only in ("hole", "verified", "max_penetration_m", "seed", "offset", "wall_time_s"):
+        assert not hasattr(res, sim_only) and sim_only not in res.to_dict()
 
 
 # ================================================================================ pieces, no physics

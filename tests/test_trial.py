@@ -134,3 +134,30 @@ def test_a_trial_reruns_from_its_seed_and_the_blackboard_starts_clean(vsfi):
     assert again["sim_time_s"] == pytest.approx(vsfi["sim_time_s"]) and again["attempts"] == vsfi["attempts"]
     assert np.allclose(again["attempt_times_s"], vsfi["attempt_times_s"])
     assert "first attempt" in again["attempt_results"][0]["spiral"]["reason"]
+
+
+class _InterfaceOnly:
+    """The plant seen strictly through wbc.RobotInterface: any other attribute (ground truth, the MuJoCo model, the
+    cameras' renderers) raises."""
+
+    _ALLOWED = {n for n in dir(wbc.RobotInterface) if not n.startswith("_")}
+
+    def __init__(self, plant) -> None:
+        object.__setattr__(self, "_p", plant)
+
+    def __getattr__(self, name):
+        if name not in self._ALLOWED:
+            raise AssertionError(f"the robot side read {name!r}, which is not part of the robot interface")
+        return getattr(self._p, name)
+
+
+def test_the_robot_side_needs_nothing_but_the_robot_interface(monkeypatch):
+    import wbc.trial as trial
+
+    real = trial.robot_side
+    monkeypatch.setattr(trial, "robot_side", lambda plant, *a, **k: real(_InterfaceOnly(plant), *a, **k)
+                        if not isinstance(plant, _InterfaceOnly) else real(plant, *a, **k))
+    # robot_side itself reads the nominal camera model from the plant (the robot's calibration data): give it that
+    monkeypatch.setattr(_InterfaceOnly, "_ALLOWED", _InterfaceOnly._ALLOWED | {"camera_model"})
+    r = trial.run_trial("vs-fi", (2.1, 0.4, -20.0), seed=7, vision="project")
+    assert r["success"], r["reason"]

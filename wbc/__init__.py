@@ -4,6 +4,7 @@ The classic pseudo-inverse RMRC (:class:`RMRC`) is kept as the baseline beside t
 the robot through :class:`RobotModel` (Pinocchio kinematics of an arm on an optional planar base).
 """
 
+from .arm_ik import solve_arm
 from .base_model import BASE_MODELS, BaseModel
 from .campaign import run_campaign
 from .errors import ConfigError, ConstraintSpecError, ModelError, ModelWarning, SolverError, TargetError, WbcError
@@ -33,6 +34,18 @@ def _mjcf_reference(path: str):
 
 set_mjcf_reference(_mjcf_reference)
 
+#: names loaded on first use (they pull in the executive, py_trees and OpenCV)
+_LAZY = {"run_trial": "trial", "InsertionTrialResult": "insertion_trial"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module 'wbc' has no attribute {name!r}")
+
+
 __all__ = [
     "BASE_MODELS",
     "BaseModel",
@@ -42,6 +55,7 @@ __all__ = [
     "GoToPose",
     "InsertionConfig",
     "InsertionResult",
+    "InsertionTrialResult",
     "JointPose",
     "Kinematics",
     "ModelError",
@@ -69,4 +83,6 @@ __all__ = [
     "run_campaign",
     "run_insertion",
     "run_move",
+    "run_trial",
+    "solve_arm",
 ]

@@ -223,17 +223,14 @@ class ForceTrace:
 
 @dataclass
 class InsertionResult:
-    """The outcome of one force insertion.
+    """The outcome of one force insertion, as the robot knows it (no ground truth: the trial's record,
+    :class:`wbc.insertion_trial.InsertionTrialResult`, adds the hole the plug is really in).
 
-    ``success``: the check passed and, where the ground truth is known (a simulation), the plug is in the target hole
-    (a plug in a neighbouring hole passes the check, but it is a failure); :class:`ForceInsertion` alone cannot know
-    the hole and reports ``success = check_passed``, ``hole = None``, ``verified = False``. ``check_passed`` the last
-    attempt's check stopped on +20 N; ``hole`` the hole the plug is in (ground truth); ``attempts`` run;
-    ``sim_time_s`` [s] of robot time from the start of the first approach to the end of the last attempt (the
-    release excluded: ``release_time_s``); ``attempt_results`` with their phases; ``trace`` the force trace (None
-    unless recorded); ``aborted`` a message if a move faulted or was halted. The trial fields (``seed``, ``offset``
-    (board x, y) [m] of the rough alignment's error, ``controller``, ``deploy_time_s``, ``max_penetration_m``,
-    ``max_plug_speed_m_s``, ``wall_time_s``) are filled in by :func:`wbc.insertion_trial.run_insertion`.
+    ``success``: the check passed (the robot cannot tell a neighbouring hole from the target); ``check_passed`` the
+    last attempt's check stopped on +20 N; ``attempts`` run; ``sim_time_s`` [s] of robot time from the start of the
+    first approach to the end of the last attempt (the release excluded: ``release_time_s``); ``attempt_results``
+    with their phases; ``trace`` the force trace (None unless recorded); ``aborted`` a message if a move faulted or
+    was halted; ``released`` whether the gripper let go after a passed check.
     """
 
     success: bool
@@ -242,25 +239,10 @@ class InsertionResult:
     sim_time_s: float
     attempt_results: list[AttemptResult]
     config: dict
-    hole: str | None = None
-    target_hole: str = "target"
-    verified: bool = False
     release_time_s: float = 0.0
     released: bool | None = None
     aborted: str | None = None
     trace: ForceTrace | None = None
-    seed: int | None = None
-    offset: tuple[float, float] | None = None
-    controller: str | None = None
-    deploy_time_s: float | None = None
-    max_penetration_m: float | None = None
-    max_plug_speed_m_s: float | None = None
-    wall_time_s: float | None = None
-    extra: dict = field(default_factory=dict)
-
-    @property
-    def offset_mm(self) -> float | None:
-        return None if self.offset is None else 1e3 * math.hypot(*self.offset)
 
     @property
     def events(self) -> list[tuple[float, str, int]]:
@@ -271,17 +253,11 @@ class InsertionResult:
         return sorted(out)
 
     def to_dict(self, trace: bool = False) -> dict:
-        """JSON-ready dict (one campaign record); ``trace=True`` adds the force trace."""
-        d = {"seed": self.seed, "success": self.success, "check_passed": self.check_passed, "hole": self.hole,
-             "target_hole": self.target_hole, "verified": self.verified, "attempts": self.attempts,
+        """JSON-ready dict; ``trace=True`` adds the force trace."""
+        d = {"success": self.success, "check_passed": self.check_passed, "attempts": self.attempts,
              "sim_time_s": self.sim_time_s, "release_time_s": self.release_time_s, "released": self.released,
-             "aborted": self.aborted, "controller": self.controller,
-             "offset_m": None if self.offset is None else [float(self.offset[0]), float(self.offset[1])],
-             "offset_mm": self.offset_mm, "deploy_time_s": self.deploy_time_s,
-             "max_penetration_m": self.max_penetration_m, "max_plug_speed_m_s": self.max_plug_speed_m_s,
-             "wall_time_s": self.wall_time_s, "config": self.config,
+             "aborted": self.aborted, "config": self.config,
              "attempt_results": [a.to_dict() for a in self.attempt_results]}
-        d.update(self.extra)
         if trace and self.trace is not None:
             d["trace"] = self.trace.to_dict()
         return d

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -37,6 +37,42 @@ MAX_OFFSET = 0.02
 CONTROLLERS = ("qp", "rmrc")
 
 _CACHE: dict = {}
+
+
+@dataclass
+class InsertionTrialResult(InsertionResult):
+    """A simulated trial's record: the strategy's :class:`wbc.insertion.InsertionResult` plus what only the
+    simulation knows or sets up. ``success`` here is the verdict: the check passed and the plug is retained in
+    ``target_hole`` (``hole``: the hole it is in, from the ground truth; ``verified`` True); ``seed``, ``offset``
+    (board x, y) [m] of the rough alignment's error, ``controller``, ``deploy_time_s``, ``max_penetration_m``,
+    ``max_plug_speed_m_s``, ``wall_time_s``; ``trace.true_force`` the wrist sensor's ground truth when recorded."""
+
+    hole: str | None = None
+    target_hole: str = "target"
+    verified: bool = True
+    seed: int | None = None
+    offset: tuple[float, float] | None = None
+    controller: str | None = None
+    deploy_time_s: float | None = None
+    max_penetration_m: float | None = None
+    max_plug_speed_m_s: float | None = None
+    wall_time_s: float | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def offset_mm(self) -> float | None:
+        return None if self.offset is None else 1e3 * math.hypot(*self.offset)
+
+    def to_dict(self, trace: bool = False) -> dict:
+        d = super().to_dict(trace)
+        d.update({"seed": self.seed, "hole": self.hole, "target_hole": self.target_hole, "verified": self.verified,
+                  "controller": self.controller,
+                  "offset_m": None if self.offset is None else [float(self.offset[0]), float(self.offset[1])],
+                  "offset_mm": self.offset_mm, "deploy_time_s": self.deploy_time_s,
+                  "max_penetration_m": self.max_penetration_m, "max_plug_speed_m_s": self.max_plug_speed_m_s,
+                  "wall_time_s": self.wall_time_s})
+        d.update(self.extra)
+        return d
 
 
 def default_scene():
@@ -88,8 +124,9 @@ def _check_seed(seed) -> int:
 def run_insertion(seed: int = 0, *, controller: str = "qp", max_offset: float = MAX_OFFSET,
                   offset: tuple[float, float] | None = None, hole: str = "target",
                   config: InsertionConfig | None = None, record: bool = True, true_force: bool = True,
-                  scene=None, plant_config=None) -> InsertionResult:
-    """One seeded trial (module docstring); returns the :class:`wbc.insertion.InsertionResult` with the trial's
+                  scene=None, plant_config=None) -> InsertionTrialResult:
+    """One seeded trial (module docstring); returns the :class:`InsertionTrialResult`: the strategy's result with the
+    trial's
     fields filled in (seed, offset, controller, deploy time, ground-truth hole and success, penetration, wall time).
 
     ``controller``: "qp" (wbc.QPController, base locked) or "rmrc"; ``offset`` (x, y) [m] overrides the seeded
@@ -136,21 +173,18 @@ def run_insertion(seed: int = 0, *, controller: str = "qp", max_offset: float = 
     fi = ForceInsertion(model, ctrl, cfg)
     res = fi.run(plant, T_align, record=record, on_tick=log_truth if (record and true_force) else None)
     st = plant.truth.plug_state()
-    res.hole = st.inserted_hole
-    res.verified = True
-    res.success = bool(res.check_passed and st.inserted_hole == "target")
-    res.seed = seed
-    res.offset = drawn
-    res.controller = controller
-    res.deploy_time_s = deploy.duration
-    res.max_penetration_m = float(plant.truth.max_penetration)
-    res.max_plug_speed_m_s = float(plant.truth.max_plug_speed)
-    res.extra = {"aligned_on": hole, "max_offset_m": max_offset, "plug_held_at_end": bool(st.held),
-                 "plug_dropped": bool(st.dropped)}
-    if res.trace is not None and truth_f:
-        res.trace = replace(res.trace, true_force=np.array(truth_f))
-    res.wall_time_s = time.perf_counter() - wall0
-    return res
+    trace = res.trace
+    if trace is not None and truth_f:
+        trace = replace(trace, true_force=np.array(truth_f))
+    fields = {k: getattr(res, k) for k in ("check_passed", "attempts", "sim_time_s", "attempt_results", "config",
+                                           "release_time_s", "released", "aborted")}
+    return InsertionTrialResult(
+        success=bool(res.check_passed and st.inserted_hole == "target"), trace=trace, **fields,
+        hole=st.inserted_hole, seed=seed, offset=drawn, controller=controller, deploy_time_s=deploy.duration,
+        max_penetration_m=float(plant.truth.max_penetration), max_plug_speed_m_s=float(plant.truth.max_plug_speed),
+        wall_time_s=time.perf_counter() - wall0,
+        extra={"aligned_on": hole, "max_offset_m": max_offset, "plug_held_at_end": bool(st.held),
+               "plug_dropped": bool(st.dropped)})
 
 
 # ================================================================================ campaigns

@@ -76,7 +76,7 @@ class StrategyParams:
     lost_time: float = 4.0
     servo_timeout: float = 20.0
     park_distance: float = 1.13
-    park_tolerance: tuple[float, float] = (0.03, math.radians(2.0))
+    park_tolerance: tuple[float, float] = (0.05, math.radians(3.0))
     readings: int = 5
     drive_speed: float = 0.4
     drive_turn: float = 0.6
