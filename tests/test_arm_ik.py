@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+from wbc.sim import mobile_wam
 
 import wbc
-from wbc.sim import mobile_wam
 
 
 @pytest.fixture(scope="module")
