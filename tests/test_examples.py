@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import json
 import subprocess
 import sys
 
@@ -46,3 +47,15 @@ def test_compare_rmrc_qp_quick(tmp_path):
     assert res["edge_reach"]["QP"]["final_pos_mm"] < 1.0
     assert (tmp_path / "compare_rmrc_qp.png").read_bytes()[:4] == b"\x89PNG"
     assert "| joint_limits | QP |" in (tmp_path / "compare_rmrc_qp.md").read_text()
+
+
+def test_strategy_trials_quick(tmp_path):
+    out = tmp_path / "trials"
+    proc = _run("strategy_trials.py", "--strategy", "vs-fi", "--trials", "1", "--seed", "3", "--out", str(out),
+                cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (rec,) = [json.loads(line) for line in out.with_suffix(".jsonl").read_text().splitlines()]
+    assert rec["trial"] == 0 and rec["seed"] == 3 and rec["strategy"] == "vs-fi" and "events" not in rec
+    x, y, h = rec["start"]["x_m"], rec["start"]["y_m"], rec["start"]["heading_deg"]
+    assert 1.5 <= x <= 2.5 and -2.0 <= y <= 2.0 and -60.0 <= h <= 60.0
+    assert "| 1 |" in out.with_suffix(".md").read_text()

@@ -70,20 +70,19 @@ def _same_within(a: str, b: str, tol: float) -> bool:
     return all(abs(float(x) - float(y)) <= tol for x, y in zip(_NUMBER.findall(a), _NUMBER.findall(b), strict=True))
 
 
-def test_readme_shows_the_demo_as_it_runs_now(capsys):
-    """The pasted `wbc demo` output is real: a fresh run (seed 0) prints the same lines."""
-    from wbc.cli import print_insertion
-    from wbc.insertion_trial import run_insertion
+def test_readme_shows_the_run_as_it_runs_now(capsys):
+    """The pasted `wbc run` output is real: a fresh run (same start, seed 0, projected vision) prints the same lines."""
+    from wbc.cli import main
 
     text = README.read_text()
-    match = re.search(r"^\$ wbc demo\n(.*?)^```", text, re.M | re.S)
-    assert match, "README lacks the pasted `wbc demo` output"
+    match = re.search(r"^\$ wbc run --strategy vs-fi --start 2 0.5 20 --seed 0\n(.*?)^```", text, re.M | re.S)
+    assert match, "README lacks the pasted `wbc run` output"
     pasted = [line.rstrip() for line in match.group(1).splitlines()]
-    print_insertion(run_insertion(0, record=False))
+    assert main(["run", "--strategy", "vs-fi", "--start", "2", "0.5", "20", "--seed", "0"]) == 0
     now = [line.rstrip() for line in capsys.readouterr().out.splitlines()]
-    assert len(pasted) == len(now), "re-paste `wbc demo` into the README"
+    assert len(pasted) == len(now), "re-paste `wbc run` into the README"
     for a, b in zip(pasted, now, strict=True):
-        assert _same_within(a, b, 0.02), f"re-paste `wbc demo` into the README: {a!r} is now {b!r}"
+        assert _same_within(a, b, 0.02), f"re-paste `wbc run` into the README: {a!r} is now {b!r}"
     assert any(line.startswith("SUCCESS") for line in pasted)
 
 

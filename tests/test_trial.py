@@ -126,6 +126,9 @@ def test_the_servo_holds_while_a_tag_is_missing_and_resumes(monkeypatch):
     hold = [k for k, e in enumerate(texts) if "VS near waypoint: holding" in e]
     back = [k for k, e in enumerate(texts) if "VS near waypoint: both tags back" in e]
     assert hold and back and hold[0] < back[0], texts
+    # the keep-in-view monitor noticed the lost tag, searched, and saw it come back
+    lost = [k for k, e in enumerate(texts) if e == "lost the wrist tag"]
+    assert lost and "board and wrist tag back in view" in texts[lost[-1]:]
     assert r["success"] and r["attempts"] == 1
 
 
@@ -161,3 +164,52 @@ def test_the_robot_side_needs_nothing_but_the_robot_interface(monkeypatch):
     monkeypatch.setattr(_InterfaceOnly, "_ALLOWED", _InterfaceOnly._ALLOWED | {"camera_model"})
     r = trial.run_trial("vs-fi", (2.1, 0.4, -20.0), seed=7, vision="project")
     assert r["success"], r["reason"]
+
+
+class _Glitch:
+    """The plant with one spurious force reading (-45 N along the tool's z for 10 ms) armed by the test: as in the
+    source's runs where a force reading ended a move early with the plug not in."""
+
+    def __init__(self, plant) -> None:
+        self._p, self.start = plant, None
+
+    def __getattr__(self, name):
+        return getattr(self._p, name)
+
+    def ee_wrench(self, frame: str = "ee"):
+        w = self._p.ee_wrench(frame)
+        t = self._p.time()
+        if self.start is not None and self.start <= t < self.start + 0.01:
+            w = w + np.array([0.0, 0.0, -45.0, 0.0, 0.0, 0.0])
+        return w
+
+
+def test_an_early_bottom_out_fails_the_check_and_the_retry_shifts_the_waypoint(monkeypatch):
+    import wbc.trial as trial
+
+    real = trial.robot_side
+
+    def robot_side(plant, scene, seed, vision, controller, say=None):
+        robot = _Glitch(plant)
+
+        def watch(text):
+            if "find_hole: hole found" in text and robot.start is None:
+                robot.start = plant.time() + 0.05          # the push has just begun: the fins are not yet passed
+            if say is not None:
+                say(text)
+
+        return real(robot, scene, seed, vision, controller, say=watch)
+
+    monkeypatch.setattr(trial, "robot_side", robot_side)
+    r = trial.run_trial("vs-fi", (1.8, 0.2, 0.0), seed=5, vision="project")
+    first, second = r["attempt_results"][:2]
+    assert [(p["name"], p["label"]) for p in first["phases"]][-3:] == [
+        ("find_hole", "hole found"), ("insert", "plug inserted"), ("check", "plug came back")]
+    assert first["phases"][-2]["distance"] < 0.01              # "bottomed out" long before the 26 mm of depth
+    assert not first["check_passed"] and first["outcome"] == "plug came back"
+    # the next search resumes one pitch inside the find that did not hold (here the find was within a pitch of the
+    # start: from the centre), its spiral turned half a turn so that it crosses that neighbourhood on new chords
+    r_end = first["spiral"]["radius_end"]
+    assert "did not hold" in second["spiral"]["reason"] and second["spiral"]["phase"] == pytest.approx(math.pi)
+    assert second["spiral"]["start_radius"] == pytest.approx(max(0.0, r_end - 0.003), abs=1e-9)
+    assert r["success"] and r["attempts"] == 2 and r["hole"] == "target"

@@ -42,6 +42,8 @@ from .perception import Fiducial, StereoCalibration, StereoTagPipeline
 from .robot_model import RobotModel
 
 START_LIMITS = {"x": (0.9, 4.0), "y": (-3.0, 3.0), "heading_deg": (-90.0, 90.0)}
+#: SPEC 10's grid area: X [m], Y [m], heading [deg]
+GRID_AREA = {"x": (1.5, 2.5), "y": (-2.0, 2.0), "heading_deg": (-60.0, 60.0)}
 _HEAD: dict = {}
 
 
@@ -70,6 +72,32 @@ def start_base_pose(scene, start) -> tuple[float, float, float]:
     p = T[:3, 3] + x * n - y * left
     yaw = math.atan2(-n[1], -n[0]) + math.radians(h)
     return float(p[0]), float(p[1]), float(yaw)
+
+
+def board_tag_visible(start, scene=None) -> bool:
+    """Whether the board tag can be seen from ``start`` (some head angle shows it whole to both cameras, nothing in
+    the way: :meth:`wbc.sim.GroundTruth.board_tag_view`), with the arm stowed. Ground truth, for choosing starts."""
+    from .sim import Plant
+
+    scene = scene if scene is not None else default_scene()
+    plant = Plant.from_scene(scene, seed=0, base_pose=start_base_pose(scene, start),
+                             arm_q=np.array(StrategyParams().stow_arm))
+    try:
+        return plant.truth.board_tag_view() is not None
+    finally:
+        plant.close()
+
+
+def sample_start(rng: np.random.Generator, area: dict | None = None, visible: bool = True,
+                 max_draws: int = 100) -> tuple[float, float, float]:
+    """A start (X, Y, heading_deg) uniform in ``area`` (default :data:`GRID_AREA`), redrawn until the board tag is
+    visible from it when ``visible`` (SPEC 10 leaves out starts with no tag in view)."""
+    area = area or GRID_AREA
+    for _ in range(max_draws):
+        start = tuple(float(rng.uniform(*area[k])) for k in ("x", "y", "heading_deg"))
+        if not visible or board_tag_visible(start):
+            return start
+    raise ConfigError(f"no start with the board tag in view in {max_draws} draws from {area}")
 
 
 def head_model() -> RobotModel:

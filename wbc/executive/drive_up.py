@@ -122,7 +122,7 @@ def arm_pose(ctx: RobotContext, q_arm, name: str) -> MoveSkill:
     def request() -> MoveRequest:
         return MoveRequest(JointPose(q_arm, max_speed=ctx.params.arm_speed), timeout=15.0)
 
-    return MoveSkill(name, ctx, request, completed(f"{name}: done", f"{name} failed"))
+    return MoveSkill(name, ctx, request, completed("done", "did not get there"))
 
 
 def move_in(ctx: RobotContext, name: str = "move in") -> MoveSkill:

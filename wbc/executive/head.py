@@ -164,7 +164,10 @@ class TagsInView(py_trees.behaviour.Behaviour):
             if self._last_cmd is None or max(abs(cmd[0] - self._last_cmd[0]), abs(cmd[1] - self._last_cmd[1])) > 0.01:
                 ctx.robot.command_pan_tilt(*cmd)
                 self._last_cmd = cmd
-        self.feedback_message = f"{' and '.join(active)} in view"
+        msg = f"{' and '.join(active)} in view"
+        if self.feedback_message.startswith("lost"):
+            ctx.event(f"{' and '.join(active)} tag back in view")
+        self.feedback_message = msg
         return Status.SUCCESS
 
 

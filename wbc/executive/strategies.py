@@ -119,7 +119,7 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     else:
         work_children = [arm_pose(ctx, p.deploy_arm, "deploy arm"), move_in(ctx), MarkAttemptClock(ctx), far,
                          attempts]
-    work = py_trees.composites.Sequence(name="insert", memory=True, children=work_children + finish)
+    work = py_trees.composites.Sequence(name="deploy and insert", memory=True, children=work_children + finish)
     return py_trees.composites.Sequence(name=f"{strategy.upper()} trial", memory=True, children=[
         search,
         _monitored("approach with the board in view", ctx, ("board",), approach),
