@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import os
 import pathlib
-import json
 import subprocess
 import sys
 
