@@ -35,29 +35,10 @@ swept the whole disc without a find, the next one sweeps it again turned by half
 from the last one's everywhere; a third attempt turns by a quarter). If the board was not touched, the attempt is
 repeated as it was. A move that faults or is halted (the arm's safety, a controller failure) ends the insertion.
 
-Choice of the spiral (measured here, seeded offsets uniform in a 20 mm disc, QP controller, 15 s budget). The nose is
-a 2 mm radius capsule end in a 3 mm hole: sliding over it at -14 N it drops in and catches only where the spiral's
-path passes within about 1.5-2 mm of the hole's axis (a straight push at -40 N centres from about 3 mm, but a pass at
-speed does not): passes 2.1-2.4 mm off the axis rode over the rim at 0.25 mm of depth. So the pitch must keep every
-point within about 1.5 mm of the path (pitch <= 3 mm), and the speed sets the time, pi r^2 / (pitch speed) to reach
-radius r:
-
-    pitch / speed [mm, mm/s]   3 / 30    3 / 40    3 / 50    2.5 / 60   3.5 / 45   4 / 40    5 / 40
-    found (of trials)          20 / 20   60 / 60   60 / 60   60 / 60    60 / 60    98 / 100  19 / 20
-    trial time mean / max [s]  9.5 / 17  7.2 / 12  6.4 / 10  6.4 / 11   6.3 / 11   6.7 / 15  6.6 / 13
-
-(one spiral per trial, no retries; trial time from the approach to the end of the check). NOTES' prototype needed
-pitch 1 mm at 20 mm/s (13.5 s on average to find the hole). Pitch 4-5 mm stepped over the hole (the misses were
-spirals that completed, at offsets of 4.5 and 10 mm). The default is pitch 3 mm at 50 mm/s: every point of the disc
-within 1.5 mm of the path, the 20 mm disc swept in 8.4 s; sliding at 50 mm/s reads |F_xy| about 4 N (friction
-0.3 x 14 N) away from the holes and up to 11 N on a near miss, clear of the 20 N threshold.
-The search radius, 25 mm, covers the 20 mm alignment error with room for the nose's capture and stays short of the
-neighbouring holes 50 mm away (a start within 20 mm of the target is at least 30 mm from a neighbour).
-
-With these defaults (examples/campaign_force_insertion.py, seeds 0-99, QP controller): 100 of 100 trials put the
-plug in the target hole at the first attempt, in 6.5 s on average (max 11.2 s; RMRC the same); seeds 100-499 gave
-400 of 400, two of them at the second attempt: the nose had caught on the hole's rim without dropping in (the push
-"bottomed out" after 0.4 mm), the check failed, and the resumed spiral found the hole (trials of 10.3 and 12.9 s).
+The spiral's defaults (pitch 3 mm at 50 mm/s out to 25 mm): the nose drops into the hole only where the path passes
+within about 1.5-2 mm of its axis, so the pitch keeps every point of the disc within 1.5 mm of the path; the radius
+covers a 20 mm alignment error and stays short of the neighbouring holes 50 mm away. The measurements behind the
+choice are in the README ("The force insertion alone").
 """
 
 from __future__ import annotations
