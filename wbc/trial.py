@@ -176,7 +176,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
             reason = f"plug in the {hole} hole" if hole else "the check passed but the plug is not in a hole"
         times = []
         for k, a in enumerate(ctx.log.attempts):
-            t_from = a.t_start if k else _attempt_clock(ctx, a.t_start)
+            t_from = a.t_start if k or ctx.attempt_clock is None else ctx.attempt_clock
             times.append(a.t_end - t_from)
         return {"success": bool(success), "attempts": len(ctx.log.attempts), "sim_time_s": res.sim_time_s,
                 "attempt_times_s": times, "seed": seed, "strategy": strategy,
@@ -203,13 +203,3 @@ def _base_in_hole_frame(base_pose, T_hole: np.ndarray) -> dict:
     yaw0 = math.atan2(-n[1], -n[0])
     h = (base_pose[2] - yaw0 + math.pi) % (2 * math.pi) - math.pi
     return {"x_m": float(d @ n), "y_m": float(-(d @ left)), "heading_deg": math.degrees(h)}
-
-
-def _attempt_clock(ctx: RobotContext, fallback: float) -> float:
-    import py_trees
-
-    bb = py_trees.blackboard.Blackboard
-    try:
-        return float(bb.get("/wbc/attempt_clock"))
-    except KeyError:
-        return fallback

@@ -131,7 +131,8 @@ class RobotContext:
     vision); ``geometry`` / ``board``: :class:`RigGeometry` / :class:`TaskBoard`; ``insertion`` /
     ``params``: the force insertion's :class:`wbc.insertion.InsertionConfig` and :class:`StrategyParams`;
     ``say``: called with each event's text (e.g. ``print``); ``controllers``: {role: controller} to use instead of
-    building them (at least "arm"). The current skill's name is :attr:`phase` (set by the skills).
+    building them (at least "arm"). The current skill's name is :attr:`phase` (set by the skills); the robot time the
+    attempts are timed from, :attr:`attempt_clock` (None until set).
     """
 
     def __init__(self, robot: RobotInterface, model: RobotModel, *, controller: str = "qp",
@@ -169,6 +170,7 @@ class RobotContext:
         self.move: MoveExecution | None = None
         self.attempt = 0
         self.phase = ""
+        self.attempt_clock: float | None = None
         self.tick_hooks: list[Callable[[MoveSample], None]] = []
         self._arm_zero = np.zeros(len(model.arm_idx))
 

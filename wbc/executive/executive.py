@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import py_trees
 from py_trees.common import Status
@@ -35,7 +35,6 @@ class ExecutiveResult:
     wall_time_s: float
     ticks: int
     tip: str | None = None
-    extra: dict = field(default_factory=dict)
 
 
 def failure_reason(root: py_trees.behaviour.Behaviour) -> str:

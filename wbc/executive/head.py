@@ -74,6 +74,9 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         return [geo.clip(*s) for s in stops]
 
     def initialise(self) -> None:
+        if self.ctx.tracker is None or self.ctx.geometry is None:
+            self._stops, self._k, self._t0 = [], 0, self.ctx.now()
+            return
         self._stops = self._pattern()
         self._t0 = self.ctx.now()
         self._k = -1
@@ -96,6 +99,9 @@ class VisualSearch(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         ctx = self.ctx
+        if ctx.tracker is None or ctx.geometry is None:
+            self.feedback_message = "no vision on this robot"
+            return Status.FAILURE
         view = ctx.tracker.latest
         if self._seen(view):
             if view.T_base_board is not None:
@@ -119,7 +125,8 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
-        self.ctx.tracker.rate = MONITOR_RATE
+        if self.ctx.tracker is not None:
+            self.ctx.tracker.rate = MONITOR_RATE
 
 
 class TagsInView(py_trees.behaviour.Behaviour):

@@ -28,6 +28,8 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, ParallelPolicy, Status
 
+from wbc.errors import ConfigError
+
 from .attempts import Attempts
 from .context import RobotContext
 from .drive_up import AverageBoardPose, arm_pose, back_away, drive_up, move_in
@@ -41,7 +43,7 @@ STRATEGIES = ("vs", "fi", "vs-fi")
 
 class MarkAttemptClock(py_trees.behaviour.Behaviour):
     """Notes the robot time at which attempts are timed from (the end of the rough base move and arm deployment,
-    SPEC 10) on the blackboard's ``/wbc/attempt_clock``."""
+    SPEC 10): ``ctx.attempt_clock`` and the blackboard's ``/wbc/attempt_clock``."""
 
     def __init__(self, ctx: RobotContext) -> None:
         super().__init__(name="start the attempt clock")
@@ -50,7 +52,8 @@ class MarkAttemptClock(py_trees.behaviour.Behaviour):
         self.bb.register_key("/wbc/attempt_clock", access=Access.WRITE)
 
     def update(self) -> Status:
-        self.bb.set("/wbc/attempt_clock", self.ctx.now(), overwrite=True)
+        self.ctx.attempt_clock = self.ctx.now()
+        self.bb.set("/wbc/attempt_clock", self.ctx.attempt_clock, overwrite=True)
         return Status.SUCCESS
 
 
@@ -98,8 +101,6 @@ def _monitored(name: str, ctx: RobotContext, watch: tuple[str, ...], task) -> py
 
 def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour:
     """The whole trial's tree for ``strategy`` ("vs", "fi" or "vs-fi"; see the module docstring)."""
-    from wbc.errors import ConfigError
-
     if strategy not in STRATEGIES:
         raise ConfigError(f"unknown strategy {strategy!r}; valid: {', '.join(STRATEGIES)}")
     p, c = ctx.params, ctx.insertion
