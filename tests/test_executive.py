@@ -250,3 +250,21 @@ def test_every_executive_export_exists():
     import wbc.executive as ex
 
     assert ex.__all__ and not [n for n in ex.__all__ if not hasattr(ex, n)]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(st.floats(-2, 2), st.floats(-0.8, 0.8)),
+       st.lists(st.tuples(st.floats(-2, 2), st.floats(-0.8, 0.8)), min_size=1, max_size=3))
+def test_least_head_motion_moves_only_as_far_as_the_view_needs(current, wanted):
+    from wbc.executive import least_head_motion
+
+    zone = (0.35, 0.25)
+    pan, tilt = least_head_motion(current, wanted, zone)
+    for k, got in ((0, pan), (1, tilt)):
+        lo, hi = min(w[k] for w in wanted), max(w[k] for w in wanted)
+        if hi - lo <= 2 * zone[k]:
+            assert max(abs(w[k] - got) for w in wanted) <= zone[k] + 1e-12        # all within the zone
+            if max(abs(w[k] - current[k]) for w in wanted) <= zone[k]:
+                assert got == current[k]                                        # no motion when none is needed
+        else:
+            assert got == pytest.approx(0.5 * (lo + hi))

@@ -5,7 +5,7 @@ from .attempts import Attempts
 from .context import MoveRequest, RobotContext, RunLog, StrategyParams
 from .executive import Executive, ExecutiveResult, failure_reason
 from .geometry import RigGeometry, TaskBoard
-from .head import TagsInView, VisualSearch, keep_in_view
+from .head import TagsInView, VisualSearch, keep_in_view, least_head_motion
 from .move_skill import MoveSkill
 from .sim_time import SimTimeout, SimWait
 from .strategies import STRATEGIES, build_tree
@@ -15,4 +15,4 @@ from .visual_servo import VisualServo
 __all__ = ["MONITOR_RATE", "SERVO_RATE", "STRATEGIES", "VISION_MODES", "Attempts", "Executive", "ExecutiveResult",
            "MoveRequest", "MoveSkill", "RigGeometry", "RobotContext", "RunLog", "SimTimeout", "SimWait",
            "StrategyParams", "TagView", "TagsInView", "TaskBoard", "VisionTracker", "VisualSearch", "VisualServo",
-           "build_tree", "failure_reason", "keep_in_view"]
+           "build_tree", "failure_reason", "keep_in_view", "least_head_motion"]

@@ -57,7 +57,10 @@ class StrategyParams:
     first, ``park_tolerance`` (distance [m], angle [rad]) beyond which the park is refined from near readings,
     ``drive_speed`` [m/s], ``drive_turn`` [rad/s]; ``move_in`` [m] along the tool's axis after the deploy, under
     ``move_in_force`` [N] on |F| in every direction; ``back_away`` [m]; ``deploy_arm`` / ``stow_arm`` joint poses
-    [rad] and ``arm_speed`` [rad/s]."""
+    [rad] and ``arm_speed`` [rad/s]. Head: the visual search's ``search_pans`` and ``search_tilts`` [rad] and
+    ``search_dwell`` [s] per stop; ``lost_after`` [s] without a pose before a watched tag counts as lost;
+    ``view_zone`` (pan, tilt) [rad] half-widths about the optical axis within which a tag is left where it is in
+    the image (the cameras' half fields of view are about 33 and 26 deg)."""
 
     far_standoff: float = 0.07
     far_tolerance: float = 0.03
@@ -86,10 +89,11 @@ class StrategyParams:
     deploy_arm: tuple[float, ...] = (0.0, 0.70, 0.0, 1.91, 0.0, -1.04, 0.0)
     stow_arm: tuple[float, ...] = (0.0, -1.4, 0.0, 2.9, 0.0, -1.4, 0.0)
     arm_speed: float = 1.0
-    search_pans: tuple[float, ...] = (0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.5, -2.5)
+    search_pans: tuple[float, ...] = tuple(0.25 * k for k in range(-11, 12))
     search_tilts: tuple[float, ...] = (0.0, -0.35)
-    search_dwell: float = 0.4
+    search_dwell: float = 0.3
     lost_after: float = 1.0
+    view_zone: tuple[float, float] = (0.35, 0.25)
 
     def validate(self) -> None:
         for name in ("far_standoff", "far_tolerance", "near_standoff", "near_tolerance", "through_depth",

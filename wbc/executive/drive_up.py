@@ -1,9 +1,10 @@
 """The drive-up (SPEC 9's approach) and the moves around it: average several board-tag readings, drive the base to a
 waypoint in front of the board, deploy the arm, move in; and at the end stow the arm and back away.
 
-:class:`AverageBoardPose` collects ``readings`` board-tag poses in the odometry frame (T_odom_base T_base_board, one
-per new reading) and keeps their mean on the blackboard's ``/wbc/T_odom_board``: the mean position, and the rotation
-nearest (in the Frobenius sense) to the mean of the rotation matrices (its polar factor, by SVD).
+:func:`face_board` first turns the base towards the board when the search found it far to a side. Then
+:class:`AverageBoardPose` collects ``readings`` board-tag poses in the odometry frame (T_odom_base T_base_board, one per
+new reading, at the camera's rate) and keeps their mean on the blackboard's ``/wbc/T_odom_board``: the mean position,
+and the rotation nearest (in the Frobenius sense) to the mean of the rotation matrices (its polar factor, by SVD).
 
 The approach runs twice: from the start (a far, coarse estimate), then, once in front of the board, from readings
 taken there (about 1.2 m from the tag: millimetres instead of centimetres), driving again only when the base is more
@@ -27,6 +28,7 @@ from wbc.moves import DrivePath, JointPose, MoveConstraint, Velocity
 
 from .context import MoveRequest, RobotContext
 from .move_skill import MoveSkill, completed
+from .vision_tracker import MONITOR_RATE, SERVO_RATE
 
 
 def mean_pose(poses: list[np.ndarray]) -> np.ndarray:
@@ -55,6 +57,10 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         self._poses: list[np.ndarray] = []
         self._stamp = -math.inf
+        self.ctx.tracker.rate = SERVO_RATE             # every frame counts (a far, oblique tag is often missed)
+
+    def terminate(self, new_status: Status) -> None:
+        self.ctx.tracker.rate = MONITOR_RATE
 
     def update(self) -> Status:
         ctx = self.ctx
@@ -82,6 +88,27 @@ def park_goal(ctx: RobotContext, T_odom_board: np.ndarray) -> np.ndarray:
     n /= max(float(np.linalg.norm(n)), 1e-9)
     p = T_hole[:3, 3] + ctx.params.park_distance * n
     return np.array([p[0], p[1], math.atan2(-n[1], -n[0])])
+
+
+def face_board(ctx: RobotContext, name: str = "face the board", within: float = 0.35) -> MoveSkill:
+    """Turn the base on the spot towards the board's estimate when it lies more than ``within`` [rad] off the base's
+    heading (the stowed arm beside the head hides the board from one camera at large bearings; ahead, both see it)."""
+    skill: MoveSkill
+    p = ctx.params
+
+    def request() -> MoveRequest | str:
+        T = np.linalg.inv(ctx.T_odom_base()) @ skill.bb.get("/wbc/T_odom_board")
+        bearing = math.atan2(T[1, 3], T[0, 3])
+        if abs(bearing) <= within:
+            return f"the board is {math.degrees(bearing):+.0f} deg off the heading: no turn needed"
+        x, y, yaw, _ = ctx.robot.base_odometry()
+        prim = DrivePath((x, y, yaw + bearing), speed=p.drive_speed, turn_rate=p.drive_turn,
+                         tolerance=(0.03, math.radians(3.0)))
+        return MoveRequest(prim, role="drive", timeout=1.875 * abs(bearing) / p.drive_turn + 5.0)
+
+    skill = MoveSkill(name, ctx, request, completed("facing the board", "turn failed"))
+    skill.bb.register_key("/wbc/T_odom_board", access=Access.READ)
+    return skill
 
 
 def drive_up(ctx: RobotContext, name: str = "drive up", within: tuple[float, float] | None = None) -> MoveSkill:
@@ -137,4 +164,5 @@ def move_in(ctx: RobotContext, name: str = "move in") -> MoveSkill:
     return MoveSkill(name, ctx, request, completed("moved in", "move-in stopped"))
 
 
-__all__ = ["AverageBoardPose", "arm_pose", "back_away", "drive_up", "mean_pose", "move_in", "park_goal"]
+__all__ = ["AverageBoardPose", "arm_pose", "back_away", "drive_up", "face_board", "mean_pose", "move_in",
+           "park_goal"]

@@ -10,12 +10,15 @@ turn; a recovery search (``around_estimate=True``) visits offsets of +-0.3 and +
 It fails when the pattern is exhausted ("board tag not seen").
 
 :class:`TagsInView` is the monitor's condition: SUCCESS while the tags it watches had poses within ``lost_after`` [s]
-(then it keeps the head pointed at them and the board's estimate on the blackboard up to date), FAILURE otherwise. A
+(then it keeps the head on them, moving it as little as keeps each tag's expected direction within
+``StrategyParams.view_zone`` of the optical axis (:func:`least_head_motion`), and the board's estimate on the
+blackboard up to date), FAILURE otherwise. A
 watched tag counts once it has come into view (the board's from the search that found it; the wrist's when the
 deployed arm brings it into the images), and only such tags steer the head.
 :func:`keep_in_view` puts the two together: a selector without memory (the condition is re-checked every tick, and a
-running search is pre-empted as soon as the tags are back) under SuccessIsRunning, so the monitor never ends while
-the tags can be found; it fails only when the recovery search finds nothing.
+running search is pre-empted as soon as the tags are back) under SuccessIsRunning and FailureIsRunning: the monitor
+never ends (a search that finds nothing starts over), and the skills that need a reading bound their own waiting
+(the averaging's timeout, the servo's ``lost_time``), failing with the reason.
 
 The board's estimate is kept in the odometry frame: T_odom_board = T_odom_base (odometry) T_base_board (vision).
 The wrist tag's position comes from the arm's kinematics: p_base = T_base_ee T_ee_wrist.
@@ -35,15 +38,39 @@ from .vision_tracker import MONITOR_RATE, SERVO_RATE
 ROLES = ("board", "wrist")
 
 
-def _expected(ctx: RobotContext, bb, watch: tuple[str, ...]) -> np.ndarray | None:
-    """Where (base frame [m]) the head should look: the watched tags' mean expected position."""
+def _expected_points(ctx: RobotContext, bb, watch: tuple[str, ...]) -> list[np.ndarray]:
+    """Where (base frame [m]) the watched tags are expected: the board's from its estimate, the wrist's from the
+    arm's kinematics."""
     pts = []
     if bb.exists("/wbc/T_odom_board") and bb.get("/wbc/T_odom_board") is not None:
         T = np.linalg.inv(ctx.T_odom_base()) @ bb.get("/wbc/T_odom_board")
         pts.append(T[:3, 3])
     if "wrist" in watch and ctx.geometry is not None:
         pts.append((ctx.T_base_ee() @ ctx.geometry.T_ee_wrist)[:3, 3])
+    return pts
+
+
+def _expected(ctx: RobotContext, bb, watch: tuple[str, ...]) -> np.ndarray | None:
+    """The watched tags' mean expected position (base frame [m]), None if none is known."""
+    pts = _expected_points(ctx, bb, watch)
     return np.mean(pts, axis=0) if pts else None
+
+
+def least_head_motion(current: tuple[float, float], wanted: list[tuple[float, float]],
+                      zone: tuple[float, float]) -> tuple[float, float]:
+    """The head angles nearest ``current`` that put every direction of ``wanted`` ((pan, tilt) that would centre
+    it) within ``zone`` (pan, tilt half-widths [rad]) of the optical axis; where they cannot all fit, their middle.
+    A tag the pair already sees well is left where it is: the centre is not always the best view (the stowed arm
+    hides the board from one camera at some head angles from which the other sees it)."""
+    out = []
+    for k in (0, 1):
+        first, last = min(w[k] for w in wanted), max(w[k] for w in wanted)
+        at_least, at_most = last - zone[k], first + zone[k]
+        if at_least > at_most:                         # the spread exceeds the zone: centre the spread
+            out.append(0.5 * (first + last))
+        else:
+            out.append(min(max(current[k], at_least), at_most))
+    return out[0], out[1]
 
 
 class VisualSearch(py_trees.behaviour.Behaviour):
@@ -165,9 +192,11 @@ class TagsInView(py_trees.behaviour.Behaviour):
             self.feedback_message = msg
             self._last_cmd = None
             return Status.FAILURE
-        target = _expected(ctx, self.bb, active)
-        if target is not None:
-            cmd = ctx.geometry.aim(target)
+        pts = _expected_points(ctx, self.bb, active)
+        if pts:
+            current = self._last_cmd if self._last_cmd is not None else ctx.robot.pan_tilt()
+            cmd = ctx.geometry.clip(*least_head_motion(current, [ctx.geometry.aim(q) for q in pts],
+                                                        ctx.params.view_zone))
             if self._last_cmd is None or max(abs(cmd[0] - self._last_cmd[0]), abs(cmd[1] - self._last_cmd[1])) > 0.01:
                 ctx.robot.command_pan_tilt(*cmd)
                 self._last_cmd = cmd
@@ -179,11 +208,13 @@ class TagsInView(py_trees.behaviour.Behaviour):
 
 
 def keep_in_view(ctx: RobotContext, watch: tuple[str, ...], name: str = "keep in view") -> py_trees.behaviour.Behaviour:
-    """The monitor: tags in view, else a recovery search (see the module docstring)."""
+    """The monitor: tags in view, else a recovery search, searching again when one finds nothing (see the module
+    docstring)."""
     sel = py_trees.composites.Selector(name=f"{name}: {' + '.join(watch)}", memory=False, children=[
         TagsInView(f"{' + '.join(watch)} in view", ctx, watch),
         VisualSearch(f"search for the {' + '.join(watch)} tag", ctx, watch, around_estimate=True)])
-    return py_trees.decorators.SuccessIsRunning(name=name, child=sel)
+    return py_trees.decorators.FailureIsRunning(name=name, child=py_trees.decorators.SuccessIsRunning(
+        name=f"{name} (running)", child=sel))
 
 
-__all__ = ["TagsInView", "VisualSearch", "keep_in_view"]
+__all__ = ["TagsInView", "VisualSearch", "keep_in_view", "least_head_motion"]

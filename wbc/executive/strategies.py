@@ -4,7 +4,8 @@
       visual search                           pan and tilt until the board tag is seen
       approach (parallel: succeeds with the sequence)
         keep in view: board                   monitor (never ends while the tag can be found)
-        sequence: average readings -> drive up -> average near readings -> refine the park (if off)
+        sequence: face the board (if far to a side) -> average readings -> drive up -> average near readings ->
+                  refine the park (if off)
       work (parallel: succeeds with the sequence)
         keep in view: board + wrist           monitor, with a recovery search when a tag is lost
         sequence: deploy arm -> move in -> [attempt clock] -> VS far waypoint (base + arm) ->
@@ -32,7 +33,7 @@ from wbc.errors import ConfigError
 
 from .attempts import Attempts
 from .context import RobotContext
-from .drive_up import AverageBoardPose, arm_pose, back_away, drive_up, move_in
+from .drive_up import AverageBoardPose, arm_pose, back_away, drive_up, face_board, move_in
 from .force_skills import check, find_hole, insert, plan_offset, push_through, release, touch
 from .head import VisualSearch, keep_in_view
 from .sim_time import SimTimeout
@@ -106,7 +107,7 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     p, c = ctx.params, ctx.insertion
     search = _timed(VisualSearch("visual search", ctx, ("board",)), 60.0, ctx)
     approach = py_trees.composites.Sequence(name="approach", memory=True, children=[
-        _timed(AverageBoardPose("average board readings", ctx), 10.0, ctx), drive_up(ctx),
+        face_board(ctx), _timed(AverageBoardPose("average board readings", ctx), 10.0, ctx), drive_up(ctx),
         _timed(AverageBoardPose("average near readings", ctx), 10.0, ctx),
         drive_up(ctx, "refine the park", within=p.park_tolerance)])
     far = _timed(VisualServo("VS far waypoint", ctx, _waypoint(ctx, p.far_standoff, strategy == "fi"),

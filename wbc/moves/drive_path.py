@@ -129,8 +129,7 @@ class DrivePath(Primitive):
         T_wb = planar_pose(x, y, h)
         T = T_wb @ self._T_base_ee
         r = T[:3, 3] - T_wb[:3, 3]                  # ee relative to the base origin (world axes)
-        lin = np.array([v * math.cos(h) - w * r[1], v * math.sin(h) + w * r[0], 0.0])
-        return T, np.r_[lin, 0.0, 0.0, w]
+        return T, np.array([v * math.cos(h) - w * r[1], v * math.sin(h) + w * r[0], 0.0, 0.0, 0.0, w])
 
     def _error(self, sample: MoveSample) -> tuple[float, float]:
         T_end, _ = self.reference(self._total)
