@@ -13,8 +13,9 @@ It fails when the pattern is exhausted ("board tag not seen").
 (then it keeps the head on them, moving it as little as keeps each tag's expected direction within
 ``StrategyParams.view_zone`` of the optical axis (:func:`least_head_motion`), and the board's estimate on the
 blackboard up to date), FAILURE otherwise. A
-watched tag counts once it has come into view (the board's from the search that found it; the wrist's when the
-deployed arm brings it into the images), and only such tags steer the head.
+watched tag counts from the start when it is expected (``expect``: the board's, found by the search; the wrist's once
+the arm is deployed), else once it has come into view; only such tags steer the head, and an expected tag that is
+not seen within ``lost_after`` is lost like any other (the search then looks where it should be).
 :func:`keep_in_view` puts the two together: a selector without memory (the condition is re-checked every tick, and a
 running search is pre-empted as soon as the tags are back) under SuccessIsRunning and FailureIsRunning: the monitor
 never ends (a search that finds nothing starts over), and the skills that need a reading bound their own waiting
@@ -159,9 +160,10 @@ class VisualSearch(py_trees.behaviour.Behaviour):
 class TagsInView(py_trees.behaviour.Behaviour):
     """The keep-in-view condition (see the module docstring)."""
 
-    def __init__(self, name: str, ctx: RobotContext, watch: tuple[str, ...] = ("board",)) -> None:
+    def __init__(self, name: str, ctx: RobotContext, watch: tuple[str, ...] = ("board",),
+                 expect: tuple[str, ...] = ("board",)) -> None:
         super().__init__(name=name)
-        self.ctx, self.watch = ctx, tuple(watch)
+        self.ctx, self.watch, self.expect = ctx, tuple(watch), tuple(expect)
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
         self._seen = {r: -math.inf for r in ROLES}
@@ -170,10 +172,9 @@ class TagsInView(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         ctx = self.ctx
-        if self._started is None:                       # the first tick: fresh from the search that found it
+        if self._started is None:                       # the first tick: the expected tags count from now
             self._started = ctx.now()
-            self._seen = {r: -math.inf for r in ROLES}
-            self._seen["board"] = self._started
+            self._seen = {r: (self._started if r in self.expect else -math.inf) for r in ROLES}
         view = ctx.tracker.latest
         if view is not None:
             if view.T_base_board is not None:
@@ -207,11 +208,12 @@ class TagsInView(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
-def keep_in_view(ctx: RobotContext, watch: tuple[str, ...], name: str = "keep in view") -> py_trees.behaviour.Behaviour:
+def keep_in_view(ctx: RobotContext, watch: tuple[str, ...], name: str = "keep in view",
+                 expect: tuple[str, ...] = ("board",)) -> py_trees.behaviour.Behaviour:
     """The monitor: tags in view, else a recovery search, searching again when one finds nothing (see the module
-    docstring)."""
+    docstring); ``expect``: the watched tags that should be in view from the start."""
     sel = py_trees.composites.Selector(name=f"{name}: {' + '.join(watch)}", memory=False, children=[
-        TagsInView(f"{' + '.join(watch)} in view", ctx, watch),
+        TagsInView(f"{' + '.join(watch)} in view", ctx, watch, expect),
         VisualSearch(f"search for the {' + '.join(watch)} tag", ctx, watch, around_estimate=True)])
     return py_trees.decorators.FailureIsRunning(name=name, child=py_trees.decorators.SuccessIsRunning(
         name=f"{name} (running)", child=sel))

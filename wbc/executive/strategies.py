@@ -6,9 +6,10 @@
         keep in view: board                   monitor (never ends while the tag can be found)
         sequence: face the board (if far to a side) -> average readings -> drive up -> average near readings ->
                   refine the park (if off)
-      work (parallel: succeeds with the sequence)
+      deploy (parallel): keep in view: board | deploy arm -> move in
+      insert (parallel: succeeds with the sequence)
         keep in view: board + wrist           monitor, with a recovery search when a tag is lost
-        sequence: deploy arm -> move in -> [attempt clock] -> VS far waypoint (base + arm) ->
+        sequence: [attempt clock] -> VS far waypoint (base + arm) ->
                   attempts (<= 3) of the strategy's attempt -> release
       stow arm -> back away
 
@@ -96,8 +97,10 @@ def attempt_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behavio
 
 
 def _monitored(name: str, ctx: RobotContext, watch: tuple[str, ...], task) -> py_trees.behaviour.Behaviour:
+    """``task`` beside a keep-in-view monitor of ``watch`` (all expected in view): the parallel succeeds with the
+    task and fails with it (the monitor never ends)."""
     return py_trees.composites.Parallel(name=name, policy=ParallelPolicy.SuccessOnSelected([task]),
-                                        children=[keep_in_view(ctx, watch), task])
+                                        children=[keep_in_view(ctx, watch, expect=watch), task])
 
 
 def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour:
@@ -117,15 +120,17 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     if strategy == "fi":                       # FI's alignment is the far waypoint: it is redone at each attempt
         attempts = Attempts(py_trees.composites.Sequence(name="FI attempt", memory=True, children=[
             far, attempt_tree("fi", ctx)]), ctx, max_attempts=c.max_attempts)
-        work_children = [arm_pose(ctx, p.deploy_arm, "deploy arm"), move_in(ctx), MarkAttemptClock(ctx), attempts]
+        insert_children = [MarkAttemptClock(ctx), attempts]
     else:
-        work_children = [arm_pose(ctx, p.deploy_arm, "deploy arm"), move_in(ctx), MarkAttemptClock(ctx), far,
-                         attempts]
-    work = py_trees.composites.Sequence(name="deploy and insert", memory=True, children=work_children + finish)
+        insert_children = [MarkAttemptClock(ctx), far, attempts]
+    deploy = py_trees.composites.Sequence(name="deploy", memory=True, children=[
+        arm_pose(ctx, p.deploy_arm, "deploy arm"), move_in(ctx)])
+    insert_seq = py_trees.composites.Sequence(name="insert", memory=True, children=insert_children + finish)
     return py_trees.composites.Sequence(name=f"{strategy.upper()} trial", memory=True, children=[
         search,
         _monitored("approach with the board in view", ctx, ("board",), approach),
-        _monitored("work with both tags in view", ctx, ("board", "wrist"), work),
+        _monitored("deploy with the board in view", ctx, ("board",), deploy),
+        _monitored("insert with both tags in view", ctx, ("board", "wrist"), insert_seq),
         arm_pose(ctx, p.stow_arm, "stow arm"), back_away(ctx)])
 
 
