@@ -59,3 +59,11 @@ def test_strategy_trials_quick(tmp_path):
     x, y, h = rec["start"]["x_m"], rec["start"]["y_m"], rec["start"]["heading_deg"]
     assert 1.5 <= x <= 2.5 and -2.0 <= y <= 2.0 and -60.0 <= h <= 60.0
     assert "| 1 |" in out.with_suffix(".md").read_text()
+
+
+def test_trial_figure_quick(tmp_path):
+    out = tmp_path / "trial.png"
+    proc = _run("trial_figure.py", "--start", "1.8", "0.2", "0", "--seed", "5", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert summary["success"] and summary["hole"] == "target" and out.stat().st_size > 20_000

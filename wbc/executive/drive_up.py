@@ -55,6 +55,7 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
         self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
 
     def initialise(self) -> None:
+        self.ctx.phase = self.name
         self._poses: list[np.ndarray] = []
         self._stamp = -math.inf
         self.ctx.tracker.rate = SERVO_RATE             # every frame counts (a far, oblique tag is often missed)

@@ -102,6 +102,8 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         return [geo.clip(*s) for s in stops]
 
     def initialise(self) -> None:
+        if not self.around:                            # a monitor's recovery runs beside the task: not a phase
+            self.ctx.phase = self.name
         if self.ctx.tracker is None or self.ctx.geometry is None:
             self._stops, self._k, self._t0 = [], 0, self.ctx.now()
             return

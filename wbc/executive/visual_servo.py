@@ -55,6 +55,7 @@ class VisualServo(py_trees.behaviour.Behaviour):
 
     def initialise(self) -> None:
         ctx = self.ctx
+        ctx.phase = self.name
         self._T_d = np.asarray(self.waypoint(), dtype=float)
         self._t0 = self._t_usable = ctx.now()
         self._stamp = -math.inf
