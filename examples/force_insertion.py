@@ -1,11 +1,11 @@
 """One force insertion (SPEC 8 "FI", issue 4 item 6) over the MuJoCo plant, and its force trace (SPEC 10's figure).
 
-The base is parked in front of the task board, the arm deploys (a joint-pose move), and the rough alignment is the
-true pose of the target hole plus a seeded error of up to 20 mm in the board's plane (the stand-alone force insertion;
-the whole trials of `wbc run` align by vision). Then the
-constrained moves of wbc.insertion: approach a 10 mm stand-off, touch the board (F_z <= -12 N), spiral for the hole
-while a regulator holds F_z at -14 N (stop when |F_xy| > 20 N), push until the plug bottoms out (F_z <= -40 N), and
-pull back: a stop at F_z > +20 N says the plug held. Retried up to 3 times.
+The base is parked in front of the task board, the arm deploys (a joint-pose move), and the rough alignment is the true
+pose of the target hole plus a seeded error of up to 20 mm in the board's plane (the stand-alone force insertion; the
+whole trials of `wbc run` align by vision). Then the constrained moves of wbc.insertion: approach a 10 mm stand-off,
+touch the board (F_z <= -12 N), spiral for the hole while a regulator holds F_z at -14 N (stop when |F_xy| > 20 N), push
+until the plug bottoms out (F_z <= -40 N), and pull back: a stop at F_z > +20 N says the plug held. Retried up to 3
+times.
 
 The figure plots the estimated force in the gripper frame (F_z, and |F_xy|), with the wrist force/torque sensor's
 ground truth faint behind it, and marks the moments the board was found, the hole found, the plug inserted and the

@@ -90,7 +90,7 @@ def plot(rec: dict, out: pathlib.Path, start) -> None:
         tt = t[k0:k1] - t[k0]
         ax1.plot(tt, fz[k0:k1], color="tab:blue", lw=1.0, label="F_z, estimated from joint torques")
         ax1.plot(tt, fxy[k0:k1], color="black", lw=0.8, label="|F_xy|, estimated")
-        for name, ts, te, label in rec["phases"]:
+        for name, ts, te, _label in rec["phases"]:
             if name in FORCE_PHASES and te >= t[k0]:
                 ax1.axvspan(ts - t[k0], te - t[k0], color=COLORS[name], alpha=0.12, lw=0)
                 ax1.text(0.5 * (ts + te) - t[k0], 45, name.replace("VS near waypoint", "servo"), ha="center",
