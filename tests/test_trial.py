@@ -34,7 +34,7 @@ def test_vs_fi_from_a_start_to_the_side_succeeds_and_reports_every_field(vsfi):
         assert phase in names, (phase, names)
     # the phases ran in the tree's order and the check passed on the last attempt
     assert names.index("drive up") < names.index("deploy arm") < names.index("VS far waypoint") < names.index("check")
-    assert r["attempt_results"][-1]["check_passed"]
+    assert r["attempt_results"][-1]["check_passed"] and r["plug_held_by_gripper"] is False   # let go
     # ground truth sits in the record's "truth" (the verdict's side), where the base really parked
     assert abs(r["truth"]["park"]["y_m"]) < 0.05 and abs(r["truth"]["park"]["heading_deg"]) < 3.0
 

@@ -129,12 +129,12 @@ def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None) 
 def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, vision: str = "project",
               controller: str = "qp", say=None, on_tree=None, max_sim_time: float = 150.0,
               max_wall_time: float = 900.0) -> dict:
-    """Run one trial; returns its JSON-ready record: ``success``, ``attempts``, ``sim_time_s``,
-    ``attempt_times_s``, ``seed``, ``strategy``, ``start``, ``hole`` (ground truth: the hole the plug is in, or
-    None), ``reason`` (why it failed; None on success), ``controller``, ``vision``, ``wall_time_s``, ``phases``,
-    ``attempt_results``, ``events``. ``say`` is called with each event's text as it happens, ``on_tree`` (if given)
-    with the tree's text before the run; the run is bounded by ``max_sim_time`` [s] of robot time and
-    ``max_wall_time`` [s] of computing."""
+    """Run one trial; returns its JSON-ready record: ``success``, ``attempts``, ``sim_time_s``, ``attempt_times_s``,
+    ``seed``, ``strategy``, ``start``, ``hole`` (ground truth: the hole the plug is in, or None), ``reason`` (why it
+    failed; None on success), ``controller``, ``vision``, ``wall_time_s``, ``plug_held_by_gripper`` (ground truth at
+    the end), ``truth`` (where the base really parked), ``phases``, ``attempt_results``, ``events``. ``say`` is
+    called with each event's text as it happens, ``on_tree`` (if given) with the tree's text before the run; the run
+    is bounded by ``max_sim_time`` [s] of robot time and ``max_wall_time`` [s] of computing."""
     from .sim import Plant
 
     if strategy not in STRATEGIES:
@@ -182,8 +182,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
                 "attempt_times_s": times, "seed": seed, "strategy": strategy,
                 "start": {"x_m": start[0], "y_m": start[1], "heading_deg": start[2]}, "hole": hole,
                 "reason": None if success else reason, "controller": controller, "vision": vision,
-                "wall_time_s": time.perf_counter() - wall0, "released": bool(st.released) if hasattr(st, "released")
-                else None,
+                "wall_time_s": time.perf_counter() - wall0, "plug_held_by_gripper": bool(st.held),
                 "truth": truth,
                 "phases": [p.to_dict() for p in ctx.log.phases],
                 "attempt_results": [a.to_dict() for a in ctx.log.attempts],
