@@ -117,6 +117,16 @@ class Faults:
     command_delay_ticks: int = 0
     command_loss_prob: float = 0.0
     heartbeat_loss: tuple[float, float] | None = None     # (start, end) [s]: heartbeats sent in it are lost
+    heartbeat_losses: tuple[tuple[float, float], ...] = ()   # more such windows [s]
+    tag_occlusions: tuple[tuple[float, float], ...] = ()     # (start, end) [s]: the board tag hidden from both cameras
+    force_spikes: tuple[tuple[float, float, float, float, float], ...] = ()  # (start, end [s], F_x, F_y, F_z [N]):
+    #                                                         a spurious reading added to the wrench estimate (ee axes)
+
+    def windows(self, name: str) -> tuple[tuple[float, ...], ...]:
+        """The fault windows of ``name`` ("heartbeat", "occlusion", "spike") in robot time."""
+        if name == "heartbeat":
+            return ((self.heartbeat_loss,) if self.heartbeat_loss is not None else ()) + tuple(self.heartbeat_losses)
+        return {"occlusion": self.tag_occlusions, "spike": self.force_spikes}[name]
 
     def validate(self) -> None:
         for name in ("sensor_drop_prob", "command_loss_prob"):
@@ -128,6 +138,11 @@ class Faults:
             raise ConfigError(f"unknown sensors {sorted(bad)} in drop_sensors; valid: {', '.join(SENSORS)}")
         if int(self.command_delay_ticks) != self.command_delay_ticks or self.command_delay_ticks < 0:
             raise ConfigError(f"command_delay_ticks must be a non-negative integer; got {self.command_delay_ticks}")
+        for name, size in (("heartbeat", 2), ("occlusion", 2), ("spike", 5)):
+            for w in self.windows(name):
+                if len(w) != size or not all(np.isfinite(w)) or not w[0] <= w[1]:
+                    fields = "start, end, F_x, F_y, F_z" if size == 5 else "start, end"
+                    raise ConfigError(f"{name} fault windows must be ({fields}) with start <= end; got {w!r}")
 
 
 @dataclass(frozen=True)
@@ -229,6 +244,13 @@ class Plant(RobotInterface):
     def _index_model(self) -> None:
         m = self.model
         self._tag_geoms = {tag.tag_id: int(m.geom(tag.name).id) for tag in (BOARD_TAG, WRIST_TAG)}
+        g = self._tag_geoms[BOARD_TAG.tag_id]
+        self._tag_pos0 = m.geom_pos[g].copy()
+        q = m.geom_quat[g]
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, q)
+        self._z_board_local = R.reshape(3, 3)[:, 2].copy()      # the tag's face normal in its body's frame
+        self._occluded = False
         self._ray_groups = np.zeros(6, dtype=np.uint8)       # what the cameras draw is what can hide a tag
         self._ray_groups[list(CAMERA_GEOM_GROUPS)] = 1
         self._head_body = int(m.cam_bodyid[m.camera("left").id])
@@ -321,6 +343,8 @@ class Plant(RobotInterface):
         cfg = self.config
         m.opt.disableflags = self._disableflags0
         mujoco.mj_resetData(m, d)
+        m.geom_pos[self._tag_geoms[BOARD_TAG.tag_id]] = self._tag_pos0
+        self._occluded = False
         base = np.asarray(base_pose, dtype=float)
         if base.shape != (3,) or not np.all(np.isfinite(base)):
             raise TargetError(f"base_pose must be finite (x, y, yaw); got {base_pose}")
@@ -422,6 +446,13 @@ class Plant(RobotInterface):
         if c is not None and c[0] == self._tick and c[1] == frame:
             return c[2].copy()
         w = self._wrench_from_torques(self._tau_ext_meas, frame)
+        if self.faults.force_spikes:
+            t = self.time()
+            for t0, t1, fx, fy, fz in self.faults.force_spikes:
+                if t0 <= t < t1:                    # a spurious reading, in the ee's axes
+                    f = np.array([fx, fy, fz])
+                    w[:3] += f if frame == "ee" else self._frame_rotation(frame, True).T @ \
+                        self._frame_rotation("ee", True) @ f
         self._wrench_cache = (self._tick, frame, w)
         return w.copy()
 
@@ -476,6 +507,9 @@ class Plant(RobotInterface):
             for seen, T_wc in ((left, T_world_left), (right, T_world_right)):
                 if tag.tag_id in seen and self._hidden(T_wc[:3, 3], corners_world, self._tag_geoms[tag.tag_id]):
                     del seen[tag.tag_id]
+        if self._occluded:
+            left.pop(BOARD_TAG.tag_id, None)
+            right.pop(BOARD_TAG.tag_id, None)
         self._corners = (left, right)
         self._corners_stamp = t
         self.sample_counts["camera"] += 1
@@ -552,10 +586,10 @@ class Plant(RobotInterface):
         self._send("release", None)
 
     def heartbeat(self) -> None:
-        window = self.faults.heartbeat_loss
         t = self.time()
-        if window is not None and window[0] <= t < window[1]:
-            return
+        for window in self.faults.windows("heartbeat"):
+            if window[0] <= t < window[1]:
+                return
         self._hb_armed = True
         self._hb_last = t
 
@@ -598,6 +632,8 @@ class Plant(RobotInterface):
         # the fins' detent force is set once per period (its stiffness, 7 N/mm against the arm's reflected mass,
         # is slow next to the 500 Hz update)
         self._apply_fins()
+        if self.faults.tag_occlusions:
+            self._update_occlusion()
         mujoco.mj_step(m, d, self._n_sub)
         self._plug_events()
         self._sample_sensors()
@@ -608,6 +644,18 @@ class Plant(RobotInterface):
             self.step()
 
     # ------------------------------------------------------------------ internals: commands and faults
+    def _update_occlusion(self) -> None:
+        """Hide the board tag while an occlusion window is on (an occluder in front of it): its geom moves 3 cm
+        behind the printed face, into the panel, so that neither the renderer nor the projection mode's rays see
+        it; restored when the window ends."""
+        t = self.time()
+        on = any(t0 <= t < t1 for t0, t1 in self.faults.tag_occlusions)
+        if on != self._occluded:
+            g = self._tag_geoms[BOARD_TAG.tag_id]
+            self.model.geom_pos[g] = self._tag_pos0 - (0.03 * self._z_board_local if on else 0.0)
+            self._occluded = on
+            self.events.append((t, "tag_occluded" if on else "tag_visible", BOARD_TAG.name))
+
     def _send(self, kind: str, value) -> None:
         f = self.faults
         if f.command_loss_prob > 0.0 and self._rng_cmd.random() < f.command_loss_prob:

@@ -5,8 +5,9 @@ flushed as the trial ends, resuming from that file (DESIGN: results and campaign
 ``"seed"`` and the campaign's ``"config"``), a list of seeds and a JSONL path. Seeds already in the file (with the
 same config) are skipped, so an interrupted campaign resumes where it stopped; a file holding records of another
 config is refused (:class:`wbc.ConfigError`) rather than mixed. A torn last line (a crash while writing) is ignored
-and its seed run again. ``workers`` > 1 runs trials in a multiprocessing pool (each worker process builds its own
-models; records are written by the parent in the order trials finish); a tqdm bar shows progress.
+and its seed run again. ``workers`` > 1 runs trials in a process pool, or as Ray tasks with ``backend="ray"``
+(:mod:`wbc.campaign_backends`; each worker process builds its own models; records are written by the parent in the
+order trials finish, so the file is the same whichever backend ran it); a tqdm bar shows progress.
 
 :func:`load_records` reads a results file (the last record of a seed wins); :func:`markdown_table` renders rows.
 The force-insertion campaign's summary lives with its trial (:func:`wbc.insertion_trial.summarize`).
@@ -16,11 +17,11 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing
 import os
 import pathlib
 from collections.abc import Callable, Iterable, Sequence
 
+from .campaign_backends import run_tasks
 from .errors import ConfigError
 
 
@@ -43,8 +44,9 @@ def _jsonable(x):
     return f if math.isfinite(f) else None
 
 
-def load_records(path: str | os.PathLike) -> dict[int, dict]:
-    """{seed: record} of a JSONL results file (missing file: empty); unparsable lines (a torn write) are skipped."""
+def load_records(path: str | os.PathLike, key: str = "seed") -> dict[int, dict]:
+    """{record[key]: record} of a JSONL results file (missing file: empty); unparsable lines (a torn write) are
+    skipped."""
     p = pathlib.Path(path)
     out: dict[int, dict] = {}
     if not p.exists():
@@ -57,8 +59,8 @@ def load_records(path: str | os.PathLike) -> dict[int, dict]:
             rec = json.loads(line)
         except json.JSONDecodeError:
             continue
-        if isinstance(rec, dict) and isinstance(rec.get("seed"), int):
-            out[rec["seed"]] = rec
+        if isinstance(rec, dict) and isinstance(rec.get(key), int) and not isinstance(rec.get(key), bool):
+            out[rec[key]] = rec
     return out
 
 
@@ -74,24 +76,34 @@ class _Trial:
 
 def run_campaign(trial: Callable[[int], dict], seeds: Iterable[int], path: str | os.PathLike, *,
                  config: dict | None = None, workers: int = 1, progress: bool = True,
-                 desc: str = "trials") -> list[dict]:
-    """Run ``trial`` for every seed not yet in ``path`` and return the records of all ``seeds`` (in seed order)
-    (see the module docstring). ``config``: JSON-able description stored in every record and compared on resume;
-    ``workers``: processes (1: in this process)."""
+                 desc: str = "trials", key: str = "seed", max_trials: int | None = None,
+                 backend: str = "local") -> list[dict]:
+    """Run ``trial`` for every seed not yet in ``path`` and return the records of all ``seeds`` that are done (in
+    seed order) (see the module docstring). ``config``: JSON-able description stored in every record and compared on
+    resume; ``workers``: processes (1: in this process); ``key``: the record field the seeds go in (e.g.
+    "trial_id" when the trial function maps an id to its own seed); ``max_trials``: run at most that many new
+    trials this time (a quick run; the rest stay to do); ``backend``: "local" (a process pool) or "ray"
+    (:mod:`wbc.campaign_backends`). The progress bar counts trials done and successes so far (records whose
+    ``success`` is true) and estimates the time left."""
     seeds = [int(s) for s in seeds]
     if len(set(seeds)) != len(seeds):
         raise ConfigError("campaign seeds must be distinct")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers must be a positive integer; got {workers!r}")
+    if max_trials is not None and (isinstance(max_trials, bool) or not isinstance(max_trials, int)
+                                   or max_trials < 1):
+        raise ConfigError(f"max_trials must be a positive integer or None; got {max_trials!r}")
     cfg = _jsonable(config or {})
     p = pathlib.Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    done = load_records(p)
+    done = load_records(p, key)
     for seed, rec in done.items():
         if seed in seeds and rec.get("config") != cfg:
-            raise ConfigError(f"{p} holds seed {seed} run with another config; use another results file (or delete "
+            raise ConfigError(f"{p} holds {key} {seed} run with another config; use another results file (or delete "
                               f"it) to run this one. file: {rec.get('config')!r}; now: {cfg!r}")
     todo = [s for s in seeds if s not in done]
+    if max_trials is not None:
+        todo = todo[:max_trials]
     if p.exists() and p.stat().st_size > 0:
         with open(p, "rb") as f:
             f.seek(-1, os.SEEK_END)
@@ -103,32 +115,34 @@ def run_campaign(trial: Callable[[int], dict], seeds: Iterable[int], path: str |
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(seeds), initial=len(seeds) - len(todo), desc=desc, unit="trial", dynamic_ncols=True)
+        bar = tqdm(total=len(todo) + sum(1 for s in seeds if s in done), initial=sum(1 for s in seeds if s in done),
+                   desc=desc, unit="trial", dynamic_ncols=True)
+    successes = sum(1 for s in seeds if s in done and done[s].get("success") is True)
+    if bar is not None:
+        bar.set_postfix(successes=successes)
     runner = _Trial(trial)
     try:
         with open(p, "a") as f:
             def write(seed: int, rec: dict) -> None:
+                nonlocal successes
                 rec = _jsonable(dict(rec))
-                rec["seed"] = seed
+                rec[key] = seed
                 rec["config"] = cfg
                 f.write(json.dumps(rec, allow_nan=False) + "\n")
                 f.flush()
+                os.fsync(f.fileno())
                 done[seed] = rec
+                successes += rec.get("success") is True
                 if bar is not None:
                     bar.update(1)
+                    bar.set_postfix(successes=successes)
 
-            if workers == 1 or len(todo) <= 1:
-                for s in todo:
-                    write(*runner(s))
-            else:
-                ctx = multiprocessing.get_context("spawn" if os.name == "nt" else "fork")
-                with ctx.Pool(min(workers, len(todo))) as pool:
-                    for seed, rec in pool.imap_unordered(runner, todo):
-                        write(seed, rec)
+            for _, (seed, rec) in run_tasks(runner, todo, backend=backend, workers=workers):
+                write(seed, rec)
     finally:
         if bar is not None:
             bar.close()
-    return [done[s] for s in seeds]
+    return [done[s] for s in seeds if s in done]
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence]) -> str:

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import pathlib
 import sys
 from collections.abc import Sequence
 
@@ -39,6 +40,15 @@ from .insertion_trial import CONTROLLERS
 
 # the trial's choices, kept here so that the parser does not import the executive (a test holds them equal)
 STRATEGIES = ("vs", "fi", "vs-fi")
+CAMPAIGNS = ("compare", "grid")
+#: (flag, metavar, help) of the fault-rate options; each maps to the FaultRates field of the same name
+FAULT_OPTIONS = (
+    ("--heartbeat-loss-rate", "PER_S", "heartbeat drops (0.3 s each) per second of robot time (all: 1/60)"),
+    ("--message-loss", "P", "probability that a request from the executive to a skill is lost (all: 0.02)"),
+    ("--frame-drop", "P", "probability that a camera frame is dropped (all: 0.05)"),
+    ("--occlusion-rate", "PER_S", "occlusions of the board tag (1 s each) per second (all: 1/60)"),
+    ("--spike-rate", "PER_S", "spurious force readings (-45 N, 10 ms) per second (all: 1/30)"),
+)
 DEFAULT_START = (2.0, 0.5, 20.0)
 
 # the vision experiment's constants, kept here so that the parser does not import it (it loads MuJoCo and OpenCV);
@@ -72,6 +82,30 @@ def _build_parser() -> argparse.ArgumentParser:
                     f"start pose ({' '.join(f'{v:g}' for v in DEFAULT_START)}); the same as wbc run --strategy "
                     "vs-fi --vision render.")
     _trial_options(demo, default_vision="render")
+    camp = sub.add_parser(
+        "campaign", help="SPEC 10's experiments: the strategy comparison or the reliability grid, with faults",
+        description="Run (or resume) a campaign of whole trials into --out DIR: results.jsonl (one JSON line per "
+                    "trial, appended and flushed as it ends), report.md with SPEC 10's metrics, a success map and "
+                    "the time distributions. compare: VS, FI and VS-FI, --trials each, from the same seeded random "
+                    "starts; grid: VS-FI from SPEC 10's start-pose grid (starts over 3 m away or with no tag in view "
+                    "left out and listed).")
+    camp.add_argument("kind", choices=CAMPAIGNS, help="compare or grid")
+    camp.add_argument("--out", required=True, metavar="DIR", help="campaign directory")
+    camp.add_argument("--trials", type=int, default=30, help="trials per strategy (compare; default 30)")
+    camp.add_argument("--max-trials", type=int, default=None, metavar="N",
+                      help="stop after N more trials this run (quick runs; --resume continues)")
+    camp.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    camp.add_argument("--vision", choices=VISION_MODES, default="project", help="default: project")
+    camp.add_argument("--controller", choices=CONTROLLERS, default="qp", help="default: qp")
+    camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
+    camp.add_argument("--faults", choices=("none", "all"), default="none",
+                      help="inject every fault at its stated rate (all) or none; the rate options below override")
+    for flag, meta, text in FAULT_OPTIONS:
+        camp.add_argument(flag, type=float, default=None, metavar=meta, help=text)
+    camp.add_argument("--resume", action="store_true", help="continue the campaign already in DIR")
+    camp.add_argument("--backend", choices=("local", "ray"), default="local",
+                      help="a local process pool (default) or Ray tasks (pip install '.[ray]')")
+    camp.add_argument("--json", action="store_true", help="print the summary as one JSON object on the last line")
     reach = sub.add_parser(
         "reach", help="RMRC reach of the mobile WAM to a target at the edge of the arm's reach",
         description="Drive the mobile WAM's plug tip with RMRC to a seeded random target about 1 m from the shoulder, "
@@ -240,7 +274,38 @@ def _vision(args: argparse.Namespace) -> int:
     return 0
 
 
-_COMMANDS = {"run": _run, "demo": _demo, "reach": _reach, "vision": _vision}
+def fault_rates(args: argparse.Namespace) -> dict | None:
+    """The campaign's fault rates from --faults and the rate options (None: no faults)."""
+    from .trial_faults import FaultRates
+
+    given = {flag.lstrip("-").replace("-", "_"): getattr(args, flag.lstrip("-").replace("-", "_"))
+             for flag, _, _ in FAULT_OPTIONS}
+    given = {k: v for k, v in given.items() if v is not None}
+    rates = FaultRates.all_on(**given) if args.faults == "all" else FaultRates(**given)
+    return rates.to_dict() if rates.any else None
+
+
+def _campaign(args: argparse.Namespace) -> int:
+    from .campaign_strategies import run_strategy_campaign
+
+    summary = run_strategy_campaign(args.kind, args.out, trials=args.trials, max_trials=args.max_trials,
+                                    workers=args.workers, vision=args.vision, controller=args.controller,
+                                    seed=args.seed, faults=fault_rates(args), resume=args.resume,
+                                    backend=args.backend)
+    print(f"{summary['done']} of {summary['planned']} trials done; report: {pathlib.Path(args.out) / 'report.md'}")
+    for name, m in summary["groups"].items():
+        print(f"  {name}: {m['successes']} / {m['trials']} successes, {m['failed_attempts']} failed attempts, "
+              f"{_fmt_s(m['attempt_time_mean_s'])} s per attempt")
+    if args.json:
+        print(json.dumps({k: v for k, v in summary.items() if k != "config"}, allow_nan=False))
+    return 0
+
+
+def _fmt_s(v) -> str:
+    return "-" if v is None else f"{v:.2f}"
+
+
+_COMMANDS = {"run": _run, "demo": _demo, "campaign": _campaign, "reach": _reach, "vision": _vision}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -40,6 +40,7 @@ from .executive import (
 from .insertion_trial import CONTROLLERS, default_model, default_scene
 from .perception import Fiducial, StereoCalibration, StereoTagPipeline
 from .robot_model import RobotModel
+from .trial_faults import as_rates, fault_summary
 
 START_LIMITS = {"x": (0.9, 4.0), "y": (-3.0, 3.0), "heading_deg": (-90.0, 90.0)}
 #: SPEC 10's grid area: X [m], Y [m], heading [deg]
@@ -109,7 +110,8 @@ def head_model() -> RobotModel:
     return _HEAD["head"]
 
 
-def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None) -> RobotContext:
+def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None,
+               message_loss: float = 0.0) -> RobotContext:
     """The robot side of a trial over ``plant`` (module docstring)."""
     from .sim import BOARD_TAG, WRIST_TAG, nominal_mounts
 
@@ -123,18 +125,20 @@ def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None) 
             Fiducial("wrist", WRIST_TAG.tag_id, WRIST_TAG.black_size)]
     tracker = VisionTracker(plant, StereoTagPipeline(cal, fids, board="board", wrist="wrist"), geometry, mode=vision)
     return RobotContext(plant, default_model(), controller=controller, tracker=tracker, geometry=geometry,
-                        board=board, say=say)
+                        board=board, say=say, message_loss=message_loss, rng=np.random.default_rng([seed, 4]))
 
 
 def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, vision: str = "project",
               controller: str = "qp", say=None, on_tree=None, max_sim_time: float = 150.0,
-              max_wall_time: float = 900.0) -> dict:
+              max_wall_time: float = 900.0, faults=None) -> dict:
     """Run one trial; returns its JSON-ready record: ``success``, ``attempts``, ``sim_time_s``, ``attempt_times_s``,
     ``seed``, ``strategy``, ``start``, ``hole`` (ground truth: the hole the plug is in, or None), ``reason`` (why it
     failed; None on success), ``controller``, ``vision``, ``wall_time_s``, ``plug_held_by_gripper`` (ground truth at
     the end), ``truth`` (where the base really parked), ``phases``, ``attempt_results``, ``events``. ``say`` is
     called with each event's text as it happens, ``on_tree`` (if given) with the tree's text before the run; the run
-    is bounded by ``max_sim_time`` [s] of robot time and ``max_wall_time`` [s] of computing."""
+    is bounded by ``max_sim_time`` [s] of robot time and ``max_wall_time`` [s] of computing. ``faults``: fault rates
+    (:class:`wbc.trial_faults.FaultRates` or a dict of its fields; None: none), scheduled from the seed; the record's
+    ``faults`` then counts each fault injected and recovered."""
     from .sim import Plant
 
     if strategy not in STRATEGIES:
@@ -149,8 +153,10 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     start = check_start(start)
     wall0 = time.perf_counter()
     scene = default_scene()
+    rates = as_rates(faults)
+    plant_faults, message_loss = rates.draw(seed, horizon=max_sim_time) if rates is not None else (None, 0.0)
     plant = Plant.from_scene(scene, seed=seed, base_pose=start_base_pose(scene, start),
-                             arm_q=np.array(StrategyParams().stow_arm))
+                             arm_q=np.array(StrategyParams().stow_arm), faults=plant_faults)
     truth: dict = {}
     T_hole = scene.hole_pose("target")
 
@@ -162,7 +168,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
             say(text)
 
     try:
-        ctx = robot_side(plant, scene, seed, vision, controller, say=watch)
+        ctx = robot_side(plant, scene, seed, vision, controller, say=watch, message_loss=message_loss)
         root = build_tree(strategy, ctx)
         ex = Executive(ctx, root, max_sim_time=max_sim_time, max_wall_time=max_wall_time)
         if on_tree is not None:
@@ -184,6 +190,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
                 "reason": None if success else reason, "controller": controller, "vision": vision,
                 "wall_time_s": time.perf_counter() - wall0, "plug_held_by_gripper": bool(st.held),
                 "truth": truth,
+                "faults": fault_summary(plant, ctx.log, plant.time(), bool(success)) if rates is not None else None,
                 "phases": [p.to_dict() for p in ctx.log.phases],
                 "attempt_results": [a.to_dict() for a in ctx.log.attempts],
                 "events": [[t, e] for t, e in ctx.log.events]}

@@ -60,7 +60,11 @@ class Attempts(py_trees.decorators.Decorator):
         chk = [p for p in phases if p.name == "check"]
         if chk:
             events["check"] = chk[-1].t_end
-        outcome = phases[-1].label if phases else self.decorated.feedback_message or "no move ran"
+        from .executive import failure_reason
+
+        outcome = phases[-1].label if phases and passed else (
+            failure_reason(self.decorated) if self.decorated.status == Status.FAILURE else
+            (phases[-1].label if phases else "no move ran"))
         spiral = {"start_radius": plan.start_radius, "phase": plan.phase, "reason": plan.reason}
         info = self.bb.get("/wbc/spiral")
         if info:

@@ -2,10 +2,10 @@
 one motion that may run at a time, the head command, and the run's log. The executive's loop calls :meth:`tick`
 once per control period.
 
-One tick: poll the vision (at its rate), command the running move (:class:`wbc.moves.MoveExecution`), send the
-heartbeat, step the robot, let the move observe the new sample. Skills start and cancel moves and read their
-results; they never step the robot themselves. Every skill sees the robot only through this context, i.e. the
-robot interface and the perception package.
+One tick: watch the arm's safety (clear a halt once the link is back), poll the vision (at its rate), command the
+running move (:class:`wbc.moves.MoveExecution`), send the heartbeat, step the robot, let the move observe the new
+sample. Skills start and cancel moves and read their results; they never step the robot themselves. Every skill sees the
+robot only through this context, i.e. the robot interface and the perception package.
 """
 
 from __future__ import annotations
@@ -118,12 +118,15 @@ class StrategyParams:
 @dataclass
 class RunLog:
     """What happened, in robot time: ``phases`` (one :class:`wbc.insertion.PhaseOutcome` per finished move),
-    ``events`` ((t [s], text)) and the run's ``attempts`` (:class:`wbc.insertion.AttemptResult`, filled in by the
-    attempt loop)."""
+    ``events`` ((t [s], text)), the run's ``attempts`` (:class:`wbc.insertion.AttemptResult`, filled in by the
+    attempt loop), ``recovered`` {fault: count} the skills rode out, ``lost_requests`` the requests lost on the
+    executive's link."""
 
     phases: list[PhaseOutcome] = field(default_factory=list)
     events: list[tuple[float, str]] = field(default_factory=list)
     attempts: list[dict] = field(default_factory=list)
+    recovered: dict[str, int] = field(default_factory=dict)
+    lost_requests: int = 0
 
 
 class RobotContext:
@@ -132,10 +135,11 @@ class RobotContext:
     ``robot``: a :class:`wbc.robot_interface.RobotInterface`; ``model``: the controller's :class:`wbc.RobotModel`
     (differential base); ``controller``: "qp" or "rmrc" for the arm-only and whole-body moves (the base-only drive
     always uses the QP, the one controller that can lock the arm); ``tracker``: a :class:`VisionTracker` (None: no
-    vision); ``geometry`` / ``board``: :class:`RigGeometry` / :class:`TaskBoard`; ``insertion`` /
-    ``params``: the force insertion's :class:`wbc.insertion.InsertionConfig` and :class:`StrategyParams`;
-    ``say``: called with each event's text (e.g. ``print``); ``controllers``: {role: controller} to use instead of
-    building them (at least "arm"). The current skill's name is :attr:`phase` (set by the skills); the robot time the
+    vision); ``geometry`` / ``board``: :class:`RigGeometry` / :class:`TaskBoard`; ``insertion`` / ``params``: the
+    force insertion's :class:`wbc.insertion.InsertionConfig` and :class:`StrategyParams`; ``say``: called with each
+    event's text (e.g. ``print``); ``controllers``: {role: controller} to use instead of building them (at least
+    "arm"); ``message_loss``: the probability that a request from the executive to a skill is lost on the way (fault
+    injection; ``rng`` draws it). The current skill's name is :attr:`phase` (set by the skills); the robot time the
     attempts are timed from, :attr:`attempt_clock` (None until set).
     """
 
@@ -143,7 +147,8 @@ class RobotContext:
                  tracker: VisionTracker | None = None, geometry: RigGeometry | None = None,
                  board: TaskBoard | None = None, insertion: InsertionConfig | None = None,
                  params: StrategyParams | None = None, say: Callable[[str], None] | None = None,
-                 controllers: dict | None = None) -> None:
+                 controllers: dict | None = None, message_loss: float = 0.0,
+                 rng: np.random.Generator | None = None) -> None:
         missing = [m for m in _ROBOT_METHODS if not callable(getattr(robot, m, None))]
         if missing:
             raise ConfigError(f"robot must implement wbc.robot_interface.RobotInterface; {type(robot).__name__} lacks "
@@ -171,11 +176,17 @@ class RobotContext:
                 self.controllers["drive"] = make_controller(model, "qp", arm_only=False, lock_arm=True, dt=dt)
         self.say = say
         self.log = RunLog()
+        if not (isinstance(message_loss, (int, float)) and 0.0 <= message_loss < 1.0):
+            raise ConfigError(f"message_loss must be a probability in [0, 1); got {message_loss!r}")
+        self.message_loss = float(message_loss)
+        self._rng = rng if rng is not None else np.random.default_rng(0)
         self.move: MoveExecution | None = None
         self.attempt = 0
         self.phase = ""
         self.attempt_clock: float | None = None
         self.tick_hooks: list[Callable[[MoveSample], None]] = []
+        self._halt_t: float | None = None
+        self._clear_t = -math.inf
         self._arm_zero = np.zeros(len(model.arm_idx))
 
     # ------------------------------------------------------------------ clock and log
@@ -186,6 +197,17 @@ class RobotContext:
         self.log.events.append((self.now(), text))
         if self.say is not None:
             self.say(f"[{self.now():7.2f} s] {text}")
+
+    # ------------------------------------------------------------------ the executive's link and faults
+    def request_delivered(self, skill: str) -> bool:
+        """Whether a request to ``skill`` arrives (False with probability ``message_loss``)."""
+        if self.message_loss > 0.0 and self._rng.random() < self.message_loss:
+            self.log.lost_requests += 1
+            return False
+        return True
+
+    def fault_recovered(self, fault: str) -> None:
+        self.log.recovered[fault] = self.log.recovered.get(fault, 0) + 1
 
     # ------------------------------------------------------------------ moves
     def start_move(self, req: MoveRequest) -> MoveExecution:
@@ -243,8 +265,30 @@ class RobotContext:
         return np.linalg.inv(self.model.fk(q, "base")) @ self.model.fk(q)
 
     # ------------------------------------------------------------------ the tick
+    #: how often [s] the context tries to clear a halt, and how long [s] the arm must then stay enabled to count
+    HALT_RETRY = 0.3
+    HALT_SETTLE = 0.2
+
+    def _watch_halt(self) -> None:
+        """The arm's safety halted it (a missed heartbeat): keep sending heartbeats, clear the halt every
+        :attr:`HALT_RETRY` s (while the link is still down the watchdog halts it again), and count a recovery once
+        the arm has stayed enabled :attr:`HALT_SETTLE` s after a clear."""
+        robot, now = self.robot, self.robot.time()
+        if robot.arm_halted():
+            if self._halt_t is None:
+                self._halt_t = self._clear_t = now
+                self.event("the arm's safety halted it (heartbeats lost); waiting for the link")
+            if now - self._clear_t >= self.HALT_RETRY:
+                robot.clear_halt()
+                self._clear_t = now
+        elif self._halt_t is not None and now - self._clear_t >= self.HALT_SETTLE:
+            self.event(f"halt cleared: the link is back after {now - self._halt_t:.1f} s")
+            self.fault_recovered("heartbeat_loss")
+            self._halt_t = None
+
     def tick(self) -> None:
-        """One control period: vision, the move's command, heartbeat, step, the move's observation."""
+        """One control period: the arm's halt, vision, the move's command, heartbeat, step, the move's observation."""
+        self._watch_halt()
         if self.tracker is not None:
             self.tracker.poll()
         mv = self.move

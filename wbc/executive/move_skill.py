@@ -2,9 +2,16 @@
 
 initialise() builds the move from its request factory (which may read the blackboard) and starts it; update() is
 RUNNING while the move runs and then SUCCESS or FAILURE by the skill's ``judge`` of the :class:`wbc.moves.MoveResult`;
-terminate() cancels a move still running when the skill is pre-empted. A move that faulted or was halted by the arm's
-safety sets the blackboard's ``/wbc/fatal`` (the attempt loop aborts on it). The skill knows nothing of the strategy
-it serves: what it moves, and what counts as success, are given to it.
+terminate() cancels a move still running when the skill is pre-empted. The skill knows nothing of the strategy it
+serves: what it moves, and what counts as success, are given to it.
+
+Faults it rides out:
+* a request to start the move that is lost on the way (:meth:`RobotContext.request_delivered` says so; no move
+  starts): after ``ack_timeout`` [s] without the move starting the skill asks again;
+* the arm's safety halting the arm (heartbeats lost on the link): the context clears the halt once the link is
+  back (:meth:`RobotContext.tick`) and the skill restarts its move from where the arm is, for up to
+  ``halt_patience`` [s]; a halt that outlasts it, or a controller failure, is fatal: the blackboard's
+  ``/wbc/fatal`` is set and the attempt loop aborts.
 """
 
 from __future__ import annotations
@@ -54,26 +61,64 @@ class MoveSkill(py_trees.behaviour.Behaviour):
         self.bb.register_key("/wbc/fatal", access=Access.WRITE)
         self._move = None
         self._skip: str | None = None
+        self._lost_requests = 0
+
+    ack_timeout = 0.25
+    halt_patience = 8.0
 
     def initialise(self) -> None:
         self.feedback_message = "starting"
         self.ctx.phase = self.name
-        req = self.request()
-        self._skip = req if isinstance(req, str) else None
-        self._move = None if self._skip is not None else self.ctx.start_move(req)
+        self._req = self.request()
+        self._skip = self._req if isinstance(self._req, str) else None
+        self._move = None
+        self._asked = self._halted_since = None
+        if self._skip is None:
+            self._ask()
+
+    def _ask(self) -> None:
+        ctx = self.ctx
+        self._asked = ctx.now()
+        if ctx.request_delivered(self.name):
+            self._move = ctx.start_move(self._req)
+            for _ in range(self._lost_requests):          # each lost request recovered by this one
+                ctx.fault_recovered("lost_message")
+            self._lost_requests = 0
+        else:
+            self._lost_requests += 1
 
     def update(self) -> Status:
         if self._skip is not None:
             self.feedback_message = self._skip
             self.ctx.event(f"{self.name}: {self._skip}")
             return Status.SUCCESS
+        ctx = self.ctx
         mv = self._move
-        if mv is None:
-            return Status.FAILURE
+        if mv is None:                              # the request was lost: no move started
+            if ctx.now() - self._asked >= self.ack_timeout:
+                ctx.event(f"{self.name}: no acknowledgement in {self.ack_timeout:g} s, asking again")
+                self._ask()
+            self.feedback_message = "waiting for the move to start"
+            return Status.RUNNING
         if not mv.done:
             self.feedback_message = f"{mv.elapsed:.1f} s"
             return Status.RUNNING
         res = mv.result()
+        if res.status == MoveStatus.HALTED:           # the context clears the halt; restart once it has
+            now = ctx.now()
+            if self._halted_since is None:
+                self._halted_since = now
+            if now - self._halted_since < self.halt_patience:
+                if not ctx.robot.arm_halted():
+                    ctx.event(f"{self.name}: moving again after {now - self._halted_since:.1f} s halted")
+                    self._halted_since = None
+                    self._req = self.request()                     # from where the arm is now
+                    if isinstance(self._req, str):
+                        self._skip = self._req
+                    else:
+                        self._move = ctx.start_move(self._req)
+                self.feedback_message = "waiting for the arm's halt to clear"
+                return Status.RUNNING
         ok, label, value = self.judge(res)
         if res.status in (MoveStatus.FAULTED, MoveStatus.HALTED):
             ok = False

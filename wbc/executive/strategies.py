@@ -116,15 +116,18 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     far = _timed(VisualServo("VS far waypoint", ctx, _waypoint(ctx, p.far_standoff, strategy == "fi"),
                              p.far_tolerance, whole_body=True), p.servo_timeout, ctx)
     attempts = Attempts(attempt_tree(strategy, ctx), ctx, max_attempts=c.max_attempts)
-    finish = [release(ctx)]
+    # a release judged on one force reading can be fooled by a spurious one: pull once more before giving up
+    finish = [py_trees.decorators.Retry(name="release (twice at most)", child=release(ctx), num_failures=2)]
     if strategy == "fi":                       # FI's alignment is the far waypoint: it is redone at each attempt
         attempts = Attempts(py_trees.composites.Sequence(name="FI attempt", memory=True, children=[
             far, attempt_tree("fi", ctx)]), ctx, max_attempts=c.max_attempts)
         insert_children = [MarkAttemptClock(ctx), attempts]
     else:
         insert_children = [MarkAttemptClock(ctx), far, attempts]
+    # the move-in's 20 N guard may trip on a spurious force reading: it moves on from where it stopped, up to 3 times
     deploy = py_trees.composites.Sequence(name="deploy", memory=True, children=[
-        arm_pose(ctx, p.deploy_arm, "deploy arm"), move_in(ctx)])
+        arm_pose(ctx, p.deploy_arm, "deploy arm"),
+        py_trees.decorators.Retry(name="move in (3 tries)", child=move_in(ctx), num_failures=3)])
     insert_seq = py_trees.composites.Sequence(name="insert", memory=True, children=insert_children + finish)
     return py_trees.composites.Sequence(name=f"{strategy.upper()} trial", memory=True, children=[
         search,
