@@ -15,10 +15,10 @@ import pytest
 import ray
 
 import wbc
+from wbc.campaign_faults import FaultRates
 from wbc.campaign_plan import GRID_HEADINGS, GRID_X, GRID_Y, plan_compare, plan_grid
 from wbc.campaign_strategies import run_strategy_campaign
 from wbc.trial import run_trial
-from wbc.trial_faults import FaultRates
 
 FIELDS = ("trial_id", "seed", "start", "strategy", "controller", "success", "attempts", "attempt_outcomes",
           "attempt_times_s", "faults", "reason", "sim_time_s")

@@ -15,7 +15,7 @@ import pathlib
 import numpy as np
 
 from .campaign import load_records, markdown_table
-from .trial_faults import FAULTS
+from .campaign_faults import FAULTS
 
 
 def _ms(xs) -> tuple[float | None, float | None]:

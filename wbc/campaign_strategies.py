@@ -74,7 +74,7 @@ def run_strategy_campaign(kind: str, out_dir, *, trials: int = 30, max_trials: i
                           resume: bool = False, backend: str = "local", progress: bool = True) -> dict:
     """Run (or continue) the ``kind`` campaign ("compare" or "grid") into ``out_dir`` and write its report;
     returns the report's summary (see the module docstring and :mod:`wbc.campaign_plan`). ``faults``: the fault
-    rates (:class:`wbc.trial_faults.FaultRates` as a dict; None: no faults)."""
+    rates (:class:`wbc.campaign_faults.FaultRates` as a dict; None: no faults)."""
     from .campaign_report import write_report
 
     if kind not in KINDS:

@@ -276,7 +276,7 @@ def _vision(args: argparse.Namespace) -> int:
 
 def fault_rates(args: argparse.Namespace) -> dict | None:
     """The campaign's fault rates from --faults and the rate options (None: no faults)."""
-    from .trial_faults import FaultRates
+    from .campaign_faults import FaultRates
 
     given = {flag.lstrip("-").replace("-", "_"): getattr(args, flag.lstrip("-").replace("-", "_"))
              for flag, _, _ in FAULT_OPTIONS}

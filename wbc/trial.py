@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from .campaign_faults import as_rates, fault_summary
 from .errors import ConfigError
 from .executive import (
     STRATEGIES,
@@ -40,7 +41,6 @@ from .executive import (
 from .insertion_trial import CONTROLLERS, default_model, default_scene
 from .perception import Fiducial, StereoCalibration, StereoTagPipeline
 from .robot_model import RobotModel
-from .trial_faults import as_rates, fault_summary
 
 START_LIMITS = {"x": (0.9, 4.0), "y": (-3.0, 3.0), "heading_deg": (-90.0, 90.0)}
 #: SPEC 10's grid area: X [m], Y [m], heading [deg]
@@ -137,7 +137,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     the end), ``truth`` (where the base really parked), ``phases``, ``attempt_results``, ``events``. ``say`` is
     called with each event's text as it happens, ``on_tree`` (if given) with the tree's text before the run; the run
     is bounded by ``max_sim_time`` [s] of robot time and ``max_wall_time`` [s] of computing. ``faults``: fault rates
-    (:class:`wbc.trial_faults.FaultRates` or a dict of its fields; None: none), scheduled from the seed; the record's
+    (:class:`wbc.campaign_faults.FaultRates` or a dict of its fields; None: none), scheduled from the seed; the record's
     ``faults`` then counts each fault injected and recovered."""
     from .sim import Plant
 
