@@ -56,9 +56,23 @@ def test_fi_and_vs_run_end_to_end():
 
 
 def test_a_start_from_which_the_tag_is_never_seen_ends_with_that_reason():
-    r = run_trial("vs-fi", (2.34, 1.67, 35.97), seed=13, vision="project")
+    from wbc.trial import board_tag_visible
+
+    start = (2.3, 1.9, 60.0)                 # turned away to the left: the stowed arm hides the board from both
+    assert not board_tag_visible(start)
+    r = run_trial("vs-fi", start, seed=13, vision="project")
     assert not r["success"] and r["attempts"] == 0 and "not seen" in r["reason"]
     assert r["sim_time_s"] < 90.0
+
+
+def test_a_tag_glimpsed_by_one_camera_turns_the_base_and_is_found():
+    """Facing away to the right, the right camera sees the board only behind the stowed arm: the first search
+    glimpses it with one camera, the base turns that way, and the second search finds it."""
+    r = run_trial("vs-fi", (2.0, 0.0, 90.0), seed=13, vision="project")
+    texts = [e for _, e in r["events"]]
+    assert texts[0] == "visual search: board tag not seen anywhere in the search"
+    assert texts[1].startswith("turn to a glimpse of the tag: turned") and texts[2].startswith("search again: board")
+    assert r["success"], r["reason"]
 
 
 @pytest.mark.parametrize("start,match", [((0.3, 0.0, 0.0), "inside or against the board"),
@@ -107,7 +121,7 @@ def test_the_servo_holds_while_a_tag_is_missing_and_resumes(monkeypatch):
     made = {}
     real = trial.robot_side
 
-    def robot_side(plant, scene, seed, vision, controller, say=None):
+    def robot_side(plant, scene, seed, vision, controller, say=None, **kw):
         robot = _HideWrist(plant, 1.5)
         made["robot"] = robot
 
@@ -117,8 +131,7 @@ def test_the_servo_holds_while_a_tag_is_missing_and_resumes(monkeypatch):
             if say is not None:
                 say(text)
 
-        ctx = real(robot, scene, seed, vision, controller, say=watch)
-        return ctx
+        return real(robot, scene, seed, vision, controller, say=watch, **kw)
 
     monkeypatch.setattr(trial, "robot_side", robot_side)
     r = trial.run_trial("vs-fi", (1.8, 0.2, 0.0), seed=5, vision="project")
@@ -189,7 +202,7 @@ def test_an_early_bottom_out_fails_the_check_and_the_retry_shifts_the_waypoint(m
 
     real = trial.robot_side
 
-    def robot_side(plant, scene, seed, vision, controller, say=None):
+    def robot_side(plant, scene, seed, vision, controller, say=None, **kw):
         robot = _Glitch(plant)
 
         def watch(text):
@@ -198,7 +211,7 @@ def test_an_early_bottom_out_fails_the_check_and_the_retry_shifts_the_waypoint(m
             if say is not None:
                 say(text)
 
-        return real(robot, scene, seed, vision, controller, say=watch)
+        return real(robot, scene, seed, vision, controller, say=watch, **kw)
 
     monkeypatch.setattr(trial, "robot_side", robot_side)
     r = trial.run_trial("vs-fi", (1.8, 0.2, 0.0), seed=5, vision="project")

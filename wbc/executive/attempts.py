@@ -62,9 +62,12 @@ class Attempts(py_trees.decorators.Decorator):
             events["check"] = chk[-1].t_end
         from .executive import failure_reason
 
-        outcome = phases[-1].label if phases and passed else (
-            failure_reason(self.decorated) if self.decorated.status == Status.FAILURE else
-            (phases[-1].label if phases else "no move ran"))
+        if phases and (passed or not phases[-1].ok):
+            outcome = phases[-1].label                # the phase that ended the attempt
+        elif self.decorated.status == Status.FAILURE:
+            outcome = failure_reason(self.decorated)   # e.g. a servo that timed out, which logs no phase
+        else:
+            outcome = phases[-1].label if phases else "no move ran"
         spiral = {"start_radius": plan.start_radius, "phase": plan.phase, "reason": plan.reason}
         info = self.bb.get("/wbc/spiral")
         if info:

@@ -112,6 +112,34 @@ def face_board(ctx: RobotContext, name: str = "face the board", within: float = 
     return skill
 
 
+def turn_to_glimpse(ctx: RobotContext, name: str = "turn to a glimpse of the tag") -> MoveSkill:
+    """Turn the base on the spot towards the board tag's direction noted by a search that saw it with one camera only
+    (blackboard ``/wbc/board_glimpse``); fails when no camera saw it (nothing to turn to)."""
+    skill: MoveSkill
+    p = ctx.params
+
+    def request() -> MoveRequest | str:
+        if not skill.bb.exists("/wbc/board_glimpse") or skill.bb.get("/wbc/board_glimpse") is None:
+            return "__none__"
+        x, y, yaw, _ = ctx.robot.base_odometry()
+        goal = skill.bb.get("/wbc/board_glimpse")
+        turn = (goal - yaw + math.pi) % (2 * math.pi) - math.pi
+        prim = DrivePath((x, y, yaw + turn), speed=p.drive_speed, turn_rate=p.drive_turn,
+                         tolerance=(0.03, math.radians(3.0)))
+        return MoveRequest(prim, role="drive", timeout=1.875 * abs(turn) / p.drive_turn + 5.0)
+
+    class _Turn(MoveSkill):
+        def update(self):
+            if self._skip == "__none__":
+                self.feedback_message = "board tag not seen anywhere in the search"
+                return Status.FAILURE
+            return super().update()
+
+    skill = _Turn(name, ctx, request, completed("turned towards the glimpse", "turn failed"))
+    skill.bb.register_key("/wbc/board_glimpse", access=Access.READ)
+    return skill
+
+
 def drive_up(ctx: RobotContext, name: str = "drive up", within: tuple[float, float] | None = None) -> MoveSkill:
     """Drive to the park goal from the blackboard's board estimate; with ``within`` (distance [m], angle [rad]),
     nothing is done when the base is already that close to the goal (the refining drive after a near reading)."""
@@ -166,4 +194,4 @@ def move_in(ctx: RobotContext, name: str = "move in") -> MoveSkill:
 
 
 __all__ = ["AverageBoardPose", "arm_pose", "back_away", "drive_up", "face_board", "mean_pose", "move_in",
-           "park_goal"]
+           "park_goal", "turn_to_glimpse"]

@@ -7,7 +7,9 @@ reading carries the head angles it was taken at) in which the watched tags have 
 pans of ``StrategyParams.search_pans`` outwards from straight ahead, right then left, at each of ``search_tilts`` in
 turn; a recovery search (``around_estimate=True``) visits offsets of +-0.3 and +-0.6 rad in pan and
 +-0.25 rad in tilt around the direction where the tags are expected, and needs every tag the monitor watches.
-It fails when the pattern is exhausted ("board tag not seen").
+It fails when the pattern is exhausted ("board tag not seen"); a board tag seen meanwhile by one camera only is
+noted on the blackboard (``/wbc/board_glimpse``, its direction as an odometry-frame yaw from the tag's pixel centre
+through that camera's intrinsics and the head's kinematics), for :func:`wbc.executive.drive_up.turn_to_glimpse`.
 
 :class:`TagsInView` is the monitor's condition: SUCCESS while the tags it watches had poses within ``lost_after`` [s]
 (then it keeps the head on them, moving it as little as keeps each tag's expected direction within
@@ -83,6 +85,7 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         self.ctx, self.watch, self.around = ctx, tuple(watch), around_estimate
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
+        self.bb.register_key("/wbc/board_glimpse", access=Access.WRITE)
 
     def _pattern(self) -> list[tuple[float, float]]:
         ctx, p = self.ctx, self.ctx.params
@@ -109,6 +112,7 @@ class VisualSearch(py_trees.behaviour.Behaviour):
             return
         self._stops = self._pattern()
         self._t0 = self.ctx.now()
+        self._last_glimpse = -math.inf
         self._k = -1
         self._arrived = None
         self.ctx.tracker.rate = SERVO_RATE
@@ -120,9 +124,30 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         if self._k < len(self._stops):
             self.ctx.robot.command_pan_tilt(*self._stops[self._k])
 
+    def _glimpse(self, view) -> None:
+        """Note the direction (odometry-frame yaw) of a board tag seen by one camera only: where to turn the base
+        if the search finds no stereo view (the stowed arm hides the board from one camera at large bearings)."""
+        obs = view.reading.tags[self.ctx.tracker.pipeline.board]
+        corners = obs.corners_left if obs.seen_left else obs.corners_right
+        if corners is None or obs.has_pose:
+            return
+        cal = self.ctx.tracker.pipeline.calibration
+        K = cal.K_left if obs.seen_left else cal.K_right
+        u, v = np.asarray(corners, dtype=float).mean(axis=0)
+        d_cam = np.linalg.solve(K, np.array([u, v, 1.0]))
+        T = self.ctx.geometry.T_base_left(*view.pan_tilt)
+        if not obs.seen_left:
+            T = T @ cal.T_left_right
+        d = T[:3, :3] @ d_cam
+        yaw = self.ctx.robot.base_odometry()[2] + math.atan2(d[1], d[0])
+        self.bb.set("/wbc/board_glimpse", yaw, overwrite=True)
+
     def _seen(self, view) -> bool:
         if view is None or view.stamp < self._t0:
             return False
+        if "board" in self.watch and view.T_base_board is None and view.stamp > self._last_glimpse:
+            self._last_glimpse = view.stamp
+            self._glimpse(view)
         if "board" in self.watch and view.T_base_board is None:
             return False
         return not ("wrist" in self.watch and view.T_base_wrist is None)

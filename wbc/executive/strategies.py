@@ -1,7 +1,9 @@
 """The strategies of SPEC 8 as behaviour trees built from the same skills (SPEC 9's scenario).
 
     trial (sequence, memory)
-      visual search                           pan and tilt until the board tag is seen
+      find the board (selector, memory)
+        visual search                         pan and tilt until the board tag is seen by both cameras
+        turn to a glimpse -> search again     if one camera only saw it: turn the base that way, search again
       approach (parallel: succeeds with the sequence)
         keep in view: board                   monitor (never ends while the tag can be found)
         sequence: face the board (if far to a side) -> average readings -> drive up -> average near readings ->
@@ -34,7 +36,7 @@ from wbc.errors import ConfigError
 
 from .attempts import Attempts
 from .context import RobotContext
-from .drive_up import AverageBoardPose, arm_pose, back_away, drive_up, face_board, move_in
+from .drive_up import AverageBoardPose, arm_pose, back_away, drive_up, face_board, move_in, turn_to_glimpse
 from .force_skills import check, find_hole, insert, plan_offset, push_through, release, touch
 from .head import VisualSearch, keep_in_view
 from .sim_time import SimTimeout
@@ -108,7 +110,11 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     if strategy not in STRATEGIES:
         raise ConfigError(f"unknown strategy {strategy!r}; valid: {', '.join(STRATEGIES)}")
     p, c = ctx.params, ctx.insertion
-    search = _timed(VisualSearch("visual search", ctx, ("board",)), 60.0, ctx)
+    # a search that only glimpsed the tag with one camera turns the base towards it and searches again
+    search = py_trees.composites.Selector(name="find the board", memory=True, children=[
+        _timed(VisualSearch("visual search", ctx, ("board",)), 60.0, ctx),
+        py_trees.composites.Sequence(name="turn and search again", memory=True, children=[
+            turn_to_glimpse(ctx), _timed(VisualSearch("search again", ctx, ("board",)), 60.0, ctx)])])
     approach = py_trees.composites.Sequence(name="approach", memory=True, children=[
         face_board(ctx), _timed(AverageBoardPose("average board readings", ctx), 10.0, ctx), drive_up(ctx),
         _timed(AverageBoardPose("average near readings", ctx), 10.0, ctx),
