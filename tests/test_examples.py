@@ -67,3 +67,13 @@ def test_trial_figure_quick(tmp_path):
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
     assert summary["success"] and summary["hole"] == "target" and out.stat().st_size > 20_000
+
+
+def test_figures_quick(tmp_path):
+    out = tmp_path / "figs"
+    proc = _run("figures.py", "--quick", "--workers", "1", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    for name in ("vision_accuracy.png", "force_gain_study.png", "force_insertion.png", "vsfi_trial.png",
+                 "grid_success_map.png", "strategy_comparison.png"):
+        assert (out / name).stat().st_size > 10_000, name
+    assert (out / "campaign_grid" / "report.md").exists() and (out / "campaign_compare" / "report.md").exists()

@@ -50,9 +50,13 @@ class FaultRates:
     @classmethod
     def all_on(cls, **overrides) -> FaultRates:
         """Every fault at its stated rate: a heartbeat drop per minute of robot time, 2 % of the executive's requests
-        lost, 5 % of camera frames dropped, an occlusion per minute, a spurious force reading every 30 s."""
+        lost, 5 % of camera frames dropped, an occlusion per minute, a spurious force reading every two minutes.
+
+        Per 35 s trial that is about 0.6 heartbeat drops, 0.4 lost requests, 0.6 occlusions and 0.3 spurious
+        readings: 10 to 80 times what the source met (SPEC 10: one heartbeat fault, one lost message and four
+        spurious readings in its experiments' 100-odd trials), so that every recovery is exercised often."""
         base = {"heartbeat_loss_rate": 1.0 / 60.0, "message_loss": 0.02, "frame_drop": 0.05,
-                "occlusion_rate": 1.0 / 60.0, "spike_rate": 1.0 / 30.0}
+                "occlusion_rate": 1.0 / 60.0, "spike_rate": 1.0 / 120.0}
         base.update(overrides)
         return cls(**base)
 

@@ -63,6 +63,10 @@ def groups(records: list[dict]) -> dict[tuple[str, str], list[dict]]:
     return out
 
 
+def _spread(heading_deg: float) -> float:
+    return 0.07 * heading_deg / 30.0
+
+
 def _map(path: pathlib.Path, records: list[dict], excluded: list[dict], title: str) -> None:
     import matplotlib
 
@@ -81,11 +85,12 @@ def _map(path: pathlib.Path, records: list[dict], excluded: list[dict], title: s
             # the robot faces the board (up the plot) at heading 0; y to the robot's left is plotted leftwards
             dx, dy = -0.16 * np.sin(h), 0.16 * np.cos(h)
             color = "tab:green" if r.get("success") else "tab:red"
-            ax.arrow(-s["y_m"], -s["x_m"], dx, dy, width=0.012, head_width=0.06, color=color, alpha=0.8,
-                     length_includes_head=True)
+            # the five headings of a grid position side by side (0.07 m per 30 deg), so that each shows
+            ax.arrow(-s["y_m"] + _spread(s["heading_deg"]), -s["x_m"], dx, dy, width=0.012, head_width=0.05,
+                     color=color, alpha=0.85, length_includes_head=True)
         for e in excluded:
-            x, y, _ = e["start"]
-            ax.plot(-y, -x, "x", color="0.6", ms=5)
+            x, y, h = e["start"]
+            ax.plot(-y + _spread(h), -x, "x", color="0.55", ms=4)
         ax.plot([-0.4, 0.4], [0.0, 0.0], color="k", lw=4)
         ax.text(0.0, 0.08, "board", ha="center", fontsize=8)
         ax.set_aspect("equal")
@@ -95,8 +100,8 @@ def _map(path: pathlib.Path, records: list[dict], excluded: list[dict], title: s
         ax.set_ylabel("in front of the board [m]")
         ok = sum(1 for r in records if (r["strategy"], r["controller"]) == key and r.get("success"))
         n = sum(1 for r in records if (r["strategy"], r["controller"]) == key)
-        ax.set_title(f"{key[0].upper()} ({key[1]}): {ok} / {n}; green success, red failure, x left out",
-                     fontsize=9)
+        ax.set_title(f"{key[0].upper()} ({key[1]}): {ok} / {n}; green success, red failure, x left out;\n"
+                     "arrows: the start heading (the five headings of a position side by side)", fontsize=8)
         ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=10)
     fig.savefig(path, dpi=100)

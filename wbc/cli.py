@@ -47,7 +47,7 @@ FAULT_OPTIONS = (
     ("--message-loss", "P", "probability that a request from the executive to a skill is lost (all: 0.02)"),
     ("--frame-drop", "P", "probability that a camera frame is dropped (all: 0.05)"),
     ("--occlusion-rate", "PER_S", "occlusions of the board tag (1 s each) per second (all: 1/60)"),
-    ("--spike-rate", "PER_S", "spurious force readings (-45 N, 10 ms) per second (all: 1/30)"),
+    ("--spike-rate", "PER_S", "spurious force readings (-45 N, 10 ms) per second (all: 1/120)"),
 )
 DEFAULT_START = (2.0, 0.5, 20.0)
 
