@@ -18,7 +18,7 @@ import time
 import pytest
 import ray
 
-from wbc.campaign_backends import BACKENDS, run_tasks
+from wbc.campaign_backends import BACKENDS, run_tasks, start_ray
 from wbc.errors import ConfigError
 
 # Ray's workers cannot import this module (pytest puts tests/ on the path of this process only): send its functions by
@@ -149,7 +149,7 @@ def test_ray_backend_starts_and_stops_ray_itself(tmp_path):
 @pytest.fixture(scope="module")
 def ray_cluster():
     """One local Ray instance of 2 CPUs for the Ray tests of this module."""
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    start_ray(2)          # from a neutral working directory (Ray puts it on the workers' sys.path)
     yield
     ray.shutdown()
 

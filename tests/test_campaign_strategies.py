@@ -15,6 +15,7 @@ import pytest
 import ray
 
 import wbc
+from wbc.campaign_backends import start_ray
 from wbc.campaign_faults import FaultRates
 from wbc.campaign_plan import GRID_HEADINGS, GRID_X, GRID_Y, plan_compare, plan_grid
 from wbc.campaign_strategies import run_strategy_campaign
@@ -107,7 +108,7 @@ def test_resume_after_sigkill_loses_and_repeats_nothing(tmp_path):
 
 @pytest.fixture(scope="module")
 def ray_instance():
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    start_ray(2)          # from a neutral working directory (Ray puts it on the workers' sys.path)
     yield
     ray.shutdown()
 

@@ -22,6 +22,7 @@ tasks not yet finished.
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, TypeVar
 
@@ -95,6 +96,23 @@ def _run_local(fn: Callable[[T], R], items: list[T], workers: int) -> Iterator[t
         yield from pool.imap_unordered(_Task(fn), items)
 
 
+def start_ray(num_cpus: int, **kwargs) -> None:
+    """``ray.init(num_cpus=...)`` for a local instance (no dashboard, worker logs kept off the driver's output),
+    started from a neutral working directory: Ray puts the driver's working directory first on its workers'
+    ``sys.path``, and in a source checkout that directory's ``wbc/`` folder would shadow the installed package
+    (whose ``wbc.tasks``, ``wbc.constraints`` and ``wbc.sim`` are mapped from other folders)."""
+    import tempfile
+
+    import ray
+
+    here = os.getcwd()
+    os.chdir(tempfile.gettempdir())
+    try:
+        ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, **kwargs)
+    finally:
+        os.chdir(here)
+
+
 def _run_ray(ray: Any, fn: Callable[[T], R], items: list[T], workers: int,
              max_retries: int) -> Iterator[tuple[T, R]]:
     """The "ray" backend: one task per item, streamed with ``ray.wait``; starts (and stops) Ray if it is not running."""
@@ -102,7 +120,7 @@ def _run_ray(ray: Any, fn: Callable[[T], R], items: list[T], workers: int,
         return
     started = not ray.is_initialized()
     if started:
-        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        start_ray(workers)
     pending: list[Any] = []
     try:
         remote = ray.remote(max_retries=max_retries)(_call)
