@@ -524,6 +524,13 @@ class TagProjector:
         out: tuple[dict[int, np.ndarray], dict[int, np.ndarray]] = ({}, {})
         if not visible.any():
             return out
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # a tag a camera cannot see (behind it, edge-on) may have zero-length edges there: its NaNs never pass
+            # ``seen`` (which needs ``visible``), so they are not reported, and neither is the warning
+            return self._draw(ids, uv, visible, u, z, out)
+
+    def _draw(self, ids, uv, visible, u, z, out):
+        n = len(ids)
         noise = self.noise
         # quad_axes in one go: rows a = top + bottom, b = left + right, then top, bottom, left, right
         E = _EDGES @ uv                                                     # (n, 2, 6, 2)

@@ -226,3 +226,29 @@ def test_an_early_bottom_out_fails_the_check_and_the_retry_shifts_the_waypoint(m
     assert "did not hold" in second["spiral"]["reason"] and second["spiral"]["phase"] == pytest.approx(math.pi)
     assert second["spiral"]["start_radius"] == pytest.approx(max(0.0, r_end - 0.003), abs=1e-9)
     assert r["success"] and r["attempts"] == 2 and r["hole"] == "target"
+
+
+def test_the_executive_can_be_stepped_by_a_caller_loop():
+    """begin / step / finish: what an interactive viewer's loop calls; the same run as run() gives."""
+    import wbc.trial as trial
+    from wbc.executive import Executive, SimWait
+    from wbc.insertion_trial import default_scene
+    from wbc.sim import Plant
+
+    scene = default_scene()
+    plant = Plant.from_scene(scene, seed=0, base_pose=trial.start_base_pose(scene, (2.0, 0.0, 0.0)))
+    try:
+        ctx = trial.robot_side(plant, scene, 0, "project", "qp")
+        ex = Executive(ctx, SimWait("wait", 0.1, ctx.now))
+        ex.begin()
+        steps = 0
+        while ex.step():
+            steps += 1
+        t_end = plant.time()
+        assert not ex.step() and plant.time() == t_end          # an ended run does not step the robot
+        res = ex.finish()
+        assert res.success and steps == 50 and res.sim_time_s == pytest.approx(0.1)
+        again = Executive(ctx, SimWait("wait", 0.1, ctx.now)).run()
+        assert again.success and again.sim_time_s == pytest.approx(res.sim_time_s)
+    finally:
+        plant.close()

@@ -68,52 +68,80 @@ class Executive:
         """The tree as text (py_trees' unicode rendering)."""
         return py_trees.display.unicode_tree(self.root, show_status=status)
 
-    def run(self, blackboard: dict | None = None) -> ExecutiveResult:
-        """Tick the tree until it ends or a bound passes; ``blackboard``: {key: value} set after the clear (the
-        run's inputs, e.g. a rough alignment)."""
+    def begin(self, blackboard: dict | None = None) -> None:
+        """Start a run: clear the blackboard, set ``blackboard`` ({key: value}, the run's inputs, e.g. a rough
+        alignment), set the tree up. Then call :meth:`step` once per control period until it returns False (a
+        caller with its own loop, e.g. an interactive viewer), and :meth:`finish`."""
         ctx = self.ctx
         py_trees.blackboard.Blackboard.clear()
         for key, value in (blackboard or {}).items():
             py_trees.blackboard.Blackboard.set(key, value)
         self.tree.setup()
-        t0, w0 = ctx.now(), time.perf_counter()
-        ticks, k = 0, 0
-        status = Status.RUNNING
-        reason = None
-        due = True
-        try:
-            while True:
-                if due or k % self.every == 0:
-                    self.tree.tick()
-                    ticks += 1
-                    status = self.root.status
-                    if status != Status.RUNNING:
-                        break
-                if ctx.now() - t0 >= self.max_sim_time:
-                    reason = f"the run exceeded its {self.max_sim_time:g} s of robot time"
-                    break
-                if k % 500 == 0 and time.perf_counter() - w0 >= self.max_wall_time:
-                    reason = f"the run exceeded its {self.max_wall_time:g} s of wall time"
-                    break
-                mv = ctx.move
-                running = mv is not None and not mv.done
-                ctx.tick()
-                k += 1
-                due = running and mv.done           # a move ended: the tree reacts in the same control period
-        finally:
-            if self.root.status == Status.RUNNING:
-                self.root.stop(Status.INVALID)
-            ctx.halt_motion()
+        self._t0, self._w0 = ctx.now(), time.perf_counter()
+        self._ticks, self._k = 0, 0
+        self._status = Status.RUNNING
+        self._reason: str | None = None
+        self._due = True
+        self._running = True
+
+    def step(self) -> bool:
+        """One control period: the tree if it is due (every ``tree_period`` and right after a move ended), then the
+        context's tick (which steps the robot). False once the run has ended (the tree finished or a bound passed);
+        the robot is then not stepped."""
+        if not self._running:
+            return False
+        ctx = self.ctx
+        if self._due or self._k % self.every == 0:
+            self.tree.tick()
+            self._ticks += 1
+            self._status = self.root.status
+            if self._status != Status.RUNNING:
+                self._running = False
+                return False
+        if ctx.now() - self._t0 >= self.max_sim_time:
+            self._reason = f"the run exceeded its {self.max_sim_time:g} s of robot time"
+            self._running = False
+            return False
+        if self._k % 500 == 0 and time.perf_counter() - self._w0 >= self.max_wall_time:
+            self._reason = f"the run exceeded its {self.max_wall_time:g} s of wall time"
+            self._running = False
+            return False
+        mv = ctx.move
+        moving = mv is not None and not mv.done
+        ctx.tick()
+        self._k += 1
+        self._due = moving and mv.done               # a move ended: the tree reacts in the same control period
+        return True
+
+    def finish(self) -> ExecutiveResult:
+        """End the run (a tree still running is stopped, the motion halted) and return its result."""
+        ctx = self.ctx
+        self._running = False
+        if self.root.status == Status.RUNNING:
+            self.root.stop(Status.INVALID)
+        ctx.halt_motion()
         tip = self.tree.tip()
+        status = self._status
         success = status == Status.SUCCESS
+        reason = self._reason
         if not success and reason is None:
             reason = failure_reason(self.root)
         if reason is not None:
             ctx.event(f"run ended: {reason}")
         return ExecutiveResult(success=success, status="timeout" if status == Status.RUNNING else status.value,
-                               reason=None if success else reason, sim_time_s=ctx.now() - t0,
-                               wall_time_s=time.perf_counter() - w0, ticks=ticks,
+                               reason=None if success else reason, sim_time_s=ctx.now() - self._t0,
+                               wall_time_s=time.perf_counter() - self._w0, ticks=self._ticks,
                                tip=None if tip is None else tip.name)
+
+    def run(self, blackboard: dict | None = None) -> ExecutiveResult:
+        """Tick the tree until it ends or a bound passes (:meth:`begin`, :meth:`step` in a loop, :meth:`finish`)."""
+        self.begin(blackboard)
+        try:
+            while self.step():
+                pass
+        finally:
+            result = self.finish()
+        return result
 
 
 __all__ = ["Executive", "ExecutiveResult", "failure_reason"]
