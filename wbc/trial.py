@@ -38,6 +38,7 @@ from .executive import (
     VisionTracker,
     build_tree,
 )
+from .executive.drive_up import floor_normal
 from .insertion_trial import CONTROLLERS, default_model, default_scene
 from .perception import Fiducial, StereoCalibration, StereoTagPipeline
 from .robot_model import RobotModel
@@ -66,9 +67,7 @@ def start_base_pose(scene, start) -> tuple[float, float, float]:
     """The base's world pose (x, y, yaw) for a start relative to the board (module docstring)."""
     x, y, h = check_start(start)
     T = scene.hole_pose("target")
-    n = T[:3, 2].copy()
-    n[2] = 0.0
-    n /= np.linalg.norm(n)
+    n = floor_normal(T)
     left = np.array([-n[1], n[0], 0.0])            # to the robot's left when it faces the board (-n)
     p = T[:3, 3] + x * n - y * left
     yaw = math.atan2(-n[1], -n[0]) + math.radians(h)
@@ -201,9 +200,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
 def _base_in_hole_frame(base_pose, T_hole: np.ndarray) -> dict:
     """The true base pose as (X in front [m], Y to the side [m], heading [deg]) relative to the hole (the start's
     convention)."""
-    n = T_hole[:3, 2].copy()
-    n[2] = 0.0
-    n /= np.linalg.norm(n)
+    n = floor_normal(T_hole)
     left = np.array([-n[1], n[0], 0.0])
     d = np.array([base_pose[0], base_pose[1], 0.0]) - T_hole[:3, 3] * np.array([1.0, 1.0, 0.0])
     yaw0 = math.atan2(-n[1], -n[0])

@@ -27,7 +27,7 @@ from py_trees.common import Access, Status
 from wbc.moves import DrivePath, JointPose, MoveConstraint, Velocity
 
 from .context import MoveRequest, RobotContext
-from .move_skill import MoveSkill, completed
+from .move_skill import MoveSkill, NoMove, completed
 from .vision_tracker import MONITOR_RATE, SERVO_RATE
 
 
@@ -81,31 +81,50 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
+def floor_normal(T_ref_hole: np.ndarray) -> np.ndarray:
+    """(3,) unit vector along the board's normal (its z axis, out of the surface) projected on the floor."""
+    n = T_ref_hole[:3, 2].copy()
+    n[2] = 0.0
+    return n / max(float(np.linalg.norm(n)), 1e-9)
+
+
 def park_goal(ctx: RobotContext, T_odom_board: np.ndarray) -> np.ndarray:
     """(x, y, yaw) of the drive-up's goal in the odometry frame (see the module docstring)."""
     T_hole = T_odom_board @ ctx.board.T_tag_hole
-    n = T_hole[:3, 2].copy()
-    n[2] = 0.0
-    n /= max(float(np.linalg.norm(n)), 1e-9)
+    n = floor_normal(T_hole)
     p = T_hole[:3, 3] + ctx.params.park_distance * n
     return np.array([p[0], p[1], math.atan2(-n[1], -n[0])])
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _drive(ctx: RobotContext, goal, length: float, turns: float) -> MoveRequest:
+    """A base-only :class:`DrivePath` to ``goal`` (x, y, yaw) at the params' speeds (3 cm, 3 deg), timed out 5 s
+    after the path's own time for ``length`` [m] of driving and ``turns`` [rad] of turning."""
+    p = ctx.params
+    prim = DrivePath(goal, speed=p.drive_speed, turn_rate=p.drive_turn, tolerance=(0.03, math.radians(3.0)))
+    return MoveRequest(prim, role="drive", timeout=1.875 * (length / p.drive_speed + turns / p.drive_turn) + 5.0)
+
+
+def _turn_by(ctx: RobotContext, turn: float) -> MoveRequest:
+    """Turn the base on the spot by ``turn`` [rad]."""
+    x, y, yaw, _ = ctx.robot.base_odometry()
+    return _drive(ctx, (x, y, yaw + turn), 0.0, abs(turn))
 
 
 def face_board(ctx: RobotContext, name: str = "face the board", within: float = 0.35) -> MoveSkill:
     """Turn the base on the spot towards the board's estimate when it lies more than ``within`` [rad] off the base's
     heading (the stowed arm beside the head hides the board from one camera at large bearings; ahead, both see it)."""
     skill: MoveSkill
-    p = ctx.params
 
-    def request() -> MoveRequest | str:
+    def request() -> MoveRequest | NoMove:
         T = np.linalg.inv(ctx.T_odom_base()) @ skill.bb.get("/wbc/T_odom_board")
         bearing = math.atan2(T[1, 3], T[0, 3])
         if abs(bearing) <= within:
-            return f"the board is {math.degrees(bearing):+.0f} deg off the heading: no turn needed"
-        x, y, yaw, _ = ctx.robot.base_odometry()
-        prim = DrivePath((x, y, yaw + bearing), speed=p.drive_speed, turn_rate=p.drive_turn,
-                         tolerance=(0.03, math.radians(3.0)))
-        return MoveRequest(prim, role="drive", timeout=1.875 * abs(bearing) / p.drive_turn + 5.0)
+            return NoMove(True, f"the board is {math.degrees(bearing):+.0f} deg off the heading: no turn needed")
+        return _turn_by(ctx, bearing)
 
     skill = MoveSkill(name, ctx, request, completed("facing the board", "turn failed"))
     skill.bb.register_key("/wbc/T_odom_board", access=Access.READ)
@@ -116,26 +135,13 @@ def turn_to_glimpse(ctx: RobotContext, name: str = "turn to a glimpse of the tag
     """Turn the base on the spot towards the board tag's direction noted by a search that saw it with one camera only
     (blackboard ``/wbc/board_glimpse``); fails when no camera saw it (nothing to turn to)."""
     skill: MoveSkill
-    p = ctx.params
 
-    def request() -> MoveRequest | str:
+    def request() -> MoveRequest | NoMove:
         if not skill.bb.exists("/wbc/board_glimpse") or skill.bb.get("/wbc/board_glimpse") is None:
-            return "__none__"
-        x, y, yaw, _ = ctx.robot.base_odometry()
-        goal = skill.bb.get("/wbc/board_glimpse")
-        turn = (goal - yaw + math.pi) % (2 * math.pi) - math.pi
-        prim = DrivePath((x, y, yaw + turn), speed=p.drive_speed, turn_rate=p.drive_turn,
-                         tolerance=(0.03, math.radians(3.0)))
-        return MoveRequest(prim, role="drive", timeout=1.875 * abs(turn) / p.drive_turn + 5.0)
+            return NoMove(False, "board tag not seen anywhere in the search")
+        return _turn_by(ctx, _wrap(skill.bb.get("/wbc/board_glimpse") - ctx.robot.base_odometry()[2]))
 
-    class _Turn(MoveSkill):
-        def update(self):
-            if self._skip == "__none__":
-                self.feedback_message = "board tag not seen anywhere in the search"
-                return Status.FAILURE
-            return super().update()
-
-    skill = _Turn(name, ctx, request, completed("turned towards the glimpse", "turn failed"))
+    skill = MoveSkill(name, ctx, request, completed("turned towards the glimpse", "turn failed"))
     skill.bb.register_key("/wbc/board_glimpse", access=Access.READ)
     return skill
 
@@ -144,17 +150,16 @@ def drive_up(ctx: RobotContext, name: str = "drive up", within: tuple[float, flo
     """Drive to the park goal from the blackboard's board estimate; with ``within`` (distance [m], angle [rad]),
     nothing is done when the base is already that close to the goal (the refining drive after a near reading)."""
     skill: MoveSkill
-    p = ctx.params
 
-    def request() -> MoveRequest | str:
+    def request() -> MoveRequest | NoMove:
         goal = park_goal(ctx, skill.bb.get("/wbc/T_odom_board"))
         x, y, yaw, _ = ctx.robot.base_odometry()
         off = math.hypot(goal[0] - x, goal[1] - y)
-        turn = abs((goal[2] - yaw + math.pi) % (2 * math.pi) - math.pi)
+        turn = abs(_wrap(goal[2] - yaw))
         if within is not None and off <= within[0] and turn <= within[1]:
-            return f"already in front of the board ({1e3 * off:.0f} mm, {math.degrees(turn):.1f} deg off)"
-        prim = DrivePath(goal, speed=p.drive_speed, turn_rate=p.drive_turn, tolerance=(0.03, math.radians(3.0)))
-        return MoveRequest(prim, role="drive", timeout=1.875 * (off / p.drive_speed + 2 * math.pi / p.drive_turn) + 5)
+            return NoMove(True, f"already in front of the board ({1e3 * off:.0f} mm, {math.degrees(turn):.1f} deg "
+                                "off)")
+        return _drive(ctx, goal, off, 2 * math.pi)
 
     skill = MoveSkill(name, ctx, request, completed("in front of the board", "drive-up failed"))
     skill.bb.register_key("/wbc/T_odom_board", access=Access.READ)
@@ -162,13 +167,12 @@ def drive_up(ctx: RobotContext, name: str = "drive up", within: tuple[float, flo
 
 
 def back_away(ctx: RobotContext, name: str = "back away") -> MoveSkill:
-    p = ctx.params
+    """Drive straight back by ``back_away`` [m]."""
+    d = ctx.params.back_away
 
     def request() -> MoveRequest:
         x, y, yaw, _ = ctx.robot.base_odometry()
-        goal = (x - p.back_away * math.cos(yaw), y - p.back_away * math.sin(yaw), yaw)
-        prim = DrivePath(goal, speed=p.drive_speed, turn_rate=p.drive_turn, tolerance=(0.03, math.radians(3.0)))
-        return MoveRequest(prim, role="drive", timeout=1.875 * p.back_away / p.drive_speed + 5.0)
+        return _drive(ctx, (x - d * math.cos(yaw), y - d * math.sin(yaw), yaw), d, 0.0)
 
     return MoveSkill(name, ctx, request, completed("backed away", "back-away failed"))
 
@@ -193,5 +197,5 @@ def move_in(ctx: RobotContext, name: str = "move in") -> MoveSkill:
     return MoveSkill(name, ctx, request, completed("moved in", "move-in stopped"))
 
 
-__all__ = ["AverageBoardPose", "arm_pose", "back_away", "drive_up", "face_board", "mean_pose", "move_in",
-           "park_goal", "turn_to_glimpse"]
+__all__ = ["AverageBoardPose", "arm_pose", "back_away", "drive_up", "face_board", "floor_normal", "mean_pose",
+           "move_in", "park_goal", "turn_to_glimpse"]

@@ -17,6 +17,7 @@ Faults it rides out:
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import py_trees
 from py_trees.common import Access, Status
@@ -24,6 +25,15 @@ from py_trees.common import Access, Status
 from wbc.moves import MoveResult, MoveStatus
 
 from .context import MoveRequest, RobotContext
+
+
+class NoMove(NamedTuple):
+    """What a request factory returns when there is no move to make: the skill ends at once, succeeding (``ok``)
+    or failing, with ``text`` as its feedback."""
+
+    ok: bool
+    text: str
+
 
 #: judge(result) -> (ok, label, value of the ending constraint or None)
 Judge = Callable[[MoveResult], tuple[bool, str, float | None]]
@@ -50,17 +60,17 @@ def stopped_by(name: str, label_ok: str, label_fail: str) -> Judge:
 
 class MoveSkill(py_trees.behaviour.Behaviour):
     """Run the move ``request()`` builds; ``judge`` decides success (see the module docstring); ``on_result`` (if
-    given) sees every result (e.g. to keep it on the blackboard). A request factory may return a sentence instead
-    of a move: there is nothing to do, and the skill succeeds with that sentence as its feedback."""
+    given) sees every result (e.g. to keep it on the blackboard). A request factory may return a :class:`NoMove`
+    instead of a move: there is nothing to do, and the skill ends with its verdict and sentence."""
 
-    def __init__(self, name: str, ctx: RobotContext, request: Callable[[], MoveRequest | str], judge: Judge,
+    def __init__(self, name: str, ctx: RobotContext, request: Callable[[], MoveRequest | NoMove], judge: Judge,
                  on_result: Callable[[MoveResult, bool], None] | None = None) -> None:
         super().__init__(name=name)
         self.ctx, self.request, self.judge, self.on_result = ctx, request, judge, on_result
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key("/wbc/fatal", access=Access.WRITE)
         self._move = None
-        self._skip: str | None = None
+        self._skip: NoMove | None = None
         self._lost_requests = 0
 
     ack_timeout = 0.25
@@ -70,7 +80,7 @@ class MoveSkill(py_trees.behaviour.Behaviour):
         self.feedback_message = "starting"
         self.ctx.phase = self.name
         self._req = self.request()
-        self._skip = self._req if isinstance(self._req, str) else None
+        self._skip = self._req if isinstance(self._req, NoMove) else None
         self._move = None
         self._asked = self._halted_since = None
         if self._skip is None:
@@ -89,9 +99,10 @@ class MoveSkill(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         if self._skip is not None:
-            self.feedback_message = self._skip
-            self.ctx.event(f"{self.name}: {self._skip}")
-            return Status.SUCCESS
+            self.feedback_message = self._skip.text
+            if self._skip.ok:
+                self.ctx.event(f"{self.name}: {self._skip.text}")
+            return Status.SUCCESS if self._skip.ok else Status.FAILURE
         ctx = self.ctx
         mv = self._move
         if mv is None:                              # the request was lost: no move started
@@ -113,7 +124,7 @@ class MoveSkill(py_trees.behaviour.Behaviour):
                     ctx.event(f"{self.name}: moving again after {now - self._halted_since:.1f} s halted")
                     self._halted_since = None
                     self._req = self.request()                     # from where the arm is now
-                    if isinstance(self._req, str):
+                    if isinstance(self._req, NoMove):
                         self._skip = self._req
                     else:
                         self._move = ctx.start_move(self._req)
@@ -138,4 +149,4 @@ class MoveSkill(py_trees.behaviour.Behaviour):
             self._move = None
 
 
-__all__ = ["Judge", "MoveSkill", "completed", "stopped_by"]
+__all__ = ["Judge", "MoveSkill", "NoMove", "completed", "stopped_by"]
