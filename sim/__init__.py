@@ -25,8 +25,10 @@ _LAZY = {
     "StereoCameraModel": "cameras", "stereo_camera_model": "cameras", "camera_intrinsics": "cameras",
     "CameraRenderer": "cameras", "StereoCameras": "cameras", "degrade": "cameras",
     "VisionRig": "vision_rig",
+    "SnapshotCameras": "snapshot_cameras", "StateRenderer": "snapshot_cameras",
     "nominal_mounts": "rig_description",
     "TagProjector": "tag_projection", "ProjectionNoise": "tag_projection",
+    "SceneMeshes": "scene_meshes", "BodyMeshes": "scene_meshes", "MeshPart": "scene_meshes",
 }
 
 __all__ = ["ASSETS_DIR", "MOBILE_WAM_XML", *_LAZY]

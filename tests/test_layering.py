@@ -9,7 +9,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 #: modules at wbc/'s top level that wire everything together
-WIRING = {"cli", "demo", "trial", "insertion_trial", "campaign", "__init__", "__main__"}
+WIRING = {"cli", "demo", "trial", "insertion_trial", "campaign", "teleop", "replay", "__init__", "__main__"}
 #: strategy-level modules at wbc/'s top level (they belong with the executive)
 STRATEGY = {"insertion", "force_servo"}
 FORBIDDEN = {

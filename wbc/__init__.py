@@ -7,7 +7,16 @@ the robot through :class:`RobotModel` (Pinocchio kinematics of an arm on an opti
 from .arm_ik import solve_arm
 from .base_model import BASE_MODELS, BaseModel
 from .campaign import run_campaign
-from .errors import ConfigError, ConstraintSpecError, ModelError, ModelWarning, SolverError, TargetError, WbcError
+from .errors import (
+    ConfigError,
+    ConstraintSpecError,
+    ModelError,
+    ModelWarning,
+    PortInUseError,
+    SolverError,
+    TargetError,
+    WbcError,
+)
 from .insertion import ForceInsertion, InsertionConfig, InsertionResult
 from .insertion_trial import run_insertion
 from .manipulability import manipulability_gradient_of, manipulability_of
@@ -63,6 +72,7 @@ __all__ = [
     "MoveResult",
     "MoveStatus",
     "PlacoController",
+    "PortInUseError",
     "QP",
     "QPController",
     "RMRC",

@@ -133,7 +133,45 @@ def _build_parser() -> argparse.ArgumentParser:
     vision.add_argument("--seed", type=int, default=0,
                         help="seed of the image noise, the calibration error and the pose jitter (default: 0)")
     vision.add_argument("--json", action="store_true", help="print the summary as one JSON object on the last line")
+    _viewer_parsers(sub)
     return parser
+
+
+def _viewer_parsers(sub) -> None:
+    tele = sub.add_parser(
+        "teleop", help="the live simulation in a browser (viser): steer the arm, run VS, FI or VS-FI",
+        description="Serve the live MuJoCo plant in a browser page (viser) at http://HOST:PORT: a gizmo and inputs "
+                    "for the end-effector target, RMRC or QP, a base lock, live readouts (manipulability, joint-limit "
+                    "margin, force, controller status and tick time, loop rate), the stereo images with the detected "
+                    "tags, and VS / FI / VS-FI buttons that run a strategy from the current state. The simulation "
+                    "runs in real time at 500 Hz; the scene is sent at 30 Hz, the camera images at 2 Hz. A taken "
+                    "port is an error (never another port). Ctrl-C stops it.")
+    _server_options(tele)
+    tele.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "HEADING_DEG"), default=DEFAULT_START,
+                      help=f"start pose as for wbc run (default {' '.join(f'{v:g}' for v in DEFAULT_START)})")
+    tele.add_argument("--seed", type=int, default=0, help="plant and calibration seed (default 0)")
+    tele.add_argument("--controller", choices=CONTROLLERS, default="qp", help="initial controller (default: qp)")
+    tele.add_argument("--no-cameras", action="store_true", help="no camera images (e.g. without OpenGL)")
+    rep = sub.add_parser(
+        "replay", help="a campaign trial re-simulated from its seed and played with a time slider",
+        description="Find trial ID in a campaign's results.jsonl, simulate it again from its seed (with the "
+                    "campaign's faults), check that it matches the record (verdict, attempts, outcomes, hole, reason, "
+                    "robot time) and play it in the browser with a time slider. --check: compare only, no server "
+                    "(exit status 1 when it does not match).")
+    rep.add_argument("results", metavar="DIR/results.jsonl", help="a campaign's results file")
+    rep.add_argument("--trial", type=int, required=True, metavar="ID", help="the trial's trial_id")
+    rep.add_argument("--controller", choices=CONTROLLERS, default=None,
+                     help="which controller's run, where both ran into the directory")
+    rep.add_argument("--check", action="store_true", help="re-simulate and compare only; do not serve")
+    _server_options(rep)
+
+
+def _server_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1; 0.0.0.0: all)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="stop after S seconds of wall time (default: run until Ctrl-C)")
+    p.add_argument("--json", action="store_true", help="print a summary as one JSON object on the last line")
 
 
 def _fmt_time(t: float | None) -> str:
@@ -305,7 +343,20 @@ def _fmt_s(v) -> str:
     return "-" if v is None else f"{v:.2f}"
 
 
-_COMMANDS = {"run": _run, "demo": _demo, "campaign": _campaign, "reach": _reach, "vision": _vision}
+def _teleop(args: argparse.Namespace) -> int:
+    from .teleop.commands import teleop_command
+
+    return teleop_command(args)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from .teleop.commands import replay_command
+
+    return replay_command(args)
+
+
+_COMMANDS = {"run": _run, "demo": _demo, "campaign": _campaign, "reach": _reach, "vision": _vision,
+             "teleop": _teleop, "replay": _replay}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

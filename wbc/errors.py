@@ -27,6 +27,10 @@ class ConstraintSpecError(WbcError):
     """A constrained-move constraint specification is invalid."""
 
 
+class PortInUseError(ConfigError):
+    """A viewer's network port is taken by another program (names the port and how to choose another)."""
+
+
 class ModelWarning(UserWarning):
     """A robot description was loaded with a stated assumption (a default limit, say) in place of a missing value."""
 

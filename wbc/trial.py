@@ -129,7 +129,7 @@ def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None,
 
 def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, vision: str = "project",
               controller: str = "qp", say=None, on_tree=None, max_sim_time: float = 150.0,
-              max_wall_time: float = 900.0, faults=None) -> dict:
+              max_wall_time: float = 900.0, faults=None, on_step=None) -> dict:
     """Run one trial; returns its JSON-ready record: ``success``, ``attempts``, ``sim_time_s``, ``attempt_times_s``,
     ``seed``, ``strategy``, ``start``, ``hole`` (ground truth: the hole the plug is in, or None), ``reason`` (why it
     failed; None on success), ``controller``, ``vision``, ``wall_time_s``, ``plug_held_by_gripper`` (ground truth at
@@ -137,7 +137,8 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     called with each event's text as it happens, ``on_tree`` (if given) with the tree's text before the run; the run
     is bounded by ``max_sim_time`` [s] of robot time and ``max_wall_time`` [s] of computing. ``faults``: fault rates
     (:class:`wbc.campaign_faults.FaultRates` or a dict of its fields; None: none), scheduled from the seed; the record's
-    ``faults`` then counts each fault injected and recovered."""
+    ``faults`` then counts each fault injected and recovered. ``on_step`` (if given) is called as
+    ``on_step(plant, ctx)`` after every control period (e.g. to record the run for a replay)."""
     from .sim import Plant
 
     if strategy not in STRATEGIES:
@@ -172,7 +173,15 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
         ex = Executive(ctx, root, max_sim_time=max_sim_time, max_wall_time=max_wall_time)
         if on_tree is not None:
             on_tree(ex.show())
-        res = ex.run()
+        if on_step is None:
+            res = ex.run()
+        else:
+            ex.begin()
+            try:
+                while ex.step():
+                    on_step(plant, ctx)
+            finally:
+                res = ex.finish()
         st = plant.truth.plug_state()
         hole = st.inserted_hole
         success = res.success and hole == "target"

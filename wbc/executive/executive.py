@@ -113,6 +113,12 @@ class Executive:
         self._due = moving and mv.done               # a move ended: the tree reacts in the same control period
         return True
 
+    def stop(self, reason: str) -> None:
+        """End the run early with ``reason`` (e.g. a user's stop); :meth:`finish` then reports it as the failure."""
+        if self._running:
+            self._reason = str(reason)
+            self._running = False
+
     def finish(self) -> ExecutiveResult:
         """End the run (a tree still running is stopped, the motion halted) and return its result."""
         ctx = self.ctx

@@ -1,0 +1,1 @@
+"""wbc.teleop: the interactive viser viewer of the simulated mobile WAM (teleop and trial replay)."""

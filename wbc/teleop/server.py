@@ -1,0 +1,73 @@
+"""The viewer's web server: a viser server on exactly the host and port asked for.
+
+viser moves to the next free port without a word when the one asked for is taken (NOTES), so a user who opens
+``http://127.0.0.1:8080`` would look at another program, or at nothing. :func:`open_server` checks the port first and
+again after viser has bound it, and raises :class:`wbc.PortInUseError` naming the port and the option to choose
+another. viser's own start-up banner is kept out of the user's output (the viewer prints its address itself).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import socket
+
+from wbc.errors import ConfigError, PortInUseError
+
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 8080
+
+
+def check_port(port) -> int:
+    """``port`` as an int in 1..65535, or :class:`wbc.ConfigError`."""
+    if isinstance(port, bool) or not isinstance(port, int) or not 1 <= port <= 65535:
+        raise ConfigError(f"port must be an integer in 1..65535; got {port!r}")
+    return port
+
+
+def port_free(host: str, port: int) -> bool:
+    """Whether a TCP server could bind ``host``:``port`` now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
+def free_port(host: str = DEFAULT_HOST) -> int:
+    """A port that is free on ``host`` now (the system's choice)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+def _taken(host: str, port: int) -> PortInUseError:
+    return PortInUseError(f"port {port} on {host} is already in use by another program; choose another with "
+                          f"--port (e.g. --port {port + 1}) or stop the program that holds it")
+
+
+def open_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT):
+    """A ``viser.ViserServer`` listening on ``host``:``port`` exactly; :class:`wbc.PortInUseError` if it is taken.
+    The caller stops it (``server.stop()``)."""
+    import viser
+
+    port = check_port(port)
+    if not isinstance(host, str) or not host:
+        raise ConfigError(f"host must be a host name or address; got {host!r}")
+    if not port_free(host, port):
+        raise _taken(host, port)
+    with contextlib.redirect_stdout(io.StringIO()):
+        try:
+            server = viser.ViserServer(host=host, port=port, verbose=False)
+        except OSError as exc:
+            raise ConfigError(f"cannot serve on {host}:{port}: {exc}") from None
+    if server.get_port() != port:              # taken between the check and the bind: viser moved on
+        got = server.get_port()
+        server.stop()
+        raise PortInUseError(f"port {port} on {host} was taken while the viewer started (viser moved to {got}); "
+                             f"choose another with --port")
+    return server
+
+
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "check_port", "free_port", "open_server", "port_free"]
