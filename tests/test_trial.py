@@ -230,10 +230,11 @@ def test_an_early_bottom_out_fails_the_check_and_the_retry_shifts_the_waypoint(m
 
 def test_the_executive_can_be_stepped_by_a_caller_loop():
     """begin / step / finish: what an interactive viewer's loop calls; the same run as run() gives."""
+    from wbc.sim import Plant
+
     import wbc.trial as trial
     from wbc.executive import Executive, SimWait
     from wbc.insertion_trial import default_scene
-    from wbc.sim import Plant
 
     scene = default_scene()
     plant = Plant.from_scene(scene, seed=0, base_pose=trial.start_base_pose(scene, (2.0, 0.0, 0.0)))
