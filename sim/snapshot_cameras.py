@@ -55,6 +55,9 @@ class StateRenderer:
             self._trimmed = bool(spec["trimmed"])
         except (KeyError, TypeError):
             raise ConfigError("spec must be SnapshotCameras.renderer_spec()") from None
+        if not isinstance(self.model, mujoco.MjModel):
+            raise ConfigError(f"spec must be SnapshotCameras.renderer_spec(): its model is a "
+                              f"{type(self.model).__name__}, not a mujoco.MjModel")
         self._data: mujoco.MjData | None = None
         self._cameras: StereoCameras | None = None
         self._full_position = bool(self.model.ntendon or self.model.nflex)

@@ -24,8 +24,8 @@ SOURCES = ("pyproject.toml", "README.md", "wbc", "tasks", "constraints", "sim")
 
 _CHECK = r"""
 import json, pathlib, sys
-import wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim
-MODULES = (wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim)
+import wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim, wbc.teleop
+MODULES = (wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim, wbc.teleop)
 missing = {m.__name__: [n for n in m.__all__ if not hasattr(m, n)] for m in MODULES}
 print(json.dumps({
     "files": {m.__name__: m.__file__ for m in MODULES},
@@ -86,7 +86,8 @@ def test_wheel_installs_and_imports_all_four_packages(installed, tmp_path):
     for name, file in info["files"].items():
         assert pathlib.Path(file).resolve().is_relative_to(root), f"{name} imported from {file}, not the wheel"
     assert info["xml_exists"] and pathlib.Path(info["xml"]).resolve().is_relative_to(root)
-    assert info["missing"] == {"wbc": [], "wbc.moves": [], "wbc.tasks": [], "wbc.constraints": [], "wbc.sim": []}
+    assert info["missing"] == {"wbc": [], "wbc.moves": [], "wbc.tasks": [], "wbc.constraints": [], "wbc.sim": [],
+                               "wbc.teleop": []}
     assert info["n_all"]["wbc"] > 5
 
 

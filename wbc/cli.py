@@ -22,6 +22,11 @@ calibration. It prints a table of the estimate's errors against ground truth; ``
 object with the summary (``distance_m``, ``angle_deg``, ``mode``, ``samples``, ``detected``, ``pos_err_mean_m``,
 ``pos_err_std_m``, ``rot_err_mean_deg``, ``pixel_area``, ``ms_per_frame`` and more; null where undefined).
 
+``wbc teleop [--host H] [--port P]`` serves the live plant in a browser page (:mod:`wbc.teleop`): the target gizmo,
+RMRC or QP, a base lock, readouts, the stereo images with the detected tags and VS / FI / VS-FI buttons; a taken port
+is an error. ``wbc replay DIR/results.jsonl --trial ID`` re-simulates a campaign trial from its seed, checks it
+against the record and plays it with a time slider (``--check``: compare only, exit status 1 on a mismatch).
+
 Errors raised by the package print one line and exit with status 2.
 """
 

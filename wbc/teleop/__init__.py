@@ -1,1 +1,31 @@
-"""wbc.teleop: the interactive viser viewer of the simulated mobile WAM (teleop and trial replay)."""
+"""wbc.teleop: the interactive viser viewer of the simulated mobile WAM (teleop and trial replay).
+
+:class:`TeleopApp` serves a :class:`TeleopSession` (the real-time simulation loop) on a viser page; :class:`ReplayApp`
+plays a re-simulated campaign trial (:mod:`wbc.replay`). The names load lazily, so that the camera process, which
+imports one module of this package, does not import viser and the executive.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_LAZY = {
+    "TeleopApp": "app", "TeleopSession": "session", "Frame": "session", "ReplayApp": "replay_app",
+    "SceneView": "scene_view", "StereoPanel": "camera_panel", "CameraProcess": "camera_process",
+    "TickClock": "tick_clock", "TickStats": "tick_clock", "open_server": "server",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'wbc.teleop' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -31,6 +31,8 @@ from .server import DEFAULT_HOST, DEFAULT_PORT, open_server
 from .session import TeleopSession, wxyz_of
 
 NUDGE_STEP = 0.05          # [m] per nudge button press
+#: display precision of the readouts (viser rounds a number to its step)
+_STEPS = {"manipulability": 1e-5, "solve_us": 0.1, "tick_hz": 0.1, "late_p99_ms": 0.01}
 _NUDGES = ("x-", "x+", "y-", "y+", "z-", "z+")
 
 
@@ -71,6 +73,7 @@ class TeleopApp:
         s.scene.set_up_direction("+z")
         self.view = SceneView(s, session.meshes)
         f = session.frame
+        frame_camera(s, session.plant.truth.base_pose(), session.scene.hole_pose("target")[:3, 3])
         self.gizmo = s.scene.add_transform_controls("/target", scale=0.2, position=tuple(f.target[:3, 3]),
                                                     wxyz=tuple(wxyz_of(f.target)))
         self.gizmo.on_update(self._on_gizmo)
@@ -98,7 +101,7 @@ class TeleopApp:
             for key, label in (("manipulability", "Manipulability (arm)"), ("joint_margin_deg", "Joint margin [deg]"),
                                ("force_n", "EE force [N]"), ("solve_us", "Controller tick [us]"),
                                ("tick_hz", "Loop rate [Hz]"), ("late_p99_ms", "Loop late p99 [ms]")):
-                ro[key] = gui.add_number(label, initial_value=0.0, disabled=True)
+                ro[key] = gui.add_number(label, initial_value=0.0, step=_STEPS.get(key, 0.01), disabled=True)
             ro["joint_margin_joint"] = gui.add_text("Closest limit", initial_value="-", disabled=True)
             ro["solver_status"] = gui.add_text("Solver", initial_value="-", disabled=True)
             self.readout = ro
@@ -169,6 +172,7 @@ class TeleopApp:
             ro["late_p99_ms"].value = round(f.tick.late_p99_ms, 3)
             ro["joint_margin_joint"].value = r["joint_margin_joint"]
             ro["solver_status"].value = f"{r['controller']}: {r['solver_status']}"
+            self.gizmo.visible = f.mode != "strategy"
             if f.target_version != self._shown_version:
                 self._shown_version = f.target_version
                 p = tuple(float(v) for v in f.target[:3, 3])
@@ -221,6 +225,17 @@ class TeleopApp:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def frame_camera(server, base_pose, hole: np.ndarray) -> None:
+    """Point the browsers' initial view at the robot and the board: from behind the robot's right, above."""
+    base = np.array([base_pose[0], base_pose[1], 0.6])
+    mid = 0.5 * (base + np.array([hole[0], hole[1], 0.6]))
+    d = base - mid
+    d = d / max(np.linalg.norm(d), 1e-9)
+    side = np.array([-d[1], d[0], 0.0])
+    server.initial_camera.position = tuple(float(v) for v in mid + 2.6 * d - 1.6 * side + np.array([0, 0, 1.4]))
+    server.initial_camera.look_at = tuple(float(v) for v in mid)
 
 
 def seen_text(seen, labels: dict | None = None) -> str:

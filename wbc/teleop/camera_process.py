@@ -6,8 +6,8 @@ held up a 500 Hz loop by up to 400 ms (measured: the drawing holds the GIL for p
 (:meth:`wbc.sim.SnapshotCameras.renderer_spec`) and then one state snapshot at a time
 (:meth:`wbc.sim.SnapshotCameras.state`, about 2 kB); it renders both cameras (:class:`wbc.sim.StateRenderer`), runs
 the robot's tag detector and draws what it found (:class:`~wbc.teleop.camera_panel.StereoPanel`), and sends back the
-two annotated, downsized images and the ids seen. The child limits llvmpipe and OpenCV to one thread each, so that
-it takes one core at most and leaves the other to the simulation.
+two annotated, downsized images and the ids seen. The child limits llvmpipe and OpenCV to one thread each and runs at
+a lower priority (nice 10), so that it takes one core at most and yields to the simulation.
 
 :class:`CameraProcess` is used from one thread (the viewer's camera thread): :meth:`request` a frame, :meth:`result`
 waits for it. A child that dies is reported as a :class:`wbc.ConfigError` with its exit code.
@@ -25,6 +25,10 @@ from wbc.errors import ConfigError
 def _worker(conn, spec: dict, tag_ids, labels, width: int) -> None:
     """The child: build the renderer and the panel, then answer each state with (left, right, seen, stamp, ms)."""
     os.environ.setdefault("LP_NUM_THREADS", "1")
+    try:
+        os.nice(10)                        # the simulation's loop comes first when the cores are busy
+    except OSError:
+        pass
     import cv2
 
     cv2.setNumThreads(1)
@@ -32,9 +36,10 @@ def _worker(conn, spec: dict, tag_ids, labels, width: int) -> None:
 
     from .camera_panel import StereoPanel
 
-    renderer = StateRenderer(spec)
-    panel = StereoPanel(tag_ids, labels=labels, width=width)
+    renderer = None
     try:
+        renderer = StateRenderer(spec)
+        panel = StereoPanel(tag_ids, labels=labels, width=width)
         renderer.warm_up()
         conn.send(("ready", None))
         while True:
@@ -53,7 +58,8 @@ def _worker(conn, spec: dict, tag_ids, labels, width: int) -> None:
         except (BrokenPipeError, OSError):
             pass
     finally:
-        renderer.close()
+        if renderer is not None:
+            renderer.close()
 
 
 class CameraProcess:

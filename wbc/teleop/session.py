@@ -24,6 +24,7 @@ for the verdict only, as in :func:`wbc.run_trial`).
 from __future__ import annotations
 
 import functools
+import gc
 import math
 import queue
 import threading
@@ -199,21 +200,32 @@ class TeleopSession:
 
     # ------------------------------------------------------------------ the loop (one thread)
     def run(self, stop: threading.Event | None = None, duration: float | None = None) -> None:
-        """Step in real time until ``stop`` is set or ``duration`` [s] of wall time has passed."""
+        """Step in real time until ``stop`` is set or ``duration`` [s] of wall time has passed.
+
+        While it runs, the objects that were alive when it started are kept out of the cyclic garbage collector's
+        passes (``gc.freeze()``, undone at the end): a full collection walks every object, and in a process holding
+        millions (a test run, a notebook) one took 0.6 s here, a pause the loop cannot catch up."""
         stop = stop or threading.Event()
         t_end = None if duration is None else time.perf_counter() + float(duration)
         clock = self.clock
+        froze = gc.get_freeze_count() == 0
+        if froze:
+            gc.freeze()
         clock.restart()
         if self.cameras is not None:
             self.cameras.snapshot()
-        while not stop.is_set() and (t_end is None or time.perf_counter() < t_end):
-            n = clock.due()
-            if n == 0:
-                clock.wait()
-                continue
-            for _ in range(min(n, 50)):
-                clock.started()
-                self.step()
+        try:
+            while not stop.is_set() and (t_end is None or time.perf_counter() < t_end):
+                n = clock.due()
+                if n == 0:
+                    clock.wait()
+                    continue
+                for _ in range(min(n, 50)):
+                    clock.started()
+                    self.step()
+        finally:
+            if froze:
+                gc.unfreeze()
 
     def step(self) -> None:
         """One control period: the queued requests, the mode's work, the robot's step, the frame when it is due."""
