@@ -4,33 +4,26 @@
     python examples/teleop.py --screenshot examples/results/teleop.png [--strategy fi] [--at TASK]
 
 Without ``--screenshot`` it serves the page until Ctrl-C (open the printed address in a browser). With it, headless
-Chromium (Debian's ``chromium``, through Playwright) opens the page, presses z+ twice, starts the strategy, takes the
-screenshot when the executive's task names ``--at`` (default: "touch"), waits for the verdict and prints the
-loop's tick figures measured while the browser was connected.
+Chromium (Debian's ``chromium``, through Playwright, at background priority: :mod:`wbc.teleop.browser`) opens the
+page, presses z+ twice, starts the strategy, takes the screenshot when the executive's task names ``--at`` (default:
+"touch"), waits for the verdict and prints the loop's tick figures measured while the browser was connected.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
-import sys
 import time
 
+from wbc.teleop import browser as headless
 from wbc.teleop.app import TeleopApp
-
-ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking"]
 
 
 def screenshot(app: TeleopApp, path: str, strategy: str, at: str) -> None:
     from playwright.sync_api import sync_playwright
 
-    chromium = os.environ.get("WBC_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
-    if chromium is None:
-        sys.exit("no Chromium: apt-get install chromium, or set WBC_CHROMIUM")
     s = app.session
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, args=ARGS)
+        browser = headless.launch(p)
         page = browser.new_page(viewport={"width": 1500, "height": 1500})
         page.goto(app.url)
         page.wait_for_function("document.body.innerText.includes('Mode:')", timeout=30000)

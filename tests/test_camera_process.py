@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from wbc.sim import BOARD_TAG, WRIST_TAG, Plant, SnapshotCameras
 
 from wbc.errors import ConfigError
 from wbc.executive import StrategyParams
 from wbc.insertion_trial import default_scene
-from wbc.sim import BOARD_TAG, WRIST_TAG, Plant, SnapshotCameras
 from wbc.teleop.camera_process import CameraProcess
 from wbc.trial import start_base_pose
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -73,11 +74,12 @@ def test_the_slider_moves_the_scene(recording):
         rec = recording
         assert app.slider.max == pytest.approx(rec.times[-1])
         t = float(rec.times[len(rec.times) // 2])
-        app.seek(t)
-        app.show(app.time)
+        app.seek(t)                           # as the slider's callback does; the playback thread shows it
         i = rec.index_at(t)
-        name = rec.meshes.dynamic_names[0]
-        handle = app.view.frames[name]
+        handle = app.view.frames[rec.meshes.dynamic_names[0]]
+        t_end = time.time() + 5.0
+        while time.time() < t_end and not np.allclose(handle.position, rec.poses[i, 0, :3], atol=1e-6):
+            time.sleep(0.02)
         assert np.allclose(handle.position, rec.poses[i, 0, :3], atol=1e-6)
         assert f"{rec.times[i]:.2f} s" in app.status.content and "matches the record:** yes" in app.status.content
         app.seek(1e9)

@@ -3,7 +3,8 @@
 end effector follow, clicks FI and waits for the verdict on the page; a second browser sees the same state and is
 closed mid-run without stopping anything; the loop holds its 500 Hz tick while browsers are connected.
 
-Chromium is found as ``$WBC_CHROMIUM``, ``chromium`` or ``chromium-browser`` on the PATH. Without it the test fails
+Chromium is found as ``$WBC_CHROMIUM``, ``chromium`` or ``chromium-browser`` on the PATH and runs at background
+priority (:mod:`wbc.teleop.browser`: here it shares the simulation's 2 cores). Without it the test fails
 with the reason, unless the run is marked as having no browser (``WBC_NO_BROWSER=1``: a skip whose reason starts with
 "optional hardware:", which the skip policy allows).
 """
@@ -11,21 +12,20 @@ with the reason, unless the run is marked as having no browser (``WBC_NO_BROWSER
 from __future__ import annotations
 
 import os
-import shutil
 import time
 
 import numpy as np
 import pytest
 
+from wbc.teleop import browser as headless
 from wbc.teleop.app import TeleopApp
 from wbc.teleop.server import free_port
 
-ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking"]
 VERDICT = "document.body.innerText.includes('Result: success') || document.body.innerText.includes('Result: failure')"
 
 
 def chromium_path() -> str:
-    path = os.environ.get("WBC_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
+    path = headless.find_chromium()
     if path:
         return path
     if os.environ.get("WBC_NO_BROWSER") == "1":
@@ -41,7 +41,7 @@ def browser():
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=path, args=ARGS)
+        b = headless.launch(p, path)
         yield b
         b.close()
 
@@ -100,9 +100,12 @@ def test_the_page_steers_the_robot_and_runs_fi(browser, tmp_path):
         shot = tmp_path / "teleop.png"
         page.screenshot(path=str(shot))
         assert shot.stat().st_size > 20000
-        # the loop held its tick with two browsers connected, and then with one
+        # the loop held its tick with two browsers connected, and then with one: 500 Hz over each 5 s window, never
+        # 0.25 s behind (no overrun), lateness p99 under 25 ms (measured 2-6 ms with the browser in the background,
+        # wbc.teleop.browser; what broke it before: rendering in the loop's process, 150-400 ms stalls; a full
+        # garbage collection of a big heap, 640 ms)
         for st in (stats_connected, s.clock.stats()):
-            assert abs(st.rate_hz - 500.0) < 10.0 and st.late_p99_ms < 25.0, st
+            assert abs(st.rate_hz - 500.0) < 5.0 and st.late_p99_ms < 25.0, st
         assert s.clock.overruns == 0
         # the stereo images reached the page with the tags found
         seen = app.seen.value

@@ -138,9 +138,19 @@ class TeleopApp:
 
     # ------------------------------------------------------------------ threads
     def start(self) -> TeleopApp:
-        """Start the simulation, view and camera threads."""
-        targets = [("wbc-sim", lambda: self.session.run(self._stop)), ("wbc-view", self._view_loop)]
+        """Start the camera process (waiting until it is ready, so that its start-up does not fall in the loop's
+        run), then the simulation, view and camera threads."""
+        self._camera_proc = None
+        self._camera_error = ""
         if self.session.cameras is not None:
+            try:
+                self._camera_proc = CameraProcess(self.session.cameras.renderer_spec(), tuple(self.labels),
+                                                  labels=self.labels)
+            except Exception as exc:              # no GL in the child, say: the page says so, the rest runs
+                self._camera_error = f"no camera images: {exc}"
+                self.seen.value = self._camera_error
+        targets = [("wbc-sim", lambda: self.session.run(self._stop)), ("wbc-view", self._view_loop)]
+        if self._camera_proc is not None:
             targets.append(("wbc-cameras", self._camera_loop))
         for name, fn in targets:
             t = threading.Thread(target=fn, name=name, daemon=True)
@@ -182,12 +192,7 @@ class TeleopApp:
                     self.gizmo.wxyz = tuple(float(v) for v in wxyz_of(f.target))
 
     def _camera_loop(self) -> None:
-        cams = self.session.cameras
-        try:
-            proc = CameraProcess(cams.renderer_spec(), tuple(self.labels), labels=self.labels)
-        except Exception as exc:                  # no GL in the child, say: the page says so, the rest runs
-            self.seen.value = f"no camera images: {exc}"
-            return
+        cams, proc = self.session.cameras, self._camera_proc
         last = -1
         try:
             while not self._stop.is_set():

@@ -42,6 +42,30 @@ def free_port(host: str = DEFAULT_HOST) -> int:
         return int(s.getsockname()[1])
 
 
+def warm_http_cache(host: str, port: int, timeout: float = 20.0) -> int:
+    """Fetch the page and the files it names once, gzip-encoded, so that viser compresses and caches its multi-MB
+    client bundle now rather than when the first browser connects (measured: that first request stalled a 500 Hz
+    loop running beside it by 0.5 s). Returns the bytes fetched."""
+    import re
+    import urllib.request
+
+    def get(path: str) -> bytes:
+        req = urllib.request.Request(f"http://{host}:{port}/{path.lstrip('/')}", headers={"Accept-Encoding": "gzip"})
+        with urllib.request.urlopen(req, timeout=timeout) as r:
+            return r.read()
+
+    index = get("/")
+    total = len(index)
+    text = index.decode("utf-8", errors="replace") if not index.startswith(b"\x1f\x8b") else \
+        __import__("gzip").decompress(index).decode("utf-8", errors="replace")
+    for ref in dict.fromkeys(re.findall(r'(?:src|href)="(/?[^"#?:]+)"', text)):
+        try:
+            total += len(get(ref))
+        except OSError:
+            pass
+    return total
+
+
 def _taken(host: str, port: int) -> PortInUseError:
     return PortInUseError(f"port {port} on {host} is already in use by another program; choose another with "
                           f"--port (e.g. --port {port + 1}) or stop the program that holds it")
@@ -70,4 +94,4 @@ def open_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT):
     return server
 
 
-__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "check_port", "free_port", "open_server", "port_free"]
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "check_port", "free_port", "open_server", "port_free", "warm_http_cache"]
