@@ -197,3 +197,13 @@ def test_the_cli_serves_for_a_duration_and_reports_the_loop(tmp_path):
 
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     assert abs(out["tick"]["rate_hz"] - 500.0) < 10.0, out
+
+
+def test_the_client_is_fetched_once_before_any_browser():
+    from wbc.teleop.server import warm_http_cache
+
+    server = open_server("127.0.0.1", free_port())
+    try:
+        assert warm_http_cache("127.0.0.1", server.get_port()) > 100_000      # viser's single-file client
+    finally:
+        server.stop()

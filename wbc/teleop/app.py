@@ -27,7 +27,7 @@ from wbc.executive import STRATEGIES
 
 from .camera_process import CameraProcess
 from .scene_view import SceneView
-from .server import DEFAULT_HOST, DEFAULT_PORT, open_server
+from .server import DEFAULT_HOST, DEFAULT_PORT, open_server, warm_http_cache
 from .session import TeleopSession, wxyz_of
 
 NUDGE_STEP = 0.05          # [m] per nudge button press
@@ -59,6 +59,7 @@ class TeleopApp:
             self._stop = threading.Event()
             self._threads: list[threading.Thread] = []
             self._build()
+            warm_http_cache("127.0.0.1" if host in ("0.0.0.0", "") else host, self.port)
         except BaseException:
             self._stop_server()
             raise

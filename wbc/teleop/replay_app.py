@@ -10,7 +10,7 @@ import threading
 import time
 
 from .scene_view import SceneView
-from .server import DEFAULT_HOST, DEFAULT_PORT, open_server
+from .server import DEFAULT_HOST, DEFAULT_PORT, open_server, warm_http_cache
 
 SPEEDS = ("0.5x", "1x", "2x", "5x")
 
@@ -50,6 +50,7 @@ class ReplayApp:
         self.playing = False
         try:
             self._build()
+            warm_http_cache("127.0.0.1" if host in ("0.0.0.0", "") else host, self.port)
         except BaseException:
             self._stop_server()
             raise

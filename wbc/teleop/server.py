@@ -4,6 +4,7 @@ viser moves to the next free port without a word when the one asked for is taken
 ``http://127.0.0.1:8080`` would look at another program, or at nothing. :func:`open_server` checks the port first and
 again after viser has bound it, and raises :class:`wbc.PortInUseError` naming the port and the option to choose
 another. viser's own start-up banner is kept out of the user's output (the viewer prints its address itself).
+:func:`warm_http_cache` fetches the web client once before the simulation starts.
 """
 
 from __future__ import annotations
