@@ -106,10 +106,11 @@ def test_bad_arguments(plant, server):
             SceneView(server, meshes, root=root)
 
 
-def test_the_view_module_does_not_import_mujoco():
+def test_the_view_module_does_not_import_mujoco(tmp_path):
     import subprocess
     import sys
 
     code = "import sys, wbc.teleop.scene_view; assert 'mujoco' not in sys.modules, 'mujoco imported'"
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    # from a neutral directory: a checkout's wbc/ folder must not shadow the installed package
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert run.returncode == 0, run.stderr
