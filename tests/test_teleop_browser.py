@@ -1,7 +1,8 @@
 """The teleop page in a real browser (issue 11): headless Chromium (Debian's ``chromium``, driven by Playwright with
 ``executable_path``) opens the page, sees it connect, moves the target with the GUI's buttons and sees the simulated
 end effector follow, clicks FI and waits for the verdict on the page; a second browser sees the same state and is
-closed mid-run without stopping anything; the loop holds its 500 Hz tick while browsers are connected.
+closed mid-run without stopping anything; the loop holds its 500 Hz tick while browsers are connected. The replay page
+plays a re-simulated campaign trial: Play and Pause through the page, the scene at the paused time.
 
 Chromium is found as ``$WBC_CHROMIUM``, ``chromium`` or ``chromium-browser`` on the PATH and runs at background
 priority (:mod:`wbc.teleop.browser`: here it shares the simulation's 2 cores). Without it the test fails
@@ -112,3 +113,28 @@ def test_the_page_steers_the_robot_and_runs_fi(browser, tmp_path):
         assert "left:" in seen and "right:" in seen, seen
         page.close()
     assert result == "success", result
+
+
+def test_the_replay_page_plays_a_campaign_trial(browser, tmp_path):
+    from wbc.campaign_strategies import run_strategy_campaign
+    from wbc.replay import load_trial, resimulate
+    from wbc.teleop.replay_app import ReplayApp
+
+    run_strategy_campaign("compare", tmp_path, trials=1, max_trials=1, workers=1, progress=False)
+    rec = resimulate(*load_trial(tmp_path / "results.jsonl", 0))
+    with ReplayApp(rec, port=free_port()) as app:
+        page = browser.new_page(viewport={"width": 1200, "height": 800})
+        page.goto(app.url)
+        page.wait_for_function("document.body.innerText.includes('Replay matches the record:')", timeout=30000)
+        assert "matches the record: yes" in page.inner_text("body")
+        page.get_by_role("button", name="Play", exact=True).click()
+        assert _wait(lambda: app.playing and app.time > 0.5, 10.0), "playback did not start"
+        page.get_by_role("button", name="Pause", exact=True).click()
+        assert _wait(lambda: not app.playing, 5.0)
+        t = app.time
+        base = rec.meshes.dynamic_names.index("base")
+        i = rec.index_at(t)
+        handle = app.view.frames["base"]
+        assert _wait(lambda: np.allclose(handle.position, rec.poses[i, base, :3], atol=1e-6), 5.0)
+        page.wait_for_function(f"document.body.innerText.includes('{rec.times[i]:.2f} s')", timeout=10000)
+        page.close()
