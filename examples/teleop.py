@@ -41,7 +41,7 @@ def screenshot(app: TeleopApp, path: str, strategy: str, at: str) -> None:
         page.wait_for_function("document.body.innerText.includes('Result: ')"
                                " && !document.body.innerText.includes('Result: -')", timeout=150000)
         st = s.clock.stats()
-        print(f"result: {s.frame.result}")
+        print(f"result: {s.frame.result} ({s.frame.message})")
         print(f"loop with the browser connected: {st.rate_hz:.1f} Hz (nominal {st.nominal_hz:.0f}), late median "
               f"{st.late_median_ms:.2f} ms, p99 {st.late_p99_ms:.2f} ms, max {st.late_max_ms:.2f} ms over the last "
               f"{st.window_s:.1f} s; {st.overruns} overrun(s) in the whole run")

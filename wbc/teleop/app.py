@@ -16,8 +16,6 @@ the same state and a browser closed mid-run changes nothing but the client count
 
 from __future__ import annotations
 
-import contextlib
-import io
 import threading
 import time
 
@@ -27,7 +25,7 @@ from wbc.executive import STRATEGIES
 
 from .camera_process import CameraProcess
 from .scene_view import SceneView
-from .server import DEFAULT_HOST, DEFAULT_PORT, open_server, warm_http_cache
+from .server import DEFAULT_HOST, DEFAULT_PORT, Page, stop_server
 from .session import TeleopSession, wxyz_of
 
 NUDGE_STEP = 0.05          # [m] per nudge button press
@@ -45,28 +43,21 @@ def status_markdown(frame) -> str:
     return "\n\n".join(lines)
 
 
-class TeleopApp:
+class TeleopApp(Page):
     """The page and its threads over ``session`` (built here when None, from ``session_kwargs``), served on
     ``host``:``port`` (:func:`~wbc.teleop.server.open_server`: a taken port is an error, never another port).
     :meth:`start` starts the threads, :meth:`stop` ends them and frees the port; also a context manager."""
 
     def __init__(self, session: TeleopSession | None = None, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
                  **session_kwargs) -> None:
-        self.server = open_server(host, port)
-        try:
-            self.session = session if session is not None else TeleopSession(**session_kwargs)
-            self.host, self.port = host, self.server.get_port()
-            self._stop = threading.Event()
-            self._threads: list[threading.Thread] = []
-            self._build()
-            warm_http_cache("127.0.0.1" if host in ("0.0.0.0", "") else host, self.port)
-        except BaseException:
-            self._stop_server()
-            raise
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
 
-    @property
-    def url(self) -> str:
-        return f"http://{self.host}:{self.port}"
+        def build() -> None:
+            self.session = session if session is not None else TeleopSession(**session_kwargs)
+            self._build()
+
+        self._open(host, port, build)
 
     # ------------------------------------------------------------------ page
     def _build(self) -> None:
@@ -219,18 +210,8 @@ class TeleopApp:
         for t in self._threads:
             t.join(timeout=10.0)
         self._threads.clear()
-        self._stop_server()
+        stop_server(self.server)
         self.session.close()
-
-    def _stop_server(self) -> None:
-        with contextlib.redirect_stdout(io.StringIO()):
-            self.server.stop()
-
-    def __enter__(self) -> TeleopApp:
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
 
 
 def frame_camera(server, base_pose, hole: np.ndarray) -> None:

@@ -4,13 +4,11 @@ thread moves the scene (in one batch per frame) and, while playing, the slider."
 
 from __future__ import annotations
 
-import contextlib
-import io
 import threading
 import time
 
 from .scene_view import SceneView
-from .server import DEFAULT_HOST, DEFAULT_PORT, open_server, warm_http_cache
+from .server import DEFAULT_HOST, DEFAULT_PORT, Page, stop_server
 
 SPEEDS = ("0.5x", "1x", "2x", "5x")
 
@@ -34,30 +32,19 @@ def replay_markdown(rec, t: float) -> str:
     return "\n\n".join(lines)
 
 
-class ReplayApp:
+class ReplayApp(Page):
     """Serves ``recording`` on ``host``:``port``; :meth:`start` starts playback's thread, :meth:`stop` ends it and
     frees the port (also a context manager). :meth:`seek` moves to a robot time (as the slider does)."""
 
     def __init__(self, recording, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT) -> None:
         self.rec = recording
-        self.server = open_server(host, port)
-        self.host, self.port = host, self.server.get_port()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._lock = threading.Lock()
         self._t = 0.0
         self._shown = -1
         self.playing = False
-        try:
-            self._build()
-            warm_http_cache("127.0.0.1" if host in ("0.0.0.0", "") else host, self.port)
-        except BaseException:
-            self._stop_server()
-            raise
-
-    @property
-    def url(self) -> str:
-        return f"http://{self.host}:{self.port}"
+        self._open(host, port, self._build)
 
     @property
     def time(self) -> float:
@@ -131,17 +118,7 @@ class ReplayApp:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
-        self._stop_server()
-
-    def _stop_server(self) -> None:
-        with contextlib.redirect_stdout(io.StringIO()):
-            self.server.stop()
-
-    def __enter__(self) -> ReplayApp:
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
+        stop_server(self.server)
 
 
 __all__ = ["SPEEDS", "ReplayApp", "replay_markdown"]

@@ -67,6 +67,38 @@ def warm_http_cache(host: str, port: int, timeout: float = 20.0) -> int:
     return total
 
 
+def stop_server(server) -> None:
+    """Stop ``server`` and free its port, without viser's farewell line."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()
+
+
+class Page:
+    """A viser page served on a port of its own: :meth:`_open` opens the server (:func:`open_server`), builds the
+    page with ``build()`` and fetches the web client once (:func:`warm_http_cache`), stopping the server again if any
+    of it fails. Subclasses give ``start()`` and ``stop()``; a page is also a context manager (start, then stop)."""
+
+    def _open(self, host: str, port: int, build) -> None:
+        self.server = open_server(host, port)
+        self.host, self.port = host, self.server.get_port()
+        try:
+            build()
+            warm_http_cache("127.0.0.1" if host in ("0.0.0.0", "") else host, self.port)
+        except BaseException:
+            stop_server(self.server)
+            raise
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.host}:{self.port}"
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
 def _taken(host: str, port: int) -> PortInUseError:
     return PortInUseError(f"port {port} on {host} is already in use by another program; choose another with "
                           f"--port (e.g. --port {port + 1}) or stop the program that holds it")
@@ -95,4 +127,5 @@ def open_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT):
     return server
 
 
-__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "check_port", "free_port", "open_server", "port_free", "warm_http_cache"]
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "Page", "check_port", "free_port", "open_server", "port_free",
+           "stop_server", "warm_http_cache"]

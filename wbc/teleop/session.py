@@ -29,7 +29,7 @@ import math
 import queue
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -59,7 +59,7 @@ class Frame:
     :class:`wbc.sim.SceneMeshes`), the ``target`` (4, 4) world pose, ``target_clamped`` (the last target was moved
     into the workspace), the ``mode``, ``task`` (the executive's current skill, or the teleop move), ``result``
     ("success", "failure: <reason>" or ""), ``message`` (the last notice), ``readouts`` {name: value}, ``tick``
-    (:class:`TickStats`), ``serial`` (counts frames), ``events`` (the run's latest), ``target_version`` (counts
+    (:class:`TickStats`), ``serial`` (counts frames), ``target_version`` (counts
     target changes) and ``target_echo`` (the viewer should move its gizmo to ``target``)."""
 
     t: float
@@ -73,7 +73,6 @@ class Frame:
     readouts: dict
     tick: TickStats
     serial: int = 0
-    events: tuple = field(default_factory=tuple)
     target_version: int = 0
     target_echo: bool = False
 
@@ -448,8 +447,7 @@ class TeleopSession:
         self.frame = Frame(t=self.plant.time(), poses=self.meshes.poses(self.plant).copy(), target=self._goal.copy(),
                            target_clamped=self._clamped, mode=self.mode, task=task, result=self.result,
                            message=self.message, readouts=self.readouts(), tick=self.clock.stats(),
-                           serial=self._serial, events=tuple(e for _, e in self.ctx.log.events[-6:]),
-                           target_version=self._target_version, target_echo=self._target_echo)
+                           serial=self._serial, target_version=self._target_version, target_echo=self._target_echo)
 
     def close(self) -> None:
         """Free the plant (call after the loop has stopped)."""

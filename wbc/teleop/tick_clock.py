@@ -48,8 +48,6 @@ class TickClock:
         self.window = positive("window [s]", window)
         self.max_lag = positive("max_lag [s]", max_lag)
         self.overruns = 0
-        #: (wall time [s] from time.perf_counter, how far behind [s]) of the latest overrun, or None
-        self.last_overrun: tuple[float, float] | None = None
         self._starts: collections.deque = collections.deque()
         self.restart()
 
@@ -64,7 +62,6 @@ class TickClock:
         behind = now - (self._t0 + self._k * self.period / self.speed)
         if behind > self.max_lag:
             self.overruns += 1
-            self.last_overrun = (now, behind)
             self._t0, self._k = now, 0
             return 1
         return max(0, int(behind * self.speed / self.period) + 1) if behind >= 0.0 else 0
