@@ -19,8 +19,10 @@ Per controller: tracking error over time, final error, minimum arm manipulabilit
 outside the limits and the worst excess), base travel and time to converge (1 mm and 0.5 deg). Writes a markdown
 table, a JSON file and one PNG of error curves into --out (examples/results by default).
 
-A summary table counts, per robot, the far reaches where the QP keeps a minimum arm manipulability at least RMRC's,
-moves the base no more than RMRC, ends under 0.1 mm and crosses no joint limit.
+A summary table counts, per robot, the far reaches where the QP keeps a minimum arm manipulability at least RMRC's
+(equal within 1e-6 counts, and is shown apart as a tie: the QP's default command is RMRC's wherever no constraint is
+active), moves the base no more than RMRC (over all reaches, and over those where RMRC's own path stays inside the
+joint limits), ends under 0.1 mm and crosses no joint limit.
 
 Run: python examples/compare_rmrc_qp.py [--quick] [--reaches N] [--seed S] [--out DIR]
 """
@@ -117,21 +119,49 @@ def far_reaches(robot: wbc.RobotModel, home: np.ndarray, shoulder_frame: str, n:
     return out
 
 
+TIE = 1e-6     # relative: two minimum manipulabilities this close come from the same path (the QP's default command
+               # is RMRC's wherever no constraint is active; they then differ by rounding and solver tolerance only)
+
+
 def dominance(per_scenario: dict) -> dict:
-    """Over the far reaches: counts where the QP's min arm M >= RMRC's, base travel <= RMRC's, final error
-    < 0.1 mm, no joint-limit crossing; and the worst ratios."""
+    """Over the far reaches: counts where the QP's min arm M >= RMRC's (equal within TIE counts, and is counted
+    apart as a tie), base travel <= RMRC's (over all reaches, and over those where RMRC's path stays inside the joint
+    limits, the only paths the QP may follow), final error < 0.1 mm, no joint-limit crossing; and the worst ratios."""
     rows = [r for s, r in per_scenario.items() if s.startswith("far_reach_")]
-    out = {"reaches": len(rows), "m_at_least_rmrc": 0, "base_at_most_rmrc": 0, "error_under_0.1mm": 0,
-           "no_crossing": 0, "worst_m_ratio": math.inf, "worst_base_ratio": 0.0}
+    out = {"reaches": len(rows), "m_at_least_rmrc": 0, "m_ties": 0, "base_at_most_rmrc": 0, "rmrc_inside": 0,
+           "base_at_most_rmrc_inside": 0, "error_under_0.1mm": 0, "no_crossing": 0, "worst_m_ratio": math.inf,
+           "worst_base_ratio": 0.0, "worst_base_ratio_inside": 0.0}
     for r in rows:
         qp, rm = r["QP"], r["RMRC"]
-        out["m_at_least_rmrc"] += qp["min_arm_manipulability"] >= rm["min_arm_manipulability"]
-        out["base_at_most_rmrc"] += qp["base_travel_m"] <= rm["base_travel_m"]
+        m_ratio = qp["min_arm_manipulability"] / rm["min_arm_manipulability"]
+        b_ratio = qp["base_travel_m"] / max(rm["base_travel_m"], 1e-9)
+        out["m_at_least_rmrc"] += m_ratio >= 1.0 - TIE
+        out["m_ties"] += abs(m_ratio - 1.0) <= TIE
+        out["base_at_most_rmrc"] += b_ratio <= 1.0
         out["error_under_0.1mm"] += qp["final_pos_mm"] < 0.1
         out["no_crossing"] += qp["limit_violation_ticks"] == 0
-        out["worst_m_ratio"] = min(out["worst_m_ratio"], qp["min_arm_manipulability"] / rm["min_arm_manipulability"])
-        out["worst_base_ratio"] = max(out["worst_base_ratio"], qp["base_travel_m"] / max(rm["base_travel_m"], 1e-9))
+        out["worst_m_ratio"] = min(out["worst_m_ratio"], m_ratio)
+        out["worst_base_ratio"] = max(out["worst_base_ratio"], b_ratio)
+        if rm["limit_violation_ticks"] == 0:
+            out["rmrc_inside"] += 1
+            out["base_at_most_rmrc_inside"] += b_ratio <= 1.0
+            out["worst_base_ratio_inside"] = max(out["worst_base_ratio_inside"], b_ratio)
     return out
+
+
+def summary_table(summary: dict) -> str:
+    """The far-reach summary (:func:`dominance` per robot) as a markdown table."""
+    head = ("| robot | far reaches | QP min arm M >= RMRC's (of which ties within 1e-6) | QP base travel <= RMRC's | "
+            "the same, where RMRC stays inside its limits | QP final error < 0.1 mm | QP crosses no limit | "
+            "worst QP/RMRC min M | worst QP/RMRC base travel (RMRC inside its limits / all) |")
+    lines = [head, "|" + "---|" * 9]
+    for name, d in summary.items():
+        if d["reaches"]:
+            lines.append(f"| {name} | {d['reaches']} | {d['m_at_least_rmrc']} ({d['m_ties']}) | "
+                         f"{d['base_at_most_rmrc']} | {d['base_at_most_rmrc_inside']} of {d['rmrc_inside']} | "
+                         f"{d['error_under_0.1mm']} | {d['no_crossing']} | {d['worst_m_ratio']:.7f} | "
+                         f"{d['worst_base_ratio_inside']:.3f} / {d['worst_base_ratio']:.3f} |")
+    return "\n".join(lines)
 
 
 def controllers(robot: wbc.RobotModel) -> dict:
@@ -280,14 +310,7 @@ def main(argv=None) -> int:
     for name, per in results.items():
         summary[name] = dominance(per)
         parts.append(f"### {name}\n\n" + table(per))
-    head = ("| robot | far reaches | QP min arm M >= RMRC's | QP base travel <= RMRC's | QP final error < 0.1 mm | "
-            "QP crosses no limit | worst QP/RMRC min M | worst QP/RMRC base travel |")
-    lines = [head, "|" + "---|" * 8]
-    for name, d in summary.items():
-        if d["reaches"]:
-            lines.append(f"| {name} | {d['reaches']} | {d['m_at_least_rmrc']} | {d['base_at_most_rmrc']} | "
-                         f"{d['error_under_0.1mm']} | {d['no_crossing']} | {d['worst_m_ratio']:.3f} | "
-                         f"{d['worst_base_ratio']:.3f} |")
+    lines = [summary_table(summary)]
     md = "\n\n".join(parts + ["### Far reaches, QP against RMRC\n\n" + "\n".join(lines)])
     print(md)
     (out / "compare_rmrc_qp.md").write_text(md + "\n")

@@ -8,7 +8,7 @@ import numpy as np
 
 from wbc.errors import ConfigError, positive
 from wbc.robot_model import Kinematics, RobotModel
-from wbc.settings import Setting, bump
+from wbc.settings import Setting
 
 from .frame_task import FrameTask
 from .task import Task, as_nonnegative
@@ -28,12 +28,23 @@ class BaseTask(Task):
     (QPController(hierarchy="projected")). The default 0 leaves the base with the DampingTask's weight, the same as
     every arm joint's: RMRC's pseudo-inverse shares the motion that way, letting the base carry the reach.
 
-    Null space: ``null_cost`` adds 1/2 null_cost |N v|_base^2 to the projected secondary objective (N the pose task's
-    null-space projector), which damps the base's share of the self-motion the manipulability climb and the
-    posture pull ask for (during the reach and after it), not the share of the reach itself. Measured on
-    examples/compare_rmrc_qp.py's far reaches (metric weight 0, posture 1e-5): without it the base travelled up to
-    2.1 (mobile WAM) and 2.8 (held-out Panda) times RMRC's distance, with it 1.05 and 1.10, at the same minimum arm
-    manipulability (within 0.3 % of RMRC's). Default 3e-3.
+    Null space: the base's weight inside the pose task's null space, 1/2 w_null |N v|_base^2 added to the projected
+    secondary objective (N the pose task's null-space projector). It weighs the base's share of the self-motion the
+    manipulability climb asks for, not the share of the reach itself:
+
+        w_null = null_cost + (hold_cost - null_cost) exp(-(d / hold_distance)^2)   while the target is still,
+        w_null = null_cost                                                         while it moves (a twist is given).
+
+    ``null_cost`` (default 0) leaves the self-motion as RMRC's: with a uniform metric the climb moves base and arm
+    along the orthogonal null-space projection of the gradient. ``hold_cost`` (default 1e-2, a thousand times the
+    damping) holds the base once the end-effector is on a still target (``hold_distance`` 0.2 mm): the pose is
+    reached, and what would move the base from then on is only the climb, which the arm's own self-motion carries
+    on with. The hold is taken only on ticks where the held command would not lower the climbed manipulability
+    (g . (v_r + u) >= 0, g its gradient over the inputs, v_r the pose rate's share of the command, u the null-space
+    share with the base held); on the other ticks the base climbs as RMRC's does. Without that condition, on a tenth
+    of the held-out Panda's far reaches the minimum fell 2e-6 to 1.6e-4 below RMRC's (the last 0.2 mm of the
+    approach lowered M while the base was held); with the pose share alone as the test (g . v_r >= 0) the hold
+    rarely engaged and saved little base travel.
 
     A heavy near-target cost (cost_near 0.5 over distance 0.15 m) makes fine corrections arm-only without locking
     the base, but the arm then stretches through the last 15 cm (the minimum arm manipulability fell from about
@@ -45,9 +56,15 @@ class BaseTask(Task):
     cost_near = Setting(lambda name, v: positive(name, v, allow_zero=True), "metric weight at the target [see above]")
     cost_far = Setting(lambda name, v: positive(name, v, allow_zero=True), "metric weight far from the target")
     distance = Setting(positive, "distance scale of the near/far blend [m]")
+    null_cost = Setting(lambda name, v: positive(name, v, allow_zero=True),
+                        "weight of the base's share of the null-space motion [see above]")
+    hold_cost = Setting(lambda name, v: positive(name, v, allow_zero=True),
+                        "null-space weight of the base once on a still target [see above]")
+    hold_distance = Setting(positive, "position error below which the hold takes over [m]")
 
     def __init__(self, robot: RobotModel, frame_task: FrameTask | None = None, cost_near: float = 0.0,
-                 cost_far: float = 0.0, distance: float = 0.15, null_cost: float = 3e-3) -> None:
+                 cost_far: float = 0.0, distance: float = 0.15, null_cost: float = 0.0, hold_cost: float = 1e-2,
+                 hold_distance: float = 2e-4) -> None:
         if robot.base is None:
             raise ConfigError("BaseTask needs a robot with a mobile base (base='differential' or 'holonomic')")
         self.size = robot.n_base
@@ -56,6 +73,8 @@ class BaseTask(Task):
         self.distance = distance
         self.frame_task = frame_task
         self.null_cost = null_cost
+        self.hold_cost = hold_cost
+        self.hold_distance = hold_distance
         self._J = np.zeros((self.size, robot.nv))
         self._J[:, : self.size] = np.eye(self.size)
         self._e = np.zeros(self.size)
@@ -89,21 +108,43 @@ class BaseTask(Task):
         """(n_base,) diagonal weights of this tick (the template's W, here all equal to :meth:`current_cost`)."""
         return np.full(self.size, self.current_cost(kin))
 
-    @property
-    def null_cost(self) -> float:
-        """Weight of the base's share of the null-space motion [1/(m/s)^2, 1/(rad/s)^2] (see the class docstring)."""
-        return self._null_cost
+    def null_weight(self, robot: RobotModel, kin: Kinematics, W: np.ndarray | None = None,
+                    H2: np.ndarray | None = None, c2: np.ndarray | None = None, measure: str = "arm") -> float:
+        """w_null of this tick (see the class docstring): a pure function of the kinematics, the target, the metric
+        W (default: uniform) and the secondary objective so far (H2, c2; default: none). ``measure``: the
+        manipulability the climb climbs ("arm" or "whole_body")."""
+        ft = self.frame_task
+        if ft is None or ft.target is None or np.any(ft.twist):
+            return self.null_cost
+        Td, T = ft.target, kin.T
+        d2 = (Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2
+        hold = (self.hold_cost - self.null_cost) * math.exp(-d2 / self.hold_distance ** 2)
+        if hold == 0.0:
+            return self.null_cost
+        nv = robot.nv
+        W = np.eye(nv) if W is None else W
+        D = W + (np.zeros((nv, nv)) if H2 is None else H2)
+        D[np.arange(self.size), np.arange(self.size)] += self.null_cost + hold
+        c2 = np.zeros(nv) if c2 is None else c2
+        J = ft.jacobian(robot, kin)
+        try:
+            X = np.linalg.solve(W, J.T)                    # the pose rate's share of the command
+            v_r = X @ np.linalg.solve(J @ X, ft.rate(ft.error(robot, kin)))
+            Dc, DJ = np.linalg.solve(D, c2), np.linalg.solve(D, J.T)   # the held null-space share
+            u = -(Dc - DJ @ np.linalg.solve(J @ DJ, J @ Dc))
+        except np.linalg.LinAlgError:
+            return self.null_cost
+        _, g = robot.manipulability_and_gradient(kin, measure == "arm")
+        return self.null_cost + (hold if float(g @ (kin.B @ (v_r + u))) >= 0.0 else 0.0)
 
-    @null_cost.setter
-    def null_cost(self, value: float) -> None:
-        self._null_cost = as_nonnegative("BaseTask.null_cost", value)
-        bump()
-
-    def accumulate_null_space(self, robot: RobotModel, kin: Kinematics, H2: np.ndarray, c2: np.ndarray) -> None:
-        """H2[base, base] += null_cost: a term of the secondary objective, which the controller projects into the
-        pose task's null space."""
+    def accumulate_null_space(self, robot: RobotModel, kin: Kinematics, H2: np.ndarray, c2: np.ndarray,
+                              W: np.ndarray | None = None, measure: str = "arm") -> None:
+        """H2[base, base] += w_null: a term of the secondary objective, which the controller projects into the
+        pose task's null space (W: the controller's metric; H2, c2 hold the other secondary terms; measure: the
+        climb's)."""
+        w = self.null_weight(robot, kin, W, H2, c2, measure)
         for i in range(self.size):
-            H2[i, i] += self._null_cost
+            H2[i, i] += w
 
     def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
         """H[base, base] += cost (J is the base inputs' selection; the error is zero, so c is unchanged)."""

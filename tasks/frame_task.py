@@ -24,19 +24,30 @@ class FrameTask(Task):
     |twist| / gain of the proportional law alone).
     Costs: ``position_cost`` [1/m^2] and ``orientation_cost`` [1/rad^2], scalars or 3-vectors (world axes).
     Rows with zero cost (e.g. PositionTask's orientation) are kept but weigh nothing.
+
+    ``singular_damping`` (lambda_max, default 0.05) and ``singular_threshold`` (M_0, default 0.02) damp the pose
+    task's pseudo-inverse near its singularities as RMRC does (lambda^2 = lambda_max^2 (1 - (M_J / M_0)^2) when
+    M_J = sqrt(det(J J^T)) < M_0, else 0): the QPController's projected hierarchy adds lambda^2 I to the objective;
+    elsewhere the pose task is undamped, as RMRC's is.
     """
 
     size = 6
     _rows = slice(0, 6)
     max_lin_speed = Setting(positive, "cap on the linear part of the pose rate [m/s]")
+    singular_damping = Setting(lambda name, v: positive(name, v, allow_zero=True),
+                               "lambda_max of the damping near singularities [see above]")
+    singular_threshold = Setting(positive, "M_0 below which the damping starts [see above]")
 
     def __init__(self, target: np.ndarray | None = None, position_cost: float | np.ndarray = 1.0,
                  orientation_cost: float | np.ndarray = 1.0, gain: float = 4.0, max_lin_speed: float = 0.5,
-                 lm_damping: float = 0.0) -> None:
+                 lm_damping: float = 0.0, singular_damping: float = 0.05,
+                 singular_threshold: float = 0.02) -> None:
         cost = np.concatenate([as_cost("position_cost", position_cost, 3),
                                as_cost("orientation_cost", orientation_cost, 3)])[self._rows]
         super().__init__(cost, gain, lm_damping)
         self.max_lin_speed = max_lin_speed
+        self.singular_damping = singular_damping
+        self.singular_threshold = singular_threshold
         self.target: np.ndarray | None = None if target is None else check_target(target)
         self._e = np.zeros(6)
         self._r = np.zeros(6)

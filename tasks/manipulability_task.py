@@ -40,8 +40,9 @@ class ManipulabilityTask(Task):
     that of the whole-body Jacobian [J_base J_arm]; its base columns grow with the lever arm from the base to the
     end-effector, so it peaks with the arm more stretched (on the mobile WAM at 0.76-0.88 m of reach against
     0.61-0.76 m for the arm's) and stays high at the arm's own singularities, which the base columns fill in.
-    With no quadratic term the climb's step size is set by the other tasks' curvature (posture, damping), as
-    k_null sets it in RMRC.
+    With no quadratic term the climb's rate is the cost over the null-space curvature the other terms give (the
+    damping, plus any posture or base null-space weight): with QPController's defaults 2e-5 / 1e-5 = 2, RMRC's
+    k_null, so that the QP's climb is RMRC's.
 
     ``refresh`` > 1 recomputes the gradient every ``refresh`` ticks and reuses it in between (a slow secondary
     objective); the default 1 recomputes it every tick.
@@ -64,7 +65,7 @@ class ManipulabilityTask(Task):
         """Whether the measure is the arm's own manipulability."""
         return self._measure == "arm"
 
-    def __init__(self, cost: float = 4e-4, measure: str = "arm", refresh: int = 1) -> None:
+    def __init__(self, cost: float = 2e-5, measure: str = "arm", refresh: int = 1) -> None:
         super().__init__(cost, gain=1.0)
         self.measure = measure
         self.refresh = refresh

@@ -37,12 +37,37 @@ def test_fast_and_modular_builds_agree(kind, locked):
         assert np.allclose(a.H, b.H, atol=1e-12, rtol=1e-10)
         assert np.allclose(a.c, b.c, atol=1e-12, rtol=1e-10)
         assert np.allclose(a.lb, b.lb) and np.allclose(a.ub, b.ub)
+        assert np.allclose(a.Hp, b.Hp, atol=1e-12, rtol=1e-10) and np.allclose(a.cp, b.cp, atol=1e-12, rtol=1e-10)
         assert a.rows == b.rows
         damper_seen |= any(r[0] == "joint_limit_damper" for r in a.rows)
         v_fast, v_slow = fast.solve(a), slow.solve(b)
         assert np.allclose(v_fast, v_slow, atol=1e-6)
         q = robot.integrate(q, v_fast, 0.002)
     assert damper_seen
+
+
+@pytest.mark.parametrize("case", ["singular", "hold"])
+def test_fast_and_modular_builds_agree_near_a_singularity_and_on_the_target(case):
+    """The two builds also agree where the range space is damped (a fixed arm stretched straight up, M_J < M_0)
+    and where the base hold is engaged (the target 0.1 mm from the tool)."""
+    robot = wbc.sim.mobile_wam(None if case == "singular" else "differential")
+    fast, slow = wbc.QPController(robot), wbc.QPController(robot, fast_path=False)
+    q = robot.neutral()
+    q[robot.arm_idx] = [0.0, 0.0, 0.0, 0.05, 0.0, 0.6, 0.0] if case == "singular" else \
+        [0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0]
+    T = robot.fk(q)
+    T[:3, 3] += [0.0, 0.0, 0.02] if case == "singular" else [1e-4, 0.0, 0.0]
+    for ctrl in (fast, slow):
+        ctrl.frame_task.set_target(T)
+    a, b = fast.build(q).copy(), slow.build(q).copy()
+    if case == "singular":
+        assert robot.manipulability(q) < fast.frame_task.singular_threshold
+    else:
+        base = next(t for t in fast.tasks if type(t).__name__ == "BaseTask")
+        assert base.null_weight(robot, robot.kinematics(q)) > 0.3 * base.hold_cost
+    for x, y in ((a.H, b.H), (a.c, b.c), (a.Hp, b.Hp), (a.cp, b.cp)):
+        assert np.allclose(x, y, atol=1e-12, rtol=1e-10)
+    assert np.allclose(fast.solve(a), slow.solve(b), atol=1e-9)
 
 
 def _small_reach(**kwargs):

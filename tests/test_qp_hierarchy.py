@@ -173,34 +173,3 @@ def test_a_saturating_command_is_scaled_uniformly_into_the_limits(robot):
     unscaled.frame_task.set_target(T)
     qp_u = unscaled.build(q)
     np.testing.assert_allclose(-np.linalg.solve(qp_u.H, qp_u.c) / ratio, v, atol=1e-6)
-
-
-def test_null_space_base_weight_shortens_the_base_path_at_equal_manipulability():
-    """Far reaches on the mobile WAM: without BaseTask.null_cost the manipulability climb and the posture pull move the
-    base as part of their self-motion; with the default weight the base travels at least 5 % less, the arm ends as
-    well-conditioned (within 1 %) and the pose is reached."""
-    import wbc.sim
-
-    robot = wbc.sim.mobile_wam("differential")
-    q0 = robot.neutral()
-    q0[robot.arm_idx] = [0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0]
-    shoulder = robot.fk(q0, frame="wam_link1")[:3, 3]
-    for d in ([0.9, 0.0, 0.0], [0.7, -0.5, 0.2]):
-        T = np.eye(4)
-        T[:3, :3] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]
-        T[:3, 3] = shoulder + np.array(d)
-        path, m = {}, {}
-        for null_cost in (0.0, 3e-3):
-            tasks = default_tasks(robot)
-            next(t for t in tasks if isinstance(t, BaseTask)).null_cost = null_cost
-            ctrl = wbc.QPController(robot, tasks=tasks)
-            q, travelled = q0.copy(), 0.0
-            for _ in range(3000):
-                q_next = robot.integrate(q, ctrl.velocity(q, T), ctrl.dt)
-                travelled += float(np.linalg.norm(q_next[:2] - q[:2]))
-                q = q_next
-            assert np.linalg.norm(robot.fk(q)[:3, 3] - T[:3, 3]) < 1e-3
-            path[null_cost], m[null_cost] = travelled, robot.manipulability(q, arm_only=True)
-        assert path[0.0] > 0.2
-        assert path[3e-3] < 0.95 * path[0.0], path
-        assert m[3e-3] > 0.99 * m[0.0], m

@@ -16,14 +16,17 @@ from .kernels import (
     R_NV,
     accumulate_linear,
     accumulate_weighted,
-    add_projected_diag,
+    add_projected_rows,
     damper_bounds_sparse,
+    hold_keeps_manipulability,
     kin_views,
     manipulability_gradient,
     manipulability_gradient_chain_ws,
     merge_bounds,
     merge_box,
     pose_error,
+    projector_factors,
+    singular_damping,
     uniform_scale,
     whole_body,
 )
@@ -31,8 +34,9 @@ from .kernels import (
 # layout of the scalar parameter vector of default_qp (filled by wbc.fast_path each tick)
 # (the tick counter P_TICK is advanced by the kernel: the gradient is refreshed when P_TICK % P_REFRESH == 0)
 P_GAIN, P_MAX_LIN, P_REFRESH, P_TICK, P_ARM_ONLY, P_ARM0, P_NARM, P_YAW, P_POSTURE_GAIN, P_NBASE, \
-    P_COST_NEAR, P_COST_FAR, P_DISTANCE, P_HAS_BASE, P_DAMPER, P_SCALE, P_NULL_BASE = range(17)
-N_PARAMS = 17
+    P_COST_NEAR, P_COST_FAR, P_DISTANCE, P_HAS_BASE, P_DAMPER, P_SCALE, P_NULL_BASE, P_HOLD_COST, \
+    P_HOLD_DIST, P_SING_LAM2, P_SING_M0 = range(21)
+N_PARAMS = 21
 # layout of the auxiliary output vector: pose error (6), manipulability, base cost, damper active, scaling ratio,
 # whether the objective's unconstrained minimiser lies in the box (then it is the QP's solution, in wv[V_SOL])
 A_E, A_M, A_BASE_COST, A_DAMPER, A_RATIO, A_INTERIOR = 0, 6, 7, 8, 9, 10
@@ -41,13 +45,14 @@ N_AUX = 11
 # locked-input mask, damper rho_i, rho_s, eta (arm inputs, each joint's own units)
 L_QMIN, L_QMAX, L_VMAX, L_LOOSE, L_LOCKED, L_RHO_I, L_RHO_S, L_ETA, L_VMIN = range(9)
 N_LIM = 9
-# work matrices (nv, nv) of default_qp: Cholesky scratch (2), primary-only Hessian Hp; work vectors (nv,):
+# work matrices (nv, nv) of default_qp: Cholesky scratch (2), primary-only Hessian Hp, the hold test's scratch; work
+# vectors (nv,):
 # secondary c2, primary-only cp, solve scratch, the diagonals of the metric W and of the secondary Hessian H2, a row,
-# the unconstrained minimiser
-M_LW, M_HF, M_HP = range(3)
-N_WORK_M = 3
-V_C2, V_CP, V_X, V_W, V_H2, V_ROW, V_SOL = range(7)
-N_WORK_V = 7
+# the unconstrained minimiser, the climbed gradient over the inputs and a 6-vector (for the base hold)
+M_LW, M_HF, M_HP, M_HOLD = range(4)
+N_WORK_M = 4
+V_C2, V_CP, V_X, V_W, V_H2, V_ROW, V_SOL, V_GI, V_Y = range(9)
+N_WORK_V = 9
 
 
 @njit(cache=True)
@@ -95,7 +100,8 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
 
     First the kinematics (:func:`wbc.kernels.whole_body`: Pinocchio's Jpin and (R, t) into the robot's buffer kbuf),
     then the terms: FrameTask (primary), ManipulabilityTask and PostureTask (secondary, projected), BaseTask and
-    DampingTask (the projection's metric), VelocityLimit and LockedJoints (lim[L_LOCKED] masks the locked inputs)
+    DampingTask (the projection's metric, which acts in the null space; the range space is damped only near
+    singularities, FrameTask.singular_damping), VelocityLimit and LockedJoints (lim[L_LOCKED] masks the locked inputs)
     then JointLimitDamper (box, in priority order), then the uniform scaling into the velocity limits (p[P_SCALE]).
     Writes H, and c, lb, ub as the rows of cbox; the primary-only objective (pose task and metric, scaled alike)
     into wm[M_HP] and wv[V_CP] for the two-stage solve; aux receives the pose error, the manipulability, the base
@@ -122,13 +128,13 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
         c[i] = 0.0
         c2[i] = 0.0
         h2[i] = 0.0
-        w[i] = 1e-9
+        w[i] = 0.0
         for j in range(nv):
             H[i, j] = 0.0
     # primary: the pose task, rate gain e with the linear part capped, plus the feed-forward twist
     e = aux[A_E:A_E + 6]
     pose_error(T, Td, e)
-    r = L6[0]                 # a spare row of the Cholesky scratch, rewritten before it is used as a factor
+    r = wv[V_ROW, :6]         # the row work vector is free until the projection, which reads r before using it
     for i in range(6):
         r[i] = p[P_GAIN] * e[i]
     speed = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
@@ -163,25 +169,69 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
         h2[nb + k] += posture_cost[k]
         c2[nb + k] -= posture_cost[k] * p[P_POSTURE_GAIN] * ep[k]
     # regularisers: base weight (in the metric, and its null-space part in H2) and damping
+    hold = 0.0
     if p[P_HAS_BASE] > 0.0:
+        d2 = (Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2
         for i in range(nb):
             h2[i] += p[P_NULL_BASE]
-        d = math.sqrt((Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2)
-        wb = p[P_COST_FAR] + (p[P_COST_NEAR] - p[P_COST_FAR]) * math.exp(-((d / p[P_DISTANCE]) ** 2))
+        still = True
+        for i in range(6):
+            if ff[i] != 0.0:
+                still = False
+        if still:   # BaseTask.null_weight's hold, decided after the projector's factors below
+            hold = (p[P_HOLD_COST] - p[P_NULL_BASE]) * math.exp(-d2 / (p[P_HOLD_DIST] * p[P_HOLD_DIST]))
+        wb = p[P_COST_FAR] + (p[P_COST_NEAR] - p[P_COST_FAR]) * math.exp(-(d2 / (p[P_DISTANCE] * p[P_DISTANCE])))
         aux[A_BASE_COST] = wb
         for i in range(nb):
             w[i] += wb
     for i in range(nv):
         w[i] += damping_cost[i]
-        H[i, i] += w[i]
+        if w[i] <= 0.0:
+            w[i] = 1e-9         # an input nothing else weighs: keeps the metric positive definite
+    # the metric acts in the null space, with the secondary terms, not in the range: Hp = pose + N^T W N (the
+    # primary-only objective), H = Hp + N^T H2 N (S, in a Cholesky scratch matrix free until the scaling)
+    S = wm[M_HF]
     for i in range(nv):
         cp[i] = c[i]
         for j in range(nv):
             Hp[i, j] = H[i, j]
-    if not add_projected_diag(J, w, h2, c2, H, c, X, Y, L6, JX, wv[V_ROW]):
+            S[i, j] = 0.0
+    # the range space is damped only near the pose task's singularities, as RMRC damps its pseudo-inverse
+    # (lam2 P^T P, P = I - N, added to Hp and so to H); the projector's factor L6 of J W^-1 J^T bounds M_J from
+    # below (M_J >= sqrt(det(J W^-1 J^T)) min(w)^(r/2)), which spares the exact M_J on most ticks
+    projected = projector_factors(J, w, X, Y, L6, JX)
+    if hold != 0.0 and projected:
+        dh = wv[V_SOL]          # free until the interior test: the held null-space metric
         for i in range(nv):
+            dh[i] = w[i] + h2[i] + (hold if i < nb else 0.0)
+        # work: X2 in M_HOLD, the 6x6 Gram in M_LW and its factor in JX (free until the uniform scaling and the
+        # singular damping), gi, y, u in free work vectors
+        if hold_keeps_manipulability(B, g, J, X, L6, r, c2, dh, wm[M_HOLD], wm[M_LW, :6, :6], JX, wv[V_GI],
+                                     wv[V_Y, :6], wv[V_X]):
+            for i in range(nb):
+                h2[i] += hold
+    lam2 = 0.0
+    if p[P_SING_LAM2] > 0.0:
+        bound = 0.0
+        if projected:
+            bound = 1.0
+            wmin = w[0]
+            for i in range(nv):
+                wmin = min(wmin, w[i])
+            for i in range(6):
+                bound *= L6[i, i] * math.sqrt(wmin)
+        if bound < p[P_SING_M0]:
+            lam2 = singular_damping(J, p[P_SING_LAM2], p[P_SING_M0], JX, L6)     # X, Y are all N needs
+    if projected:
+        add_projected_rows(X, Y, h2, c2, S, c, w, Hp, lam2, wv[V_ROW])
+    else:
+        for i in range(nv):     # the pose task is singular to the metric: the plain sum this tick
             c[i] += c2[i]
-            H[i, i] += h2[i]
+            S[i, i] += h2[i]
+            Hp[i, i] += w[i] + lam2
+    for i in range(nv):
+        for j in range(nv):
+            H[i, j] = Hp[i, j] + S[i, j]
     # box: loose, then velocity limits (priority 3), then the joint-limit damper (priority 2)
     lb, ub = cbox[1], cbox[2]
     for i in range(nv):

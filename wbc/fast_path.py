@@ -107,6 +107,8 @@ class DefaultFastPath:
             nb = robot.n_base
             lim[K.L_RHO_I, nb:], lim[K.L_RHO_S, nb:], lim[K.L_ETA, nb:] = key
         p[K.P_GAIN] = frame.gain
+        p[K.P_SING_LAM2] = frame.singular_damping ** 2
+        p[K.P_SING_M0] = frame.singular_threshold
         p[K.P_MAX_LIN] = frame.max_lin_speed
         p[K.P_ARM_ONLY] = 1.0 if manip.arm_only else 0.0
         p[K.P_POSTURE_GAIN] = posture.gain
@@ -117,6 +119,8 @@ class DefaultFastPath:
             p[K.P_COST_FAR] = base.cost_far
             p[K.P_DISTANCE] = base.distance
             p[K.P_NULL_BASE] = base.null_cost
+            p[K.P_HOLD_COST] = base.hold_cost
+            p[K.P_HOLD_DIST] = base.hold_distance
 
     def build(self, q: np.ndarray):
         """Kinematics and the QP of this tick at q (of checked shape; its finiteness is checked here, in the kernel):

@@ -139,14 +139,27 @@ def _chain_gradient_ws(Jq: np.ndarray, Q: np.ndarray, g: np.ndarray, c: np.ndarr
 
 
 @njit(cache=True)
-def _sqrt_det_gram(J: np.ndarray, L: np.ndarray) -> float:
-    """sqrt(det(J J^T)) through the Cholesky factor L of J J^T (written into L); 0 when not positive definite."""
-    if not _cholesky(_gram(J), L):
+def _sqrt_det_gram_ws(J: np.ndarray, G: np.ndarray, L: np.ndarray) -> float:
+    """sqrt(det(J J^T)) through the Cholesky factor L of G = J J^T (both written); 0 when not positive definite."""
+    _sym_product(J, J.T, G)
+    if not _cholesky(G, L):
         return 0.0
     M = 1.0
     for i in range(L.shape[0]):
         M *= L[i, i]
     return M
+
+
+@njit(cache=True)
+def _sqrt_det_gram(J: np.ndarray, L: np.ndarray) -> float:
+    """:func:`_sqrt_det_gram_ws` with its own work array."""
+    return _sqrt_det_gram_ws(J, np.empty((J.shape[0], J.shape[0])), L)
+
+
+@njit(cache=True)
+def nh_damping(M: float, lam_max2: float, m0: float) -> float:
+    """Nakamura-Hanafusa damping of a pseudo-inverse: lam_max2 (1 - (M / m0)^2) when M < m0, else 0."""
+    return lam_max2 * (1.0 - (M / m0) ** 2) if M < m0 else 0.0
 
 
 @njit(cache=True)
@@ -334,7 +347,7 @@ def damped_pinv_step(J: np.ndarray, xdot: np.ndarray, g: np.ndarray, k_null: flo
     r, n = J.shape
     L = np.zeros((r, r))
     M = _sqrt_det_gram(J, L)
-    lam2 = lam_max2 * (1.0 - (M / m0) ** 2) if M < m0 else 0.0
+    lam2 = nh_damping(M, lam_max2, m0)
     A = _gram(J)
     for i in range(r):
         A[i, i] += lam2 + 1e-12
@@ -432,13 +445,11 @@ def add_projected(J: np.ndarray, W: np.ndarray, H2: np.ndarray, c2: np.ndarray, 
 
 
 @njit(cache=True)
-def add_projected_diag(J: np.ndarray, w: np.ndarray, h2: np.ndarray, c2: np.ndarray, H: np.ndarray, c: np.ndarray,
-                       X: np.ndarray, Y: np.ndarray, L: np.ndarray, JX: np.ndarray, row: np.ndarray) -> bool:
-    """:func:`add_projected` for a diagonal metric W = diag(w) and a diagonal secondary Hessian H2 = diag(h2) (the
-    default terms: damping and base weight; posture), in about half the arithmetic:
-    H += N^T H2 N = sum_k h2_k n_k n_k^T over the rows n_k of N with h2_k != 0, and
-    c += N^T c2 = c2 - Y^T (X^T c2), with X = W^-1 J^T and Y = (J X)^-1 J, N = I - X Y. H must be symmetric on entry
-    (only its upper triangle is accumulated, then mirrored). Work arrays X (n, r), Y (r, n), L, JX (r, r), row (n,)."""
+def projector_factors(J: np.ndarray, w: np.ndarray, X: np.ndarray, Y: np.ndarray, L: np.ndarray,
+                      JX: np.ndarray) -> bool:
+    """The factors of the W-weighted null-space projector N = I - X Y of J for a diagonal metric W = diag(w):
+    X = W^-1 J^T (n, r), L the Cholesky factor of J X (r, r; JX is work space) and Y = (J X)^-1 J (r, n).
+    False if W or J W^-1 J^T is not positive definite (or J has more rows than columns)."""
     r, n = J.shape
     if n < r:
         return False
@@ -451,6 +462,17 @@ def add_projected_diag(J: np.ndarray, w: np.ndarray, h2: np.ndarray, c2: np.ndar
     if not _cholesky(JX, L):
         return False
     _cho_solve(L, J, Y)
+    return True
+
+
+@njit(cache=True)
+def add_projected_rows(X: np.ndarray, Y: np.ndarray, h2: np.ndarray, c2: np.ndarray, H: np.ndarray, c: np.ndarray,
+                       hp: np.ndarray, Hp: np.ndarray, lam2: float, row: np.ndarray) -> None:
+    """With N = I - X Y and P = X Y (:func:`projector_factors`): H += N^T diag(h2) N and c += N^T c2, and
+    Hp += N^T diag(hp) N + lam2 P^T P (the range-space damping), each row n_k of N computed once
+    (N^T D N = sum_k d_k n_k n_k^T; N^T c2 = c2 - Y^T (X^T c2)). H and Hp must be symmetric on entry (only their
+    upper triangles are accumulated, then mirrored). Work array row (n,)."""
+    n, r = X.shape
     for a in range(r):                                     # row[:r] = X^T c2
         s = 0.0
         for i in range(n):
@@ -462,22 +484,116 @@ def add_projected_diag(J: np.ndarray, w: np.ndarray, h2: np.ndarray, c2: np.ndar
             s -= Y[a, i] * row[a]
         c[i] += s
     for k in range(n):
-        hk = h2[k]
-        if hk == 0.0:
+        hk, pk = h2[k], hp[k]
+        if hk == 0.0 and pk == 0.0 and lam2 == 0.0:
             continue
         for j in range(n):                                 # row k of N
             s = 0.0
             for a in range(r):
                 s -= X[k, a] * Y[a, j]
             row[j] = s + (1.0 if j == k else 0.0)
-        for i in range(n):
-            t = hk * row[i]
-            for j in range(i, n):
-                H[i, j] += t * row[j]
+        if hk != 0.0:
+            for i in range(n):
+                t = hk * row[i]
+                for j in range(i, n):
+                    H[i, j] += t * row[j]
+        if pk != 0.0:
+            for i in range(n):
+                t = pk * row[i]
+                for j in range(i, n):
+                    Hp[i, j] += t * row[j]
+        if lam2 != 0.0:                                    # row k of P = I - N
+            for i in range(n):
+                t = lam2 * ((1.0 if i == k else 0.0) - row[i])
+                for j in range(i, n):
+                    Hp[i, j] += t * ((1.0 if j == k else 0.0) - row[j])
     for i in range(n):
         for j in range(i + 1, n):
             H[j, i] = H[i, j]
+            Hp[j, i] = Hp[i, j]
+
+
+@njit(cache=True)
+def hold_keeps_manipulability(B: np.ndarray, g: np.ndarray, J: np.ndarray, X: np.ndarray, L: np.ndarray,
+                              r: np.ndarray, c2: np.ndarray, d: np.ndarray, X2: np.ndarray, G2: np.ndarray,
+                              L2: np.ndarray, gi: np.ndarray, y: np.ndarray, u: np.ndarray) -> bool:
+    """Whether a held command keeps the manipulability M from falling: g_v . (v_r + u) >= 0, with g_v = B^T g the
+    climbed gradient over the inputs (g over q), v_r = X (J X)^-1 r the pose rate's share of the command (X = W^-1
+    J^T, L the Cholesky factor of J X: :func:`projector_factors`) and u the null-space share under the held metric,
+    u = argmin 1/2 u^T diag(d) u + c2^T u subject to J u = 0, i.e. u = -D^-1 (c2 - J^T lam),
+    lam = (J D^-1 J^T)^-1 J D^-1 c2 (d: the metric plus the secondary and hold weights, c2 the secondary linear
+    term). Work arrays X2 (n, >= r), G2, L2 (r, r), gi, u (n,), y (r,). False as well if J D^-1 J^T is singular."""
+    r_, n = J.shape
+    for j in range(n):                                     # gi = B^T g
+        s = 0.0
+        for i in range(B.shape[0]):
+            s += B[i, j] * g[i]
+        gi[j] = s
+    _cho_solve_vec(L, r, y)                                # v_r = X y, (J X) y = r
+    rate = 0.0
+    for a in range(r_):
+        t = 0.0
+        for j in range(n):
+            t += X[j, a] * gi[j]
+        rate += t * y[a]
+    for j in range(n):
+        for a in range(r_):
+            X2[j, a] = J[a, j] / d[j]
+    _sym_product(J, X2, G2)
+    if not _cholesky(G2, L2):
+        return False
+    for a in range(r_):                                    # y = J D^-1 c2
+        t = 0.0
+        for j in range(n):
+            t += X2[j, a] * c2[j]
+        y[a] = t
+    _cho_solve_vec(L2, y, y)
+    for j in range(n):
+        t = c2[j] / d[j]
+        for a in range(r_):
+            t -= X2[j, a] * y[a]
+        u[j] = -t
+        rate += gi[j] * u[j]
+    return rate >= 0.0
+
+
+@njit(cache=True)
+def _cho_solve_vec(L: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
+    """x = (L L^T)^-1 b for a lower-triangular L (x may be b)."""
+    m = L.shape[0]
+    for a in range(m):
+        t = b[a]
+        for k in range(a):
+            t -= L[a, k] * x[k]
+        x[a] = t / L[a, a]
+    for a in range(m - 1, -1, -1):
+        t = x[a]
+        for k in range(a + 1, m):
+            t -= L[k, a] * x[k]
+        x[a] = t / L[a, a]
+
+
+@njit(cache=True)
+def add_projected_diag(J: np.ndarray, w: np.ndarray, h2: np.ndarray, c2: np.ndarray, H: np.ndarray, c: np.ndarray,
+                       hp: np.ndarray, Hp: np.ndarray, X: np.ndarray, Y: np.ndarray, L: np.ndarray, JX: np.ndarray,
+                       row: np.ndarray) -> bool:
+    """:func:`add_projected` for a diagonal metric W = diag(w) and diagonal projected Hessians, for two objectives
+    at once: H += N^T diag(h2) N and c += N^T c2, and Hp += N^T diag(hp) N (:func:`projector_factors`, then
+    :func:`add_projected_rows`). Work arrays X (n, r), Y (r, n), L, JX (r, r), row (n,). Returns False (and adds
+    nothing) if W or J W^-1 J^T is not positive definite."""
+    if not projector_factors(J, w, X, Y, L, JX):
+        return False
+    add_projected_rows(X, Y, h2, c2, H, c, hp, Hp, 0.0, row)
     return True
+
+
+@njit(cache=True)
+def singular_damping(J: np.ndarray, lam_max2: float, m0: float, G: np.ndarray, L: np.ndarray) -> float:
+    """RMRC's damping of the pose task's pseudo-inverse near its singularities, :func:`nh_damping` of
+    M_J = sqrt(det(J J^T)); 0 when lam_max2 or m0 is not positive. Work arrays G, L (r, r)."""
+    if lam_max2 <= 0.0 or m0 <= 0.0:
+        return 0.0
+    return nh_damping(_sqrt_det_gram_ws(J, G, L), lam_max2, m0)
 
 
 @njit(cache=True)

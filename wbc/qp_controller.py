@@ -5,20 +5,26 @@ Each tick, at configuration q, with one kinematics pass shared by every term::
     minimise    sum_i  1/2 v^T H_i v + c_i^T v              (tasks: pose, manipulability, posture, base, damping)
     subject to  G v <= h,  A v = b,  lb <= v <= ub          (constraints: joint-limit dampers, velocity limits, ...)
 
-over the control inputs v (base inputs first, then the arm joints; see wbc.RobotModel). The pose task alone,
-undamped and unconstrained, gives RMRC's pseudo-inverse; the manipulability task's linear term plays the part of
-the null-space climb; the dampers, limits and the base weight are what RMRC cannot express.
+over the control inputs v (base inputs first, then the arm joints; see wbc.RobotModel). With the default terms
+(:func:`default_tasks`) the objective's minimiser is RMRC's command, v = J+ x_dot + k_null N grad M: the pose task
+gives the pseudo-inverse (the regularisation metric W acts only in the pose task's null space, so the pseudo-inverse
+is undamped except near singularities, where RMRC's own damping rule applies), and the manipulability task's linear
+term over the metric's curvature gives the null-space climb at RMRC's rate. A test checks the two commands agree to
+1e-7 wherever no constraint is active. What the QP adds is what RMRC cannot express: joint-limit dampers and velocity
+limits as hard rows, locked joints, and the base held once the end-effector is on a still target.
 
-Two steps make the QP keep RMRC's virtues where the one-QP form would trade them away:
+Three steps make the QP keep RMRC's virtues where the one-QP form would trade them away:
 
 * uniform scaling into the velocity limits (``scale_to_limits``, default on): when the unconstrained minimiser of the
   objective asks an input for more than its limit, the linear term is divided by the largest ratio, which scales
   that minimiser down uniformly (RMRC scales its command the same way); clipping input by input instead lets the
   arm stretch to make up for a saturated base, which cost the arm a fifth of its manipulability on far reaches;
 * an exact hierarchy when a constraint is active: the null-space projection keeps the secondary tasks off the pose
-  only while no bound or row is active, so when one is (a joint-limit damper, say) the tick is solved again in two
-  stages, the pose task and the metric alone (v1), then the whole objective under J v = J v1
-  (``last_stages`` is 3 then, 1 otherwise).
+  only while no bound or row is active, so when one is (a joint-limit damper, say) and it moves the solution off the
+  objective's unconstrained minimiser, the tick is solved again in two stages, the pose task and the metric alone
+  (v1), then the whole objective under J v = J v1 (``last_stages`` is 3 then, 1 otherwise);
+* the interior shortcut: when that minimiser lies in the box it is the QP's solution, taken exactly rather than to a
+  solver's tolerance (``interior_shortcut``).
 
 Building (:meth:`QPController.build`, returns an inspectable :class:`wbc.qp.QP`) is separate from solving
 (:meth:`QPController.solve`). The solver objects are kept across ticks and warm-started: DAQP's workspace (the
@@ -47,14 +53,18 @@ from .settings import bump
 
 
 def default_tasks(robot: RobotModel) -> list[Task]:
-    """The default objective: pose (gain 4 1/s, 0.5 m/s cap), manipulability climb (cost 4e-4), posture (1e-5),
-    base weights (none in the metric: base and arm alike; 3e-3 on the base's null-space motion), damping (1e-5).
+    """The default objective: RMRC's law (SPEC 4) as QP terms, with a base hold on a still target.
 
-    Measured on examples/compare_rmrc_qp.py's far reaches (README): a posture cost of 1e-4 pulled the held-out
-    Panda's arm away from its best-conditioned shapes once the pose was reached (its manipulability fell from 0.084
-    to 0.030 while the base drifted 0.44 m); the null-space base weight stops that drift."""
+    Pose (gain 4 1/s, 0.5 m/s cap); damping 1e-5 on every input, which with no base weight in the metric
+    (BaseTask.cost 0) makes the null-space projector the orthogonal one RMRC uses; the manipulability climb at cost
+    2e-5, whose linear term over that 1e-5 curvature gives RMRC's climb rate k_null = 2; posture at cost 0 (off:
+    RMRC has none, and any posture weight changes the null-space metric; set a cost to use it); the base's hold
+    once the end-effector is on a still target (BaseTask.hold_cost). So when no constraint is active the command
+    is RMRC's (to the damping's 1e-5 in the pseudo-inverse) until the target is reached, after which the arm climbs
+    alone; where RMRC would cross a joint limit the dampers hold the arm inside and the hierarchy keeps the pose.
+    Measured on examples/compare_rmrc_qp.py (README)."""
     frame = FrameTask()
-    tasks: list[Task] = [frame, ManipulabilityTask(cost=4e-4), PostureTask(robot, cost=1e-5)]
+    tasks: list[Task] = [frame, ManipulabilityTask(cost=2e-5), PostureTask(robot, cost=0.0)]
     if robot.base is not None:
         tasks.append(BaseTask(robot, frame))
     tasks.append(DampingTask(robot, cost=1e-5))
@@ -78,20 +88,24 @@ class QPController:
       DAQP's about 4 us, for the same solution within 6e-7 (examples/benchmark_controllers.py times whole ticks);
     * ``strict``: raise :class:`wbc.SolverError` instead of falling back to a safe command;
     * ``hierarchy``: "projected" (default) adds the secondary tasks (posture, manipulability;
-      ``Task.role == "secondary"``) through the null-space projector N = I - W^-1 J^T (J W^-1 J^T)^-1 J of the
-      pose task's Jacobian J, weighted by the regularisation metric W (the damping and base-weight tasks), as RMRC
-      adds its null-space climb; then no secondary task can bias the pose at convergence (the argument is in
-      wbc.kernels.add_projected). "weighted" sums every task as it is: a soft hierarchy set by the weights alone,
+      ``Task.role == "secondary"``) and the regularisation metric W (the damping and base-weight tasks) through the
+      null-space projector N = I - W^-1 J^T (J W^-1 J^T)^-1 J of the pose task's Jacobian J, as RMRC adds its
+      null-space climb; then no secondary task can bias the pose at convergence (the argument is in
+      wbc.kernels.add_projected), and the metric does not damp the pseudo-inverse (W's range-space part would slow
+      every reach by w / sigma^2: measured, a 1e-5 damping left the arm's minimum manipulability 1e-5 to 7e-5 below
+      RMRC's on every far reach). The range space is damped only near the pose task's singularities, by RMRC's rule
+      (FrameTask.singular_damping). "weighted" sums every task as it is: a soft hierarchy set by the weights alone,
       which leaves a steady pose error wherever a secondary task keeps the robot moving in the null space
       (measured 0.2-0.6 mm on the mobile WAM at the edge of its reach);
     * ``fast_path`` (default True): build the QP of the default terms in one compiled pass (wbc.fast_path; the same
       QP, about 15 us less per tick); False forces the modular build;
     * ``scale_to_limits`` (default True): the uniform scaling described in the module docstring (``last_ratio``
       holds the ratio of the last build, 0 when not computed).
-    * ``interior_shortcut`` (default True; fast path with uniform scaling only): the scaling solves the objective's
-      unconstrained minimiser anyway; when it lies in the box, it is the QP's solution (a convex QP's minimum with
-      no constraint active), so the solver is not called that tick (``last_shortcut`` says whether it was used).
-      The same solution as the solver's (a test checks they agree to 1e-9); False calls the solver every tick.
+    * ``interior_shortcut`` (default True; with uniform scaling): the scaling solves the objective's
+      unconstrained minimiser anyway; when it lies in the box (and no row is present), it is the QP's solution (a
+      convex QP's minimum with no constraint active), so the solver is not called that tick (``last_shortcut`` says
+      whether it was used). The same solution as the solver's, exactly rather than to the solver's tolerance
+      (a test checks they agree to 1e-9); False calls the solver every tick.
 
     After each call, ``status`` is "solved" or "fallback: <reason>", ``last_qp`` the problem just solved and
     ``last_v`` the command returned.
@@ -139,8 +153,11 @@ class QPController:
         self._H2 = np.zeros((nv, nv))
         self._c2 = np.zeros(nv)
         self._W = np.zeros((nv, nv))
-        self._W0 = 1e-9 * np.eye(nv)
         self._Hp = np.zeros((nv, nv))       # primary-only objective (pose task and metric), for the two-stage solve
+        self._zero_c, self._zero_c2 = np.zeros(nv), np.zeros(nv)
+        self._minimiser = np.zeros(nv)      # the scaled unconstrained minimiser of the last modular build
+        self._interior = False              # whether it lies in that build's box (then it is the QP's solution)
+        self._G6, self._L6 = np.zeros((6, 6)), np.zeros((6, 6))      # the singular damping's work arrays
         self._cp = np.zeros(nv)
         self._scale_work = (np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv, dtype=np.int64))
         vlim = next((c for c in self.constraints if isinstance(c, VelocityLimit)), None)
@@ -151,6 +168,7 @@ class QPController:
         self._secondary = [t for t in self.tasks if t.role == "secondary"]
         self._regularizers = [t for t in self.tasks if t.role == "regularizer"]
         self._null_space_terms = [t for t in self._regularizers if hasattr(t, "accumulate_null_space")]
+        self._climb = next((t for t in self.tasks if isinstance(t, ManipulabilityTask)), None)
         self._lb = np.zeros(nv)
         self._ub = np.zeros(nv)
         self.last_v = np.zeros(nv)
@@ -208,21 +226,42 @@ class QPController:
             H2, c2, W = self._H2, self._c2, self._W
             H2.fill(0.0)
             c2.fill(0.0)
-            W[:] = self._W0      # 1e-9 I keeps the metric positive definite without regularisation tasks
+            W.fill(0.0)
             for task in self._primary:
                 task.accumulate(robot, kin, H, c)
             for task in self._secondary:
                 task.accumulate(robot, kin, H2, c2)
-            for task in self._null_space_terms:  # a regulariser's own null-space part (BaseTask.null_cost)
-                task.accumulate_null_space(robot, kin, H2, c2)
             for task in self._regularizers:
                 task.accumulate(robot, kin, W, c)
-            H += W
-            self._Hp[:] = H
+            bare = np.flatnonzero(np.diag(W) <= 0.0)
+            W[bare, bare] = 1e-9    # an input nothing else weighs: keeps the metric positive definite
+            measure = "arm" if self._climb is None else self._climb.measure
+            for task in self._null_space_terms:  # a regulariser's own null-space part (BaseTask's null weight)
+                task.accumulate_null_space(robot, kin, H2, c2, W, measure)
+            ft = self.frame_task
+            J = ft.jacobian(robot, kin)
+            # the range space is damped only near the pose task's singularities (RMRC's rule); the metric acts in
+            # the null space, with the secondary terms
+            r = J.shape[0]
+            lam2 = kernels.singular_damping(J, ft.singular_damping ** 2, ft.singular_threshold, self._G6[:r, :r],
+                                            self._L6[:r, :r])
+            Hp = self._Hp
+            Hp[:] = H
             self._cp[:] = c
-            if not kernels.add_projected(self.frame_task.jacobian(robot, kin), W, H2, c2, H, c):
-                H += H2     # the pose task is singular to the metric: fall back to the plain sum this tick
+            H2 += W
+            if (kernels.add_projected(J, W, H2, c2, H, c)
+                    and kernels.add_projected(J, W, W, self._zero_c, Hp, self._zero_c2)):
+                if lam2 > 0.0:      # the range-space damping lam2 P^T P, P = I - N = W^-1 J^T (J W^-1 J^T)^-1 J
+                    X = np.linalg.solve(W, J.T)
+                    P = X @ np.linalg.solve(J @ X, J)
+                    H += lam2 * (P.T @ P)
+                    Hp += lam2 * (P.T @ P)
+            else:
+                H += H2     # the pose task is singular to the metric: the plain sum this tick
                 c += c2
+                Hp += W
+                H.flat[:: robot.nv + 1] += lam2
+                Hp.flat[:: robot.nv + 1] += lam2
         else:
             for task in self.tasks:
                 task.accumulate(robot, kin, H, c)
@@ -264,6 +303,14 @@ class QPController:
             self.last_ratio = kernels.uniform_scale(H, c, lb, ub, v_max, *self._scale_work)
             if self.last_ratio > 1.0:
                 self._cp /= self.last_ratio
+            self._interior = False
+            if self.last_ratio > 0.0:       # the scaled unconstrained minimiser, on the free inputs
+                x, idx = self._scale_work[2], self._scale_work[3]
+                nf = int(np.count_nonzero(lb < ub))
+                m = self._minimiser
+                m.fill(0.0)
+                m[idx[:nf]] = x[:nf] / max(self.last_ratio, 1.0)
+                self._interior = (Gs is None and As is None and bool(np.all(m >= lb)) and bool(np.all(m <= ub)))
         self.last_qp = qp
         return qp
 
@@ -277,6 +324,9 @@ class QPController:
         if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.aux[fast_kernel.A_INTERIOR]:
             v, status = fast.sol.copy(), "solved"      # the unconstrained minimiser is in the box: it is the solution
             self.last_shortcut = True
+        elif qp is self._qp and self.interior_shortcut and self._interior:
+            v, status = self._minimiser.copy(), "solved"      # the same, for the modular build
+            self.last_shortcut = True
         else:
             v, status = self._backend_solve(qp)
             self.last_shortcut = False
@@ -287,7 +337,16 @@ class QPController:
                 worst, active = kernels.finalize_box(qp.lb, qp.ub, v, self.last_v, 1e-9)
             else:
                 worst, active = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
-            if active and qp.Hp is not None and self._kin is not None:
+            # a constraint at its bound that did not move the solution off the objective's unconstrained minimiser
+            # (the uniform scaling puts the fastest input exactly at its limit) leaves the projection exact
+            if active and not self.last_shortcut:
+                minimiser = None
+                if fast is not None and qp is self._qp_fast and fast.aux[fast_kernel.A_INTERIOR]:
+                    minimiser = fast.sol
+                elif qp is self._qp and self.last_ratio > 0.0:
+                    minimiser = self._minimiser
+                active = minimiser is None or not np.allclose(v, minimiser, rtol=1e-9, atol=1e-12)
+            if active and not self.last_shortcut and qp.Hp is not None and self._kin is not None:
                 v = self._two_stage(qp, v)
                 if self.last_stages > 1:
                     worst, _ = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
