@@ -273,7 +273,7 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
                 if lb[i] < ub[i]:
                     sol[i] = x[nf] * s
                     nf += 1
-                    if sol[i] < lb[i] or sol[i] > ub[i]:
+                    if not (lb[i] <= sol[i] <= ub[i]):     # NaN fails this too
                         inside = False
                 else:
                     sol[i] = 0.0

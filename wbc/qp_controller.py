@@ -322,9 +322,15 @@ class QPController:
         minimiser); to solve a changed problem, change and pass a copy (``qp.copy()``), which goes to the solver."""
         fast = self._fast
         if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.aux[fast_kernel.A_INTERIOR]:
-            v, status = fast.sol.copy(), "solved"      # the unconstrained minimiser is in the box: it is the solution
+            # the unconstrained minimiser is in the box (finite, checked by the kernel): it is the solution, and
+            # nothing is left to check or clip
+            v = fast.sol.copy()
+            self.last_v[:] = v
             self.last_shortcut = True
-        elif qp is self._qp and self.interior_shortcut and self._interior:
+            self.last_stages = 1
+            self.status = "solved"
+            return v
+        if qp is self._qp and self.interior_shortcut and self._interior:
             v, status = self._minimiser.copy(), "solved"      # the same, for the modular build
             self.last_shortcut = True
         else:
