@@ -44,7 +44,10 @@ class BaseTask(Task):
     share with the base held); on the other ticks the base climbs as RMRC's does. Without that condition, on a tenth
     of the held-out Panda's far reaches the minimum fell 2e-6 to 1.6e-4 below RMRC's (the last 0.2 mm of the
     approach lowered M while the base was held); with the pose share alone as the test (g . v_r >= 0) the hold
-    rarely engaged and saved little base travel.
+    rarely engaged and saved little base travel. Measured with the condition (examples/compare_rmrc_qp.py's far
+    reaches and 64 more per robot): wherever RMRC's path stays inside the joint limits the base travels no further
+    than RMRC's (up to 16 % less; one Panda reach 21 um further over 0.34 m), at the same minimum arm manipulability
+    within 1e-6.
 
     A heavy near-target cost (cost_near 0.5 over distance 0.15 m) makes fine corrections arm-only without locking
     the base, but the arm then stretches through the last 15 cm (the minimum arm manipulability fell from about

@@ -176,3 +176,25 @@ def test_a_configuration_that_is_not_finite_is_refused_by_both_builds(fast_path)
         ctrl.velocity(q, T)
     with pytest.raises(wbc.TargetError, match="not finite"):
         robot.integrate(robot.neutral(), np.full(robot.nv, np.inf), 0.002)
+
+
+@pytest.mark.parametrize("fast_path", [True, False])
+def test_the_hold_and_the_singular_damping_settings_take_effect(fast_path):
+    """BaseTask.hold_cost / hold_distance and FrameTask.singular_damping / singular_threshold, assigned between
+    ticks, change the next command (the fast path repacks them)."""
+    robot, ctrl, q, T = _small_reach(fast_path=fast_path)
+    T = robot.fk(q)
+    T[:3, 3] += [1e-4, 0.0, 0.0]           # on the target: the hold applies where it keeps M from falling
+    base = next(t for t in ctrl.tasks if type(t).__name__ == "BaseTask")
+    held = ctrl.velocity(q, T)
+    base.hold_cost = 0.0
+    free = ctrl.velocity(q, T)
+    base.hold_cost, base.hold_distance = 1e-2, 1e-6   # a hold distance far below the error: no hold either
+    assert np.allclose(ctrl.velocity(q, T), free, atol=1e-12)
+    assert not np.allclose(held, free, atol=1e-9)
+    assert np.abs(held[:2]).max() < np.abs(free[:2]).max()
+    ctrl.frame_task.singular_threshold = 10.0          # every configuration counts as near-singular now
+    damped = ctrl.velocity(q, T)
+    ctrl.frame_task.singular_damping = 0.0
+    assert np.allclose(ctrl.velocity(q, T), free, atol=1e-12)
+    assert not np.allclose(damped, free, atol=1e-9)

@@ -84,6 +84,29 @@ def test_a_reachable_target_near_a_limit_is_reached_with_the_secondary_tasks_on(
     assert np.all(q[robot.arm_idx] >= robot.q_min[robot.arm_idx])
 
 
+def test_a_posture_pulling_past_a_limit_stalls_the_one_qp_form_but_not_the_two_stage_solve(robot, monkeypatch):
+    """The same reach with a posture (cost 0.1) pulling j4 1 rad past the limit the damper holds it at: the two-stage
+    solve reaches the target; with it switched off, the blocked pull leaks into the pose and the arm stops
+    millimetres short (measured 8-24 mm), the stall this solve exists to prevent."""
+    q_goal = _home(robot)
+    j4 = robot.arm_idx[4]
+    q_goal[j4] = robot.q_min[j4] + 0.05
+    T = robot.fk(q_goal)
+    errors = {}
+    for two_stage in (True, False):
+        ctrl = wbc.QPController(robot)
+        q_ref = _home(robot)
+        q_ref[j4] = robot.q_min[j4] - 1.0
+        ctrl.tasks[2].set_reference(robot, q_ref)
+        ctrl.tasks[2].cost = 0.1
+        if not two_stage:
+            monkeypatch.setattr(ctrl, "_two_stage", lambda qp, v: v)
+        q, _ = _run(ctrl, _home(robot), T, 3000)
+        errors[two_stage] = np.linalg.norm(robot.fk(q)[:3, 3] - T[:3, 3])
+        assert np.all(q[robot.arm_idx] >= robot.q_min[robot.arm_idx])
+    assert errors[True] < 1e-4 and errors[False] > 3e-3, errors
+
+
 def test_the_damper_speaks_each_joints_units(robot):
     """A prismatic joint's influence and safety distances are metres (0.03 / 0.004 by default), not 0.15 rad read as
     metres: 0.1 m from its limit the lift is free, 0.02 m from it it is bounded; a revolute joint 0.1 rad away is
