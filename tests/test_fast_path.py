@@ -198,3 +198,15 @@ def test_the_hold_and_the_singular_damping_settings_take_effect(fast_path):
     ctrl.frame_task.singular_damping = 0.0
     assert np.allclose(ctrl.velocity(q, T), free, atol=1e-12)
     assert not np.allclose(damped, free, atol=1e-9)
+
+
+def test_the_modular_build_takes_the_shortcut_only_from_its_own_scaling():
+    """The modular build returns its scaled minimiser when it lies in the box, and calls the solver once the scaling
+    is switched off (no stale minimiser from an earlier tick)."""
+    robot, ctrl, q, T = _small_reach(fast_path=False)
+    v = ctrl.velocity(q, T)
+    assert ctrl.last_shortcut and ctrl.status == "solved"
+    ctrl.scale_to_limits = False
+    v_solver = ctrl.velocity(q, T)
+    assert not ctrl.last_shortcut and ctrl.status == "solved"
+    assert np.allclose(v, v_solver, atol=1e-6)

@@ -60,8 +60,9 @@ def default_tasks(robot: RobotModel) -> list[Task]:
     2e-5, whose linear term over that 1e-5 curvature gives RMRC's climb rate k_null = 2; posture at cost 0 (off:
     RMRC has none, and any posture weight changes the null-space metric; set a cost to use it); the base's hold
     once the end-effector is on a still target (BaseTask.hold_cost). So when no constraint is active the command
-    is RMRC's (to the damping's 1e-5 in the pseudo-inverse) until the target is reached, after which the arm climbs
-    alone; where RMRC would cross a joint limit the dampers hold the arm inside and the hierarchy keeps the pose.
+    is RMRC's (to 1e-7, tested) until the target is reached, after which the arm climbs alone where that keeps its
+    manipulability rising; where RMRC would cross a joint limit the dampers hold the arm inside and the hierarchy
+    keeps the pose.
     Measured on examples/compare_rmrc_qp.py (README)."""
     frame = FrameTask()
     tasks: list[Task] = [frame, ManipulabilityTask(cost=2e-5), PostureTask(robot, cost=0.0)]
@@ -298,12 +299,12 @@ class QPController:
         qp.rows = rows
         qp.Hp, qp.cp = (self._Hp, self._cp) if self._project and self._secondary else (None, None)
         self.last_ratio = 0.0
+        self._interior = False
         if self.scale_to_limits:
             v_max = robot.v_max if self._vlim is None else self._vlim.scale * robot.v_max
             self.last_ratio = kernels.uniform_scale(H, c, lb, ub, v_max, *self._scale_work)
             if self.last_ratio > 1.0:
                 self._cp /= self.last_ratio
-            self._interior = False
             if self.last_ratio > 0.0:       # the scaled unconstrained minimiser, on the free inputs
                 x, idx = self._scale_work[2], self._scale_work[3]
                 nf = int(np.count_nonzero(lb < ub))
