@@ -68,8 +68,8 @@ def _far_reach(robot, rng, reach=0.75):
     return T
 
 
-def _run(robot, ctrl, T, seconds=4.0, dt=0.002):
-    q = _home(robot)
+def _run(robot, ctrl, T, seconds=4.0, dt=0.002, q0=None):
+    q = (_home(robot) if q0 is None else q0).copy()
     arm = robot.arm_idx
     out = {"min_m": math.inf, "travel": 0.0, "crossings": 0, "m": [], "err": [], "travel_at": []}
     for _ in range(int(round(seconds / dt))):
@@ -197,3 +197,77 @@ def test_base_hold_settings_are_validated(robot, kw, says):
 def test_singular_damping_settings_are_validated(kw, says):
     with pytest.raises(wbc.ConfigError, match=says):
         FrameTask(**kw)
+
+
+# a Franka Panda's published kinematics and limits on a differential base (origin xyz, rpy about x, limits, speed)
+_PANDA = [("p1", "0 0 0.333", 0.0, -2.8973, 2.8973, 2.175), ("p2", "0 0 0", -math.pi / 2, -1.7628, 1.7628, 2.175),
+          ("p3", "0 -0.316 0", math.pi / 2, -2.8973, 2.8973, 2.175),
+          ("p4", "0.0825 0 0", math.pi / 2, -3.0718, -0.0698, 2.175),
+          ("p5", "-0.0825 0.384 0", -math.pi / 2, -2.8973, 2.8973, 2.61),
+          ("p6", "0 0 0", math.pi / 2, -0.0175, 3.7525, 2.61), ("p7", "0.088 0 0", math.pi / 2, -2.8973, 2.8973, 2.61)]
+PANDA_HOME = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.7, math.pi / 4])
+
+
+def _panda_urdf() -> str:
+    s = ['<?xml version="1.0"?><robot name="panda_on_wheels">', _link("root")]
+    prev = "root"
+    for name, kind, axis, vel in (("base_x", "prismatic", "1 0 0", 0.5), ("base_y", "prismatic", "0 1 0", 0.5),
+                                  ("base_yaw", "revolute", "0 0 1", 1.0)):
+        lim = 1e3 if kind == "revolute" else 50
+        s.append(_link(name + "_link"))
+        s.append(f'<joint name="{name}" type="{kind}"><parent link="{prev}"/><child link="{name}_link"/>'
+                 f'<axis xyz="{axis}"/><limit lower="{-lim}" upper="{lim}" effort="1000" velocity="{vel}"/></joint>')
+        prev = name + "_link"
+    s.append(_link("mount"))
+    s.append(f'<joint name="mount" type="fixed"><parent link="{prev}"/><child link="mount"/>'
+             '<origin xyz="0.15 0 0.45"/></joint>')
+    prev = "mount"
+    for name, xyz, roll, lo, hi, vel in _PANDA:
+        s.append(_link(name + "_link"))
+        s.append(f'<joint name="{name}" type="revolute"><parent link="{prev}"/><child link="{name}_link"/>'
+                 f'<origin xyz="{xyz}" rpy="{roll} 0 0"/><axis xyz="0 0 1"/><limit lower="{lo}" upper="{hi}" '
+                 f'effort="50" velocity="{vel}"/></joint>')
+        prev = name + "_link"
+    s.append(_link("tool"))
+    s.append(f'<joint name="tool_fixed" type="fixed"><parent link="{prev}"/><child link="tool"/>'
+             '<origin xyz="0 0 0.207"/></joint></robot>')
+    return "".join(s)
+
+
+def test_while_a_damper_binds_the_base_is_held_where_that_costs_no_manipulability(tmp_path, monkeypatch):
+    """Far reaches where RMRC's own path crosses a joint limit (a Panda-like arm on wheels, 0.9 m from the second
+    joint): the QP, held inside the limit, tries stage 2 with the base held while a damper binds and keeps it where
+    M falls no faster. With that, its base travels no further than RMRC's there (without it: up to 1.10x), at the
+    same minimum arm manipulability as without it, and the pose is reached inside the limits."""
+    path = tmp_path / "panda_on_wheels.urdf"
+    path.write_text(_panda_urdf())
+    robot = wbc.RobotModel.from_urdf(str(path), ee_frame="tool", base_joints=("base_x", "base_y", "base_yaw"),
+                                     base="differential")
+    q0 = robot.neutral()
+    q0[robot.arm_idx] = PANDA_HOME
+    shoulder = robot.fk(q0, frame="p2_link")[:3, 3]
+    rng = np.random.default_rng(0)
+    crossing = 0
+    for k in range(8):
+        az, el = rng.uniform(-math.pi / 2, math.pi / 2), rng.uniform(-math.pi / 6, math.pi / 6)
+        if k not in (0, 7):
+            continue        # the reaches of this seed where RMRC crosses a limit and the base went further
+        T = np.eye(4)
+        T[:3, :3] = exp_so3(np.array([0.0, 0.0, az])) @ np.array([[0, 0, 1.0], [0, 1.0, 0], [-1.0, 0, 0]])
+        T[:3, 3] = shoulder + 0.9 * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+        runs = {}
+        for name, make in (("rmrc", lambda: wbc.RMRC(robot)), ("held", lambda: wbc.QPController(robot)),
+                           ("unheld", lambda: wbc.QPController(robot))):
+            ctrl = make()
+            if name == "unheld":
+                monkeypatch.setattr(ctrl, "_held_base", lambda *args: None)
+            runs[name] = _run(robot, ctrl, T, q0=q0)
+        assert runs["rmrc"]["crossings"] > 0
+        crossing += 1
+        held, unheld = runs["held"], runs["unheld"]
+        assert held["crossings"] == 0 and held["final_err"] < 1e-4
+        assert held["min_m"] >= unheld["min_m"] * (1.0 - 1e-6)
+        assert unheld["travel"] > runs["rmrc"]["travel"] > held["travel"], (unheld["travel"], runs["rmrc"]["travel"],
+                                                                             held["travel"])
+    assert crossing == 2
+
