@@ -24,23 +24,32 @@ def _link(name: str) -> str:
             'ixz="0" iyz="0"/></inertial></link>')
 
 
-def _urdf() -> str:
-    s = ['<?xml version="1.0"?><robot name="seven_on_wheels">', _link("root")]
+def _chain_urdf(robot: str, joints: list, tool_z: float) -> str:
+    """A serial chain, one link per joint: (name, kind, axis, xyz, roll, lower, upper, speed) each ("fixed": no axis
+    or limit), then a tool frame tool_z along the last link's z."""
+    s = [f'<?xml version="1.0"?><robot name="{robot}">', _link("root")]
     prev = "root"
-    joints = [("base_x", "prismatic", "1 0 0", "0 0 0", -50, 50, 0.5),
-              ("base_y", "prismatic", "0 1 0", "0 0 0", -50, 50, 0.5),
-              ("base_yaw", "revolute", "0 0 1", "0 0 0", -1e3, 1e3, 1.0)]
-    joints += [(n, "revolute", axis, xyz, -lim, lim, 1.5) for n, axis, xyz, lim in _ARM]
-    for name, kind, axis, xyz, lo, hi, vel in joints:
+    for name, kind, axis, xyz, roll, lo, hi, vel in joints:
         s.append(_link(name + "_link"))
+        moving = "" if kind == "fixed" else (f'<axis xyz="{axis}"/><limit lower="{lo}" upper="{hi}" effort="50" '
+                                               f'velocity="{vel}"/>')
         s.append(f'<joint name="{name}" type="{kind}"><parent link="{prev}"/><child link="{name}_link"/>'
-                 f'<origin xyz="{xyz}"/><axis xyz="{axis}"/><limit lower="{lo}" upper="{hi}" effort="50" '
-                 f'velocity="{vel}"/></joint>')
+                 f'<origin xyz="{xyz}" rpy="{roll} 0 0"/>{moving}</joint>')
         prev = name + "_link"
     s.append(_link("tool"))
     s.append(f'<joint name="tool_fixed" type="fixed"><parent link="{prev}"/><child link="tool"/>'
-             '<origin xyz="0 0 0.1"/></joint></robot>')
+             f'<origin xyz="0 0 {tool_z}"/></joint></robot>')
     return "".join(s)
+
+
+_BASE = [("base_x", "prismatic", "1 0 0", "0 0 0", 0.0, -50, 50, 0.5),
+         ("base_y", "prismatic", "0 1 0", "0 0 0", 0.0, -50, 50, 0.5),
+         ("base_yaw", "revolute", "0 0 1", "0 0 0", 0.0, -1e3, 1e3, 1.0)]
+
+
+def _urdf() -> str:
+    return _chain_urdf("seven_on_wheels", _BASE + [(n, "revolute", axis, xyz, 0.0, -lim, lim, 1.5)
+                                                  for n, axis, xyz, lim in _ARM], 0.1)
 
 
 @pytest.fixture(scope="module")
@@ -209,29 +218,8 @@ PANDA_HOME = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.7, math.pi / 4])
 
 
 def _panda_urdf() -> str:
-    s = ['<?xml version="1.0"?><robot name="panda_on_wheels">', _link("root")]
-    prev = "root"
-    for name, kind, axis, vel in (("base_x", "prismatic", "1 0 0", 0.5), ("base_y", "prismatic", "0 1 0", 0.5),
-                                  ("base_yaw", "revolute", "0 0 1", 1.0)):
-        lim = 1e3 if kind == "revolute" else 50
-        s.append(_link(name + "_link"))
-        s.append(f'<joint name="{name}" type="{kind}"><parent link="{prev}"/><child link="{name}_link"/>'
-                 f'<axis xyz="{axis}"/><limit lower="{-lim}" upper="{lim}" effort="1000" velocity="{vel}"/></joint>')
-        prev = name + "_link"
-    s.append(_link("mount"))
-    s.append(f'<joint name="mount" type="fixed"><parent link="{prev}"/><child link="mount"/>'
-             '<origin xyz="0.15 0 0.45"/></joint>')
-    prev = "mount"
-    for name, xyz, roll, lo, hi, vel in _PANDA:
-        s.append(_link(name + "_link"))
-        s.append(f'<joint name="{name}" type="revolute"><parent link="{prev}"/><child link="{name}_link"/>'
-                 f'<origin xyz="{xyz}" rpy="{roll} 0 0"/><axis xyz="0 0 1"/><limit lower="{lo}" upper="{hi}" '
-                 f'effort="50" velocity="{vel}"/></joint>')
-        prev = name + "_link"
-    s.append(_link("tool"))
-    s.append(f'<joint name="tool_fixed" type="fixed"><parent link="{prev}"/><child link="tool"/>'
-             '<origin xyz="0 0 0.207"/></joint></robot>')
-    return "".join(s)
+    arm = [(n, "revolute", "0 0 1", xyz, roll, lo, hi, vel) for n, xyz, roll, lo, hi, vel in _PANDA]
+    return _chain_urdf("panda_on_wheels", _BASE + [("mount", "fixed", "", "0.15 0 0.45", 0.0, 0, 0, 0)] + arm, 0.207)
 
 
 def test_while_a_damper_binds_the_base_is_held_where_that_costs_no_manipulability(tmp_path, monkeypatch):
