@@ -9,7 +9,7 @@ and the robot factories (``wbc.sim.mobile_wam``) stays free of MuJoCo.
 
 from __future__ import annotations
 
-import importlib
+from wbc.lazy_exports import lazy_exports
 
 from .paths import ASSETS_DIR, MOBILE_WAM_XML
 
@@ -33,15 +33,4 @@ _LAZY = {
 
 __all__ = ["ASSETS_DIR", "MOBILE_WAM_XML", *_LAZY]
 
-
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'wbc.sim' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, __all__)

@@ -19,6 +19,7 @@ from .errors import (
 )
 from .insertion import ForceInsertion, InsertionConfig, InsertionResult
 from .insertion_trial import run_insertion
+from .lazy_exports import lazy_exports
 from .manipulability import manipulability_gradient_of, manipulability_of
 from .moves import GoToPose, JointPose, MoveResult, MoveStatus, Spiral, Velocity, make_controller, run_move
 from .placo_controller import PlacoController
@@ -47,12 +48,7 @@ set_mjcf_reference(_mjcf_reference)
 _LAZY = {"run_trial": "trial", "InsertionTrialResult": "insertion_trial"}
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        import importlib
-
-        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-    raise AttributeError(f"module 'wbc' has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _LAZY, _LAZY)[0]     # dir(wbc) stays the module's own
 
 
 __all__ = [

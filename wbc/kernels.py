@@ -618,16 +618,9 @@ def uniform_scale(H: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray, 
             Hf[a, b] = H[idx[a], idx[b]]
     if not _cholesky(Hf[:nf, :nf], Lf[:nf, :nf]):
         return 0.0
-    for a in range(nf):                       # forward substitution, L y = -c_f
-        t = -c[idx[a]]
-        for k in range(a):
-            t -= Lf[a, k] * x[k]
-        x[a] = t / Lf[a, a]
-    for a in range(nf - 1, -1, -1):           # back substitution, L^T v = y
-        t = x[a]
-        for k in range(a + 1, nf):
-            t -= Lf[k, a] * x[k]
-        x[a] = t / Lf[a, a]
+    for a in range(nf):
+        x[a] = -c[idx[a]]
+    _cho_solve_vec(Lf[:nf, :nf], x[:nf], x[:nf])     # H_f x = -c_f
     ratio = 0.0
     for a in range(nf):
         vm = v_max[idx[a]]

@@ -352,14 +352,16 @@ class QPController:
                 worst, active = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
             # a constraint at its bound that did not move the solution off the objective's unconstrained minimiser
             # (the uniform scaling puts the fastest input exactly at its limit) leaves the projection exact
-            if active and not self.last_shortcut:
+            if self.last_shortcut:
+                active = False
+            elif active:
                 minimiser = None
                 if fast is not None and qp is self._qp_fast and fast.aux[fast_kernel.A_INTERIOR]:
                     minimiser = fast.sol
                 elif qp is self._qp and self.last_ratio > 0.0:
                     minimiser = self._minimiser
                 active = minimiser is None or not np.allclose(v, minimiser, rtol=1e-9, atol=1e-12)
-            if active and not self.last_shortcut and qp.Hp is not None and self._kin is not None:
+            if active and qp.Hp is not None and self._kin is not None:
                 v = self._two_stage(qp, v)
                 if self.last_stages > 1:
                     worst, _ = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)

@@ -7,7 +7,7 @@ imports one module of this package, does not import viser and the executive.
 
 from __future__ import annotations
 
-import importlib
+from wbc.lazy_exports import lazy_exports
 
 _LAZY = {
     "TeleopApp": "app", "TeleopSession": "session", "Frame": "session", "ReplayApp": "replay_app",
@@ -17,15 +17,4 @@ _LAZY = {
 
 __all__ = sorted(_LAZY)
 
-
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'wbc.teleop' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, __all__)
