@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
 
 from wbc.errors import ConfigError
-from wbc.robot_model import Kinematics, RobotModel
-
-from .constraint import Constraint, ConstraintTerm, TickContext
+from wbc.model.robot_model import Kinematics, RobotModel
 
 
 class AccelerationLimit(ConstraintTerm):

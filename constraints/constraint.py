@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wbc.robot_model import Kinematics, RobotModel
+from wbc.model.robot_model import Kinematics, RobotModel
 
 
 def _empty(nv: int) -> np.ndarray:

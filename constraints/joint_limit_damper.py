@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
 
-from wbc import kernels
-from wbc.errors import ConfigError, positive
-from wbc.robot_model import Kinematics, RobotModel, _joint_kind
+from wbc.control import kernels
+from wbc.errors import ConfigError
+from wbc.geometry.validation import positive
+from wbc.model.robot_model import Kinematics, RobotModel, _joint_kind
 from wbc.settings import Setting
-
-from .constraint import Constraint, ConstraintTerm, TickContext
 
 
 def _check(name: str, rho_i: float, rho_s: float, eta: float, unit: str) -> tuple[float, float, float]:

@@ -5,11 +5,10 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import numpy as np
+from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
 
 from wbc.errors import unknown_name
-from wbc.robot_model import Kinematics, RobotModel
-
-from .constraint import Constraint, ConstraintTerm, TickContext
+from wbc.model.robot_model import Kinematics, RobotModel
 
 
 class LockedJoints(ConstraintTerm):

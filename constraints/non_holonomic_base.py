@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
 
-from wbc.robot_model import Kinematics, RobotModel
-
-from .constraint import Constraint, ConstraintTerm, TickContext
+from wbc.model.robot_model import Kinematics, RobotModel
 
 
 class NonHolonomicBase(ConstraintTerm):

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
 
 from wbc.errors import ConfigError
-from wbc.robot_model import Kinematics, RobotModel
+from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import Setting
-
-from .constraint import Constraint, ConstraintTerm, TickContext
 
 
 def _scale(name: str, value) -> float:

@@ -48,7 +48,7 @@ import numpy as np
 from tqdm import tqdm
 
 import wbc
-from wbc.rotations import rotation_angle
+from wbc.geometry.rotations import rotation_angle
 
 DT = 0.002
 TOL_MM, TOL_DEG = 1.0, 1.0

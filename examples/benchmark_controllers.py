@@ -86,7 +86,7 @@ def controller_specs(robot: wbc.RobotModel, q0: np.ndarray) -> list[tuple[str, s
         specs.append(("wbc.QPController", "-", None))
 
     def placo_row():
-        from wbc.placo_controller import PlacoController
+        from wbc.control.placo_controller import PlacoController
         return WbcAdapter(PlacoController(robot, dt=DT), robot, q0, "wbc.PlacoController", "placo (eiquadprog)",
                           terms=PLACO_TERMS)
 

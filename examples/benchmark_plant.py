@@ -14,10 +14,10 @@ plant step, and the physics outcome of each cycle; the run is repeated (``--repe
 since the machine is shared. ``--quick`` runs one short cycle once (for the test suite).
 
 Insertions (``--insertions N``, default 5; 1 with ``--quick``): the real job, N seeded force insertions
-(wbc.insertion_trial.run_insertion: arm deployment, approach, touch, spiral under the contact hold, insert, check,
-release, each a wbc.moves.run_move over the plant with the same controller kind, base locked), timed whole: simulated
-time over wall time, including each trial's set-up (plant and controller construction). Reported beside the loop's
-figure as ``insertion``: it also pays for the constrained-move runner (reference, regulator, hard limits, forward
+(wbc.trials.insertion_trial.run_insertion: arm deployment, approach, touch, spiral under the contact hold, insert,
+check, release, each a wbc.moves.run_move over the plant with the same controller kind, base locked), timed whole:
+simulated time over wall time, including each trial's set-up (plant and controller construction). Reported beside the
+loop's figure as ``insertion``: it also pays for the constrained-move runner (reference, regulator, hard limits, forward
 kinematics every tick).
 
 Campaign (``--campaign N``): N seeded straight pushes (random offsets 0-6 mm from the target, tilts up to 2 deg,
@@ -176,7 +176,7 @@ def benchmark(args) -> dict:
 
 def insertions(kind: str, n: int) -> dict:
     """Real-time factor of ``n`` seeded force insertions with controller ``kind`` (see the module docstring)."""
-    from wbc.insertion_trial import run_insertion
+    from wbc.trials.insertion_trial import run_insertion
 
     run_insertion(0, controller=kind, record=False)          # warm up (compiled kernels, caches, the scene)
     sim = wall = 0.0

@@ -4,8 +4,8 @@ SPEC 5's measured behaviour of the source's stereo vision (1024x768): estimate e
 that grows sharply with distance, over 3 mm standard deviation at about 1.5 m; unreliable beyond 3 m; the tag covers
 about 4e4 px at 0.5 m and 1e4 px at 1 m. This script sweeps the degradation of the rendered images (contrast about
 mid-grey, Gaussian blur sigma [px], pixel noise sigma [grey levels]; :func:`wbc.sim.cameras.degrade`) with the seeded
-calibration error kept on, measures the rendered pipeline (:func:`wbc.experiments.vision.measure_vision`) and picks the
-setting that reproduces those figures. Its choice is :data:`wbc.sim.cameras.DEFAULT_DEGRADATION`.
+calibration error kept on, measures the rendered pipeline (:func:`wbc.trials.vision_experiment.measure_vision`) and
+picks the setting that reproduces those figures. Its choice is :data:`wbc.sim.cameras.DEFAULT_DEGRADATION`.
 
 Two stages: a screen of a coarse grid (contrast 0.4 and 0.2, blur 0.8 and 1.5 px, noise/contrast 50 to 110, and
 NOTES' setting) at 1.5 m and 3 m; then, for the candidates whose spread at 1.5 m lies near the target, the full set of
@@ -34,8 +34,8 @@ from tqdm import tqdm
 from wbc.sim.cameras import DEFAULT_DEGRADATION
 from wbc.sim.vision_rig import VisionRig
 
-from wbc.experiments.vision import measure_vision
 from wbc.perception import Fiducial, StereoCalibration, StereoTagPipeline
+from wbc.trials.vision_experiment import measure_vision
 
 RESULTS = pathlib.Path(__file__).resolve().parent / "results"
 

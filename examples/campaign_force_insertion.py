@@ -1,9 +1,9 @@
-"""Campaign of the force insertion (issue 4, "Done when"): N seeded trials of wbc.insertion over the MuJoCo plant, each
-from a rough alignment with an error drawn uniformly in a 20 mm disc in the board's plane (seeds 0..N-1).
+"""Campaign of the force insertion (issue 4, "Done when"): N seeded trials of wbc.executive.insertion over the MuJoCo
+plant, each from a rough alignment with an error drawn uniformly in a 20 mm disc in the board's plane (seeds 0..N-1).
 
 Each trial's result is appended to a JSONL file as one line and flushed as the trial ends (seed, config, every
 attempt's phases with their outcomes and times, success, the hole the plug went into, penetration); a run resumes from
-that file, skipping the seeds already in it (wbc.campaign.run_campaign). The summary (successes / N, success %,
+that file, skipping the seeds already in it (wbc.campaign.runner.run_campaign). The summary (successes / N, success %,
 successes in under 15 s of simulated time, attempts, time per attempt and per trial, wrong-hole count, deepest contact
 penetration, the failures with their reasons) is printed as a markdown table and written next to the JSONL as .md and
 .json. The bar of the issue: at least 95 of 100 trials succeed, each in under 15 s of simulated time.
@@ -21,8 +21,8 @@ import pathlib
 import sys
 import time
 
-from wbc.campaign import run_campaign
-from wbc.insertion_trial import InsertionTrial, summarize, summary_markdown
+from wbc.campaign.runner import run_campaign
+from wbc.trials.insertion_trial import InsertionTrial, summarize, summary_markdown
 
 HERE = pathlib.Path(__file__).resolve().parent
 TIME_LIMIT = 15.0       # [s] of simulated time per trial (the issue's bar)

@@ -38,7 +38,7 @@ import time
 import numpy as np
 
 import wbc
-from wbc.rotations import exp_so3, rotation_angle
+from wbc.geometry.rotations import exp_so3, rotation_angle
 
 DT = 0.002
 HOME_ARM = np.array([0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0])
@@ -168,7 +168,7 @@ def controllers(robot: wbc.RobotModel) -> dict:
     """Factories taking ``arm_only``: the base locked (RMRC and placo drop its columns, the QP adds a row)."""
     from wbc.constraints import LockedJoints
 
-    from wbc.qp_controller import default_constraints
+    from wbc.control.qp_controller import default_constraints
 
     return {
         "RMRC": lambda arm_only: wbc.RMRC(robot, dt=DT, lock_base=arm_only),

@@ -75,7 +75,7 @@ def main(argv=None) -> int:
     _example("force_gain_study").main(["--out", str(out / "force_gain_study.png"), *q])
     _example("force_insertion").main(["--out", str(out / "force_insertion.png"), *q])
     _example("trial_figure").main(["--out", str(out / "vsfi_trial.png")])
-    from wbc.campaign_strategies import run_strategy_campaign
+    from wbc.campaign.strategies import run_strategy_campaign
 
     grid_kw = {"max_trials": 2} if args.quick else {}
     grid = run_strategy_campaign("grid", out / "campaign_grid", workers=args.workers, resume=True, progress=False,

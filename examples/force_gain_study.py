@@ -15,7 +15,7 @@ contact-holding gain 0.0015 read as m/(N s). The study lifts the 60 N safety lim
 would trip it at its first impact).
 
 Writes a PNG of the three estimated force responses and a JSON of their rise and settling times, overshoot and
-oscillation figures (wbc.force_servo.step_metrics). ``--quick`` runs shorter responses (for the tests).
+oscillation figures (wbc.moves.force_servo.step_metrics). ``--quick`` runs shorter responses (for the tests).
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ import time
 import numpy as np
 from wbc.sim import Plant, approach_pose, build_scene, mobile_wam, solve_arm
 
-from wbc.force_servo import SOURCE_GAINS, force_step
 from wbc.moves import make_controller
+from wbc.moves.force_servo import SOURCE_GAINS, force_step
 
 HERE = pathlib.Path(__file__).resolve().parent
 SCALE = 0.05            # [m/(N s)] per unit of the source's gain

@@ -2,10 +2,10 @@
 
 The base is parked in front of the task board, the arm deploys (a joint-pose move), and the rough alignment is the true
 pose of the target hole plus a seeded error of up to 20 mm in the board's plane (the stand-alone force insertion; the
-whole trials of `wbc run` align by vision). Then the constrained moves of wbc.insertion: approach a 10 mm stand-off,
-touch the board (F_z <= -12 N), spiral for the hole while a regulator holds F_z at -14 N (stop when |F_xy| > 20 N), push
-until the plug bottoms out (F_z <= -40 N), and pull back: a stop at F_z > +20 N says the plug held. Retried up to 3
-times.
+whole trials of `wbc run` align by vision). Then the constrained moves of wbc.executive.insertion: approach a 10 mm
+stand-off, touch the board (F_z <= -12 N), spiral for the hole while a regulator holds F_z at -14 N (stop when |F_xy| >
+20 N), push until the plug bottoms out (F_z <= -40 N), and pull back: a stop at F_z > +20 N says the plug held. Retried
+up to 3 times.
 
 The figure plots the estimated force in the gripper frame (F_z, and |F_xy|), with the wrist force/torque sensor's
 ground truth faint behind it, and marks the moments the board was found, the hole found, the plug inserted and the
@@ -24,8 +24,8 @@ import sys
 
 import numpy as np
 
-from wbc.insertion import PHASES, RELEASE
-from wbc.insertion_trial import run_insertion
+from wbc.executive.insertion import PHASES, RELEASE
+from wbc.trials.insertion_trial import run_insertion
 
 HERE = pathlib.Path(__file__).resolve().parent
 EVENT_LABELS = {"board_found": "board found", "hole_found": "hole found", "plug_inserted": "plug inserted",

@@ -3,8 +3,8 @@
 A free rigid body is turned toward a target orientation R_d by a proportional law on its angular velocity
 (world frame), integrated exactly over each step: R <- exp([omega dt]x) R, with
 
-* the quaternion law   omega = k * wbc.rotations.orientation_error(R, R_d)      (2 d_eta d_q, with d_eta >= 0)
-* the Euler law        omega = k * wbc.rotations.euler_difference_error(R, R_d) (rpy(R_d) - rpy(R), wrapped)
+* the quaternion law   omega = k * wbc.geometry.rotations.orientation_error(R, R_d)      (2 d_eta d_q, with d_eta >= 0)
+* the Euler law        omega = k * wbc.geometry.rotations.euler_difference_error(R, R_d) (rpy(R_d) - rpy(R), wrapped)
 
 Scenarios: a target at 90 deg pitch reached from a generic start about 87 deg away, the same target from 179 deg
 away, and, as a control, a target at 30 deg pitch, far from gimbal lock.
@@ -38,7 +38,7 @@ import pathlib
 
 import numpy as np
 
-from wbc.rotations import (
+from wbc.geometry.rotations import (
     euler_difference_error,
     exp_so3,
     matrix_from_rpy,

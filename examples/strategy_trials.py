@@ -1,8 +1,8 @@
 """Whole trials of one strategy from seeded random starts in SPEC 10's grid area (board tag visible from the start).
 
-Each trial k draws its start from ``numpy.random.default_rng([seed, k])`` (:func:`wbc.trial.sample_start`) and runs
-with plant seed ``seed + k``; the records are appended to ``OUT.jsonl`` as each trial ends (flushed), and a summary
-table goes to ``OUT.md``.
+Each trial k draws its start from ``numpy.random.default_rng([seed, k])``
+(:func:`wbc.trials.strategy_trial.sample_start`) and runs with plant seed ``seed + k``; the records are appended to
+``OUT.jsonl`` as each trial ends (flushed), and a summary table goes to ``OUT.md``.
 
     python examples/strategy_trials.py --strategy vs-fi --vision render --trials 20 --out examples/results/vsfi_render
 """
@@ -18,7 +18,7 @@ import sys
 import numpy as np
 from tqdm import tqdm
 
-from wbc.trial import run_trial, sample_start
+from wbc.trials.strategy_trial import run_trial, sample_start
 
 
 def summary(records: list[dict]) -> dict:

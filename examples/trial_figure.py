@@ -1,8 +1,9 @@
 """One whole VS-FI trial, drawn: the base's path from its start to the board (top view) and the force during the
 insertion, with the phases the executive ran (SPEC 10's force trace, now inside a full trial).
 
-The trial is :func:`wbc.trial.run_trial`'s, wired here by hand so that every control tick can be recorded: the base's
-true pose and its odometry, the estimated end-effector force (what the robot sees) and the skill that was running.
+The trial is :func:`wbc.trials.strategy_trial.run_trial`'s, wired here by hand so that every control tick can be
+recorded: the base's true pose and its odometry, the estimated end-effector force (what the robot sees) and the skill
+that was running.
 
 Usage: python examples/trial_figure.py [--start X Y HEADING_DEG] [--seed N] [--vision project|render] [--out PATH.png]
 """
@@ -19,8 +20,8 @@ import numpy as np
 from wbc.sim import Plant
 
 from wbc.executive import Executive, StrategyParams, build_tree
-from wbc.insertion_trial import default_scene
-from wbc.trial import check_start, robot_side, start_base_pose
+from wbc.trials.insertion_trial import default_scene
+from wbc.trials.strategy_trial import check_start, robot_side, start_base_pose
 
 HERE = pathlib.Path(__file__).resolve().parent
 FORCE_PHASES = ("VS near waypoint", "touch", "find_hole", "insert", "check", "release")

@@ -2,7 +2,7 @@
 
 The board tag is put 0.5 to 3.5 m in front of the mobile WAM's stereo pair (facing it), rendered with the plant's
 image degradation (:data:`wbc.sim.cameras.DEFAULT_DEGRADATION`), and measured by the robot's perception with its
-seeded calibration error, frame by frame with a small pose jitter (:func:`wbc.experiments.vision.measure_vision`).
+seeded calibration error, frame by frame with a small pose jitter (:func:`wbc.trials.vision_experiment.measure_vision`).
 Plotted: the mean position error with a +-1 spread band (spread = std of the error along its largest principal axis),
 the spread alone, the tag's pixel area in the left image (log scale) and the detection rate, with SPEC 5's measured
 points marked: pixel area 4e4 at 0.5 m, 1e4 at 1 m, 0.25e4 at 3 m; spread over 3 mm at 1.5 m; errors generally under
@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 from wbc.sim.cameras import DEFAULT_DEGRADATION  # noqa: E402
 
-from wbc.experiments.vision import measure_vision  # noqa: E402
+from wbc.trials.vision_experiment import measure_vision  # noqa: E402
 
 RESULTS = pathlib.Path(__file__).resolve().parent / "results"
 DISTANCES = tuple(np.round(np.arange(0.5, 3.5 + 1e-9, 0.25), 2))   # [m]

@@ -9,9 +9,9 @@ and the robot factories (``wbc.sim.mobile_wam``) stays free of MuJoCo.
 
 from __future__ import annotations
 
-from wbc.lazy_exports import lazy_exports
+from wbc.sim.paths import ASSETS_DIR, MOBILE_WAM_XML
 
-from .paths import ASSETS_DIR, MOBILE_WAM_XML
+from wbc.lazy_exports import lazy_exports
 
 _LAZY = {
     "Plant": "plant", "PlantConfig": "plant", "Faults": "plant",

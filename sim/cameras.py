@@ -37,7 +37,8 @@ import numpy as np
 os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 
-from ..errors import ConfigError, positive  # noqa: E402
+from wbc.errors import ConfigError  # noqa: E402
+from wbc.geometry.validation import positive  # noqa: E402
 
 #: the scene flags (``MjvScene.flags``) the trimmed drawing turns off
 TRIMMED_RENDER_FLAGS = ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_HAZE", "mjRND_POST_PROCESSING")

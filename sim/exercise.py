@@ -11,9 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from wbc.sim.plant import Plant
 
-from ..robot_model import RobotModel
-from .plant import Plant
+from wbc.model.robot_model import RobotModel
 
 
 @dataclass

@@ -8,12 +8,12 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from wbc.sim.scene import HOLES
 
-from ..errors import ConfigError
-from .scene import HOLES
+from wbc.errors import ConfigError
 
 if TYPE_CHECKING:
-    from .plant import Plant
+    from wbc.sim.plant import Plant
 
 
 @dataclass
@@ -164,9 +164,8 @@ class GroundTruth:
         angle does: a sweep of the pan range in ``pan_step`` with the tilt that levels the pair's axis on the tag.
         For choosing start poses ("the board tag is visible from here", SPEC 10); the run's state is not touched."""
         import mujoco
-
-        from .tag_projection import TagProjector
-        from .tags import BOARD_TAG, tag_corners
+        from wbc.sim.tag_projection import TagProjector
+        from wbc.sim.tags import BOARD_TAG, tag_corners
 
         p = self._p
         m = p.model

@@ -2,7 +2,7 @@
 
 :meth:`wbc.RobotModel.from_mjcf` builds its kinematics with Pinocchio's MJCF reader, which gets some files wrong
 without a word. The core may not import MuJoCo, so ``wbc`` registers :class:`MjcfReference` as the factory the core
-calls (:func:`wbc.robot_model.set_mjcf_reference`); this class compiles the file with MuJoCo and answers:
+calls (:func:`wbc.model.robot_model.set_mjcf_reference`); this class compiles the file with MuJoCo and answers:
 
 * :attr:`root_placements`: the pose in the world of each body hung directly under ``<worldbody>`` without a joint,
   read from the compiled ``body_pos``/``body_quat``, so whatever the file wrote (``quat``, ``euler``, ``axisangle``,

@@ -74,19 +74,16 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
-
-from ..errors import ConfigError, TargetError  # noqa: E402
-from ..robot_interface import RobotInterface  # noqa: E402
-from . import plant_kernels as _k  # noqa: E402
-from .cameras import (  # noqa: E402
+from wbc.sim import plant_kernels as _k  # noqa: E402
+from wbc.sim.cameras import (  # noqa: E402
     CAMERA_GEOM_GROUPS,
     DEFAULT_DEGRADATION,
     StereoCameraModel,
     StereoCameras,
     camera_intrinsics,
 )
-from .ground_truth import GroundTruth, PlugState  # noqa: E402, F401  (PlugState: part of the plant's API)
-from .scene import (  # noqa: E402
+from wbc.sim.ground_truth import GroundTruth, PlugState  # noqa: E402, F401  (PlugState: part of the plant's API)
+from wbc.sim.scene import (  # noqa: E402
     ARM_JOINTS,
     ARM_POS_ACT,
     ARM_VEL_ACT,
@@ -100,8 +97,11 @@ from .scene import (  # noqa: E402
     SceneConfig,
     build_scene,
 )
-from .tag_projection import TagProjector  # noqa: E402
-from .tags import BOARD_TAG, WRIST_TAG, tag_corners  # noqa: E402
+from wbc.sim.tag_projection import TagProjector  # noqa: E402
+from wbc.sim.tags import BOARD_TAG, WRIST_TAG, tag_corners  # noqa: E402
+
+from wbc.errors import ConfigError, TargetError  # noqa: E402
+from wbc.robot_interface import RobotInterface  # noqa: E402
 
 SENSORS = ("joints", "torques", "odometry", "pan_tilt", "camera")
 #: ticks of joint and torque noise drawn at once

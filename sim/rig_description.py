@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-
-from .scene import Scene
-from .tags import BOARD_TAG, WRIST_TAG
+from wbc.sim.scene import Scene
+from wbc.sim.tags import BOARD_TAG, WRIST_TAG
 
 _FLIP = np.diag([1.0, -1.0, -1.0])
 

@@ -6,9 +6,9 @@ frames once, so that examples and tests do not repeat them.
 
 from __future__ import annotations
 
-from wbc.robot_model import RobotModel
+from wbc.sim.paths import MOBILE_WAM_XML
 
-from .paths import MOBILE_WAM_XML
+from wbc.model.robot_model import RobotModel
 
 #: The mobile WAM's planar base joints: slide x [m], slide y [m], hinge yaw [rad].
 MOBILE_WAM_BASE_JOINTS = ("base_x", "base_y", "base_yaw")

@@ -39,7 +39,7 @@ import numpy as np
 os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 
-from ..errors import ConfigError  # noqa: E402
+from wbc.errors import ConfigError  # noqa: E402
 
 __all__ = ["MeshPart", "BodyMeshes", "SceneMeshes"]
 

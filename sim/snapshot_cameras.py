@@ -37,10 +37,9 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
+from wbc.sim.cameras import StereoCameras  # noqa: E402
 
 from wbc.errors import ConfigError  # noqa: E402
-
-from .cameras import StereoCameras  # noqa: E402
 
 
 class StateRenderer:

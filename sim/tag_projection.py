@@ -44,10 +44,10 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+from wbc.sim.paths import ASSETS_DIR
+from wbc.sim.tags import tag_corners
 
-from ..errors import ConfigError
-from .paths import ASSETS_DIR
-from .tags import tag_corners
+from wbc.errors import ConfigError
 
 #: where :meth:`ProjectionNoise.load` reads the fitted model by default
 DEFAULT_NOISE_PATH = ASSETS_DIR / "projection_noise.json"

@@ -33,10 +33,9 @@ import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
+from wbc.sim.paths import ASSETS_DIR, MOBILE_WAM_XML
 
 from wbc.errors import ModelError
-
-from .paths import ASSETS_DIR, MOBILE_WAM_XML
 
 UNBOUNDED = 1.0e6
 _JOINT_TYPES = {int(mujoco.mjtJoint.mjJNT_HINGE): "revolute", int(mujoco.mjtJoint.mjJNT_SLIDE): "prismatic"}

@@ -23,18 +23,19 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
-
-from ..errors import ConfigError, positive  # noqa: E402
-from .cameras import (  # noqa: E402
+from wbc.sim.cameras import (  # noqa: E402
     DEFAULT_DEGRADATION,
     StereoCameraModel,
     StereoCameras,
     camera_poses,
     stereo_camera_model,
 )
-from .paths import MOBILE_WAM_XML  # noqa: E402
-from .scene import SceneConfig, _add_tag_geom, build_spec  # noqa: E402
-from .tags import BOARD_TAG, WRIST_TAG, TagSpec, tag_corners  # noqa: E402
+from wbc.sim.paths import MOBILE_WAM_XML  # noqa: E402
+from wbc.sim.scene import SceneConfig, _add_tag_geom, build_spec  # noqa: E402
+from wbc.sim.tags import BOARD_TAG, WRIST_TAG, TagSpec, tag_corners  # noqa: E402
+
+from wbc.errors import ConfigError  # noqa: E402
+from wbc.geometry.validation import positive  # noqa: E402
 
 #: the tags a rig can hold, by short name
 RIG_TAGS: dict[str, TagSpec] = {"board": BOARD_TAG, "wrist": WRIST_TAG}

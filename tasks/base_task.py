@@ -5,13 +5,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from wbc.tasks.frame_task import FrameTask
+from wbc.tasks.task import Task, as_nonnegative
 
-from wbc.errors import ConfigError, positive
-from wbc.robot_model import Kinematics, RobotModel
+from wbc.errors import ConfigError
+from wbc.geometry.validation import positive
+from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import Setting
-
-from .frame_task import FrameTask
-from .task import Task, as_nonnegative
 
 
 class BaseTask(Task):

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from wbc.tasks.task import Task
 
-from wbc.robot_model import Kinematics, RobotModel
-
-from .task import Task
+from wbc.model.robot_model import Kinematics, RobotModel
 
 
 class DampingTask(Task):

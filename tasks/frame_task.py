@@ -5,22 +5,22 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from wbc.tasks.task import Task, as_cost
 
-from wbc import kernels
-from wbc.errors import ConfigError, positive
-from wbc.pose_error import check_target, check_twist
-from wbc.robot_model import Kinematics, RobotModel
+from wbc.control import kernels
+from wbc.errors import ConfigError
+from wbc.geometry.pose_error import check_target, check_twist
+from wbc.geometry.validation import positive
+from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import Setting
-
-from .task import Task, as_cost
 
 
 class FrameTask(Task):
     """Pose of the end-effector frame: e = [p_d - p; e_o] in world axes, J = the whole-body Jacobian.
 
-    e_o is the quaternion orientation error of SPEC 4 (magnitude sin(angle), see wbc.rotations); the desired rate is
-    gain e with its linear part capped at ``max_lin_speed`` [m/s] so far targets are approached at a bounded speed,
-    plus the target's own twist when one is given (feed-forward: a moving target is then tracked without the lag
+    e_o is the quaternion orientation error of SPEC 4 (magnitude sin(angle), see wbc.geometry.rotations); the desired
+    rate is gain e with its linear part capped at ``max_lin_speed`` [m/s] so far targets are approached at a bounded
+    speed, plus the target's own twist when one is given (feed-forward: a moving target is then tracked without the lag
     |twist| / gain of the proportional law alone).
     Costs: ``position_cost`` [1/m^2] and ``orientation_cost`` [1/rad^2], scalars or 3-vectors (world axes).
     Rows with zero cost (e.g. PositionTask's orientation) are kept but weigh nothing.

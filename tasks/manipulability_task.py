@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+from wbc.tasks.task import Task
 
-from wbc import kernels
+from wbc.control import kernels
 from wbc.errors import ConfigError
-from wbc.robot_model import Kinematics, RobotModel
+from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import Setting
-
-from .task import Task
 
 
 def _at_least_one(name: str, value) -> int:
@@ -31,7 +30,7 @@ def _measure(name: str, value) -> str:
 class ManipulabilityTask(Task):
     """Linear cost c = -cost B^T grad_q M: the QP form of RMRC's null-space climb qdot0 = k grad M.
 
-    The gradient is taken with respect to q (analytic, wbc.manipulability) and mapped to the control inputs by
+    The gradient is taken with respect to q (analytic, wbc.model.manipulability) and mapped to the control inputs by
     B(q)^T. The cost acts on the whole body: while the arm climbs, the pose task makes the base carry the reach
     (as the arm would stretch, the base drives closer).
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .frame_task import FrameTask
+from wbc.tasks.frame_task import FrameTask
 
 
 class PositionTask(FrameTask):

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from wbc.tasks.task import Task
 
-from wbc import kernels
+from wbc.control import kernels
 from wbc.errors import ConfigError
-from wbc.robot_model import Kinematics, RobotModel
-
-from .task import Task
+from wbc.model.robot_model import Kinematics, RobotModel
 
 
 class PostureTask(Task):

@@ -18,13 +18,12 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
+from wbc.tasks.objective import Objective
 
-from wbc import kernels
+from wbc.control import kernels
 from wbc.errors import ConfigError
-from wbc.robot_model import Kinematics, RobotModel
+from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import bump
-
-from .objective import Objective
 
 
 def as_cost(name: str, value: float | np.ndarray, size: int) -> np.ndarray:

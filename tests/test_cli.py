@@ -177,7 +177,7 @@ def test_module_entry_point(tmp_path):
 
 def test_reach_demo_rejects_bad_arguments_naming_the_choices():
     import wbc
-    from wbc.demo import reach_demo
+    from wbc.trials.demo import reach_demo
 
     with pytest.raises(wbc.ConfigError) as info:
         reach_demo(base="tracked")
@@ -188,7 +188,7 @@ def test_reach_demo_rejects_bad_arguments_naming_the_choices():
 
 
 def test_reach_demo_is_reproducible_from_its_seed():
-    from wbc.demo import reach_demo
+    from wbc.trials.demo import reach_demo
 
     a, b, c = (reach_demo(seed=s, duration=0.2) for s in (4, 4, 5))
     assert a["target_position_m"] == b["target_position_m"] and a["samples"] == b["samples"]
@@ -196,7 +196,7 @@ def test_reach_demo_is_reproducible_from_its_seed():
     import numpy as np
     from wbc.sim import mobile_wam
 
-    from wbc.demo import deployed_configuration
+    from wbc.trials.demo import deployed_configuration
 
     robot = mobile_wam("differential")
     shoulder = robot.fk(deployed_configuration(robot), frame="wam_link1")[:3, 3]

@@ -4,10 +4,13 @@ The classic pseudo-inverse RMRC (:class:`RMRC`) is kept as the baseline beside t
 the robot through :class:`RobotModel` (Pinocchio kinematics of an arm on an optional planar base).
 """
 
-from .arm_ik import solve_arm
-from .base_model import BASE_MODELS, BaseModel
-from .campaign import run_campaign
-from .errors import (
+from wbc.campaign.runner import run_campaign
+from wbc.control.placo_controller import PlacoController
+from wbc.control.qp import QP
+from wbc.control.qp_controller import QPController
+from wbc.control.qp_solvers import available_backends
+from wbc.control.rmrc import RMRC
+from wbc.errors import (
     ConfigError,
     ConstraintSpecError,
     ModelError,
@@ -17,20 +20,17 @@ from .errors import (
     TargetError,
     WbcError,
 )
-from .insertion import ForceInsertion, InsertionConfig, InsertionResult
-from .insertion_trial import run_insertion
-from .lazy_exports import lazy_exports
-from .manipulability import manipulability_gradient_of, manipulability_of
-from .moves import GoToPose, JointPose, MoveResult, MoveStatus, Spiral, Velocity, make_controller, run_move
-from .placo_controller import PlacoController
-from .pose_error import pose_error
-from .qp import QP
-from .qp_controller import QPController
-from .qp_solvers import available_backends
-from .rmrc import RMRC
-from .robot_interface import RobotInterface
-from .robot_model import Kinematics, RobotModel, set_mjcf_reference
-from .rotations import orientation_error, quat_from_matrix
+from wbc.executive.insertion import ForceInsertion, InsertionConfig, InsertionResult
+from wbc.geometry.pose_error import pose_error
+from wbc.geometry.rotations import orientation_error, quat_from_matrix
+from wbc.lazy_exports import lazy_exports
+from wbc.model.arm_ik import solve_arm
+from wbc.model.base_model import BASE_MODELS, BaseModel
+from wbc.model.manipulability import manipulability_gradient_of, manipulability_of
+from wbc.model.robot_model import Kinematics, RobotModel, set_mjcf_reference
+from wbc.moves import GoToPose, JointPose, MoveResult, MoveStatus, Spiral, Velocity, make_controller, run_move
+from wbc.robot_interface import RobotInterface
+from wbc.trials.insertion_trial import run_insertion
 
 __version__ = "0.1.0"
 
@@ -45,7 +45,7 @@ def _mjcf_reference(path: str):
 set_mjcf_reference(_mjcf_reference)
 
 #: names loaded on first use (they pull in the executive, py_trees and OpenCV)
-_LAZY = {"run_trial": "trial", "InsertionTrialResult": "insertion_trial"}
+_LAZY = {"run_trial": "trials.strategy_trial", "InsertionTrialResult": "trials.insertion_trial"}
 
 
 __getattr__ = lazy_exports(__name__, _LAZY, _LAZY)[0]     # dir(wbc) stays the module's own

@@ -1,25 +1,26 @@
 """The ``wbc`` command.
 
-``wbc run --strategy {vs,fi,vs-fi} --start X Y HEADING_DEG`` runs one whole trial (:func:`wbc.trial.run_trial`):
-the robot starts X m in front of the board, Y m to its side, turned HEADING_DEG, and the py_trees executive runs the
-visual search, drive-up, deploy, visual servo, the strategy's insertion attempts (up to 3), check, stow and back-away
-in simulated time. Each phase is printed as it happens; the verdict is judged with the plant's ground truth (a plug in a
-neighbouring hole is a failure). ``--vision {render,project}``, ``--controller {qp,rmrc}``, ``--seed N``,
-``--show-tree`` (print the tree first); with ``--json`` the last line is one JSON object with ``success``,
-``attempts``, ``sim_time_s``, ``attempt_times_s``, ``seed``, ``strategy``, ``start``, ``hole``, ``reason`` (null on
-success) and the attempts' phases. ``wbc demo`` is ``wbc run --strategy vs-fi --vision render`` from the default start.
+``wbc run --strategy {vs,fi,vs-fi} --start X Y HEADING_DEG`` runs one whole trial
+(:func:`wbc.trials.strategy_trial.run_trial`): the robot starts X m in front of the board, Y m to its side, turned
+HEADING_DEG, and the py_trees executive runs the visual search, drive-up, deploy, visual servo, the strategy's insertion
+attempts (up to 3), check, stow and back-away in simulated time. Each phase is printed as it happens; the verdict is
+judged with the plant's ground truth (a plug in a neighbouring hole is a failure). ``--vision {render,project}``,
+``--controller {qp,rmrc}``, ``--seed N``, ``--show-tree`` (print the tree first); with ``--json`` the last line is one
+JSON object with ``success``, ``attempts``, ``sim_time_s``, ``attempt_times_s``, ``seed``, ``strategy``, ``start``,
+``hole``, ``reason`` (null on success) and the attempts' phases. ``wbc demo`` is ``wbc run --strategy vs-fi --vision
+render`` from the default start.
 
-``wbc reach`` runs :func:`wbc.demo.reach_demo` (an RMRC reach of the mobile WAM to the edge of the arm's reach, the
-demo before the insertion existed), prints the tracking errors and manipulabilities about every 0.5 s and a summary,
+``wbc reach`` runs :func:`wbc.trials.demo.reach_demo` (an RMRC reach of the mobile WAM to the edge of the arm's reach,
+the demo before the insertion existed), prints the tracking errors and manipulabilities about every 0.5 s and a summary,
 and, unless the base is already locked, the same reach with the base locked (arm-only) for comparison; ``--json``
 as above.
 
-``wbc vision`` measures the stereo fiducial vision (SPEC 5, :func:`wbc.experiments.vision.measure_vision`): the board
-tag ``--distance`` m in front of the head's stereo pair (the pair aimed at its centre), turned ``--angle`` degrees about
-its vertical axis, seen in ``--samples`` stereo frames, rendered and degraded (``--mode render``) or projected with the
-fitted noise model (``--mode project``), each measured by the robot's perception with its (seeded, slightly wrong)
-calibration. It prints a table of the estimate's errors against ground truth; ``--json`` makes the last line one JSON
-object with the summary (``distance_m``, ``angle_deg``, ``mode``, ``samples``, ``detected``, ``pos_err_mean_m``,
+``wbc vision`` measures the stereo fiducial vision (SPEC 5, :func:`wbc.trials.vision_experiment.measure_vision`): the
+board tag ``--distance`` m in front of the head's stereo pair (the pair aimed at its centre), turned ``--angle`` degrees
+about its vertical axis, seen in ``--samples`` stereo frames, rendered and degraded (``--mode render``) or projected
+with the fitted noise model (``--mode project``), each measured by the robot's perception with its (seeded, slightly
+wrong) calibration. It prints a table of the estimate's errors against ground truth; ``--json`` makes the last line one
+JSON object with the summary (``distance_m``, ``angle_deg``, ``mode``, ``samples``, ``detected``, ``pos_err_mean_m``,
 ``pos_err_std_m``, ``rot_err_mean_deg``, ``pixel_area``, ``ms_per_frame`` and more; null where undefined).
 
 ``wbc teleop [--host H] [--port P]`` serves the live plant in a browser page (:mod:`wbc.teleop`): the target gizmo,
@@ -38,10 +39,10 @@ import pathlib
 import sys
 from collections.abc import Sequence
 
-from . import __version__
-from .demo import BASES, ORIENTATION_TOL_DEG, POSITION_TOL_MM, reach_demo
-from .errors import WbcError
-from .insertion_trial import CONTROLLERS
+from wbc import __version__
+from wbc.errors import WbcError
+from wbc.trials.demo import BASES, ORIENTATION_TOL_DEG, POSITION_TOL_MM, reach_demo
+from wbc.trials.insertion_trial import CONTROLLERS
 
 # the trial's choices, kept here so that the parser does not import the executive (a test holds them equal)
 STRATEGIES = ("vs", "fi", "vs-fi")
@@ -57,7 +58,7 @@ FAULT_OPTIONS = (
 DEFAULT_START = (2.0, 0.5, 20.0)
 
 # the vision experiment's constants, kept here so that the parser does not import it (it loads MuJoCo and OpenCV);
-# a test holds them equal to wbc.experiments.vision's
+# a test holds them equal to wbc.trials.vision_experiment's
 VISION_MODES = ("render", "project")
 MAX_DISTANCE_M = 10.0
 
@@ -261,7 +262,7 @@ def print_trial(r: dict) -> None:
 
 
 def _run(args: argparse.Namespace, strategy: str | None = None, start=None) -> int:
-    from .trial import run_trial
+    from wbc.trials.strategy_trial import run_trial
 
     rec = run_trial(strategy or args.strategy, start if start is not None else args.start, seed=args.seed,
                     vision=args.vision, controller=args.controller, say=lambda text: print(text, flush=True),
@@ -282,7 +283,8 @@ def _mm(v: float | None, fmt: str = ".2f") -> str:
 
 
 def print_vision(s: dict) -> None:
-    """The human table of a :meth:`wbc.experiments.vision.VisionResult.summary`: one row per figure, with units."""
+    """The human table of a :meth:`wbc.trials.vision_experiment.VisionResult.summary`: one row per figure, with
+    units."""
     deg = s["degradation"]
     how = (f"rendered, degraded (contrast {deg[0]:g}, blur {deg[1]:g} px, noise {deg[2]:g} grey)" if deg is not None
            else "rendered, clean" if s["mode"] == "render" else "projected corners, fitted noise")
@@ -306,7 +308,7 @@ def print_vision(s: dict) -> None:
 
 
 def _vision(args: argparse.Namespace) -> int:
-    from .experiments.vision import measure_vision
+    from wbc.trials.vision_experiment import measure_vision
 
     res = measure_vision(args.distance, args.angle, samples=args.samples, mode=args.mode, seed=args.seed,
                          progress=True)
@@ -319,7 +321,7 @@ def _vision(args: argparse.Namespace) -> int:
 
 def fault_rates(args: argparse.Namespace) -> dict | None:
     """The campaign's fault rates from --faults and the rate options (None: no faults)."""
-    from .campaign_faults import FaultRates
+    from wbc.campaign.faults import FaultRates
 
     given = {flag.lstrip("-").replace("-", "_"): getattr(args, flag.lstrip("-").replace("-", "_"))
              for flag, _, _ in FAULT_OPTIONS}
@@ -329,7 +331,7 @@ def fault_rates(args: argparse.Namespace) -> dict | None:
 
 
 def _campaign(args: argparse.Namespace) -> int:
-    from .campaign_strategies import run_strategy_campaign
+    from wbc.campaign.strategies import run_strategy_campaign
 
     summary = run_strategy_campaign(args.kind, args.out, trials=args.trials, max_trials=args.max_trials,
                                     workers=args.workers, vision=args.vision, controller=args.controller,
@@ -349,13 +351,13 @@ def _fmt_s(v) -> str:
 
 
 def _teleop(args: argparse.Namespace) -> int:
-    from .teleop.commands import teleop_command
+    from wbc.teleop.commands import teleop_command
 
     return teleop_command(args)
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from .teleop.commands import replay_command
+    from wbc.teleop.commands import replay_command
 
     return replay_command(args)
 

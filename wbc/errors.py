@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 
@@ -42,18 +41,6 @@ class SolverError(WbcError):
         super().__init__(message)
         self.problem = problem
         self.status = status
-
-
-def positive(name: str, value: float, allow_zero: bool = False) -> float:
-    """``value`` as a finite positive (or, with ``allow_zero``, non-negative) float, or :class:`ConfigError`."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a number; got {value!r}") from None
-    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        raise ConfigError(f"{name} must be a finite {'non-negative' if allow_zero else 'positive'} number; "
-                          f"got {value!r}")
-    return v
 
 
 def unknown_name(kind: str, name: str, valid: list[str] | tuple[str, ...]) -> ModelError:

@@ -17,14 +17,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wbc.errors import ConfigError
-from wbc.insertion import InsertionConfig, PhaseOutcome
+from wbc.executive.geometry import RigGeometry, TaskBoard
+from wbc.executive.insertion import InsertionConfig, PhaseOutcome
+from wbc.executive.vision_tracker import VisionTracker
+from wbc.model.robot_model import RobotModel
 from wbc.moves import MoveConstraint, MoveExecution, MoveResult, MoveSample, Primitive, make_controller
 from wbc.moves.drive_path import planar_pose
 from wbc.robot_interface import RobotInterface
-from wbc.robot_model import RobotModel
-
-from .geometry import RigGeometry, TaskBoard
-from .vision_tracker import VisionTracker
 
 CONTROLLER_ROLES = ("arm", "whole", "drive")
 _ROBOT_METHODS = [name for name in dir(RobotInterface) if not name.startswith("_") and name != "control_period"]
@@ -117,8 +116,8 @@ class StrategyParams:
 
 @dataclass
 class RunLog:
-    """What happened, in robot time: ``phases`` (one :class:`wbc.insertion.PhaseOutcome` per finished move),
-    ``events`` ((t [s], text)), the run's ``attempts`` (:class:`wbc.insertion.AttemptResult`, filled in by the
+    """What happened, in robot time: ``phases`` (one :class:`wbc.executive.insertion.PhaseOutcome` per finished move),
+    ``events`` ((t [s], text)), the run's ``attempts`` (:class:`wbc.executive.insertion.AttemptResult`, filled in by the
     attempt loop), ``recovered`` {fault: count} the skills rode out, ``lost_requests`` the requests lost on the
     executive's link."""
 
@@ -136,8 +135,8 @@ class RobotContext:
     (differential base); ``controller``: "qp" or "rmrc" for the arm-only and whole-body moves (the base-only drive
     always uses the QP, the one controller that can lock the arm); ``tracker``: a :class:`VisionTracker` (None: no
     vision); ``geometry`` / ``board``: :class:`RigGeometry` / :class:`TaskBoard`; ``insertion`` / ``params``: the
-    force insertion's :class:`wbc.insertion.InsertionConfig` and :class:`StrategyParams`; ``say``: called with each
-    event's text (e.g. ``print``); ``controllers``: {role: controller} to use instead of building them (at least
+    force insertion's :class:`wbc.executive.insertion.InsertionConfig` and :class:`StrategyParams`; ``say``: called with
+    each event's text (e.g. ``print``); ``controllers``: {role: controller} to use instead of building them (at least
     "arm"); ``message_loss``: the probability that a request from the executive to a skill is lost on the way (fault
     injection; ``rng`` draws it). The current skill's name is :attr:`phase` (set by the skills); the robot time the
     attempts are timed from, :attr:`attempt_clock` (None until set).
@@ -233,7 +232,7 @@ class RobotContext:
             self.move.cancel(reason)
 
     def record(self, name: str, res: MoveResult, ok: bool, label: str, value: float | None = None) -> PhaseOutcome:
-        """Log a finished move as a :class:`wbc.insertion.PhaseOutcome` (and say it)."""
+        """Log a finished move as a :class:`wbc.executive.insertion.PhaseOutcome` (and say it)."""
         rec = PhaseOutcome(name=name, status=res.status.value, ok=ok, label=label, t_start=res.start_time,
                            t_end=res.end_time, value=value, force=[float(x) for x in res.end_wrench[:3]],
                            distance=res.distance, message=res.message)

@@ -24,11 +24,10 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
+from wbc.executive.context import MoveRequest, RobotContext
+from wbc.executive.move_skill import MoveSkill, NoMove, completed
+from wbc.executive.vision_tracker import MONITOR_RATE, SERVO_RATE
 from wbc.moves import DrivePath, JointPose, MoveConstraint, Velocity
-
-from .context import MoveRequest, RobotContext
-from .move_skill import MoveSkill, NoMove, completed
-from .vision_tracker import MONITOR_RATE, SERVO_RATE
 
 
 def mean_pose(poses: list[np.ndarray]) -> np.ndarray:

@@ -18,8 +18,7 @@ import py_trees
 from py_trees.common import Status
 
 from wbc.errors import ConfigError
-
-from .context import RobotContext
+from wbc.executive.context import RobotContext
 
 
 @dataclass

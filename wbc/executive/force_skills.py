@@ -1,7 +1,7 @@
 """The force insertion's skills (SPEC 8, FI): touch the board, find the hole, insert, check, release; and the
 approach to a given rough alignment. Each is a :class:`MoveSkill` over one arm-only constrained move with SPEC 8's
-thresholds (:class:`wbc.insertion.InsertionConfig`; forces in the gripper (ee) frame, pushing into the board reads
-F_z < 0), so FI, VS-FI and :class:`wbc.insertion.ForceInsertion` run the same implementation.
+thresholds (:class:`wbc.executive.insertion.InsertionConfig`; forces in the gripper (ee) frame, pushing into the board
+reads F_z < 0), so FI, VS-FI and :class:`wbc.executive.insertion.ForceInsertion` run the same implementation.
 
 * touch: velocity along the tool's +z at ``touch_speed`` until F_z <= -12 N (hard limit "board_found"), at most
   ``travel`` [m] (completing that travel: board not found);
@@ -23,12 +23,11 @@ import math
 import numpy as np
 from py_trees.common import Access
 
-from wbc.insertion import SearchPlan
+from wbc.executive.context import MoveRequest, RobotContext
+from wbc.executive.insertion import SearchPlan
+from wbc.executive.move_skill import MoveSkill, completed, stopped_by
+from wbc.geometry.tool_pose import tool_pose_at
 from wbc.moves import GoToPose, MoveConstraint, MoveResult, MoveSample, MoveStatus, Spiral, Velocity
-from wbc.tool_pose import tool_pose_at
-
-from .context import MoveRequest, RobotContext
-from .move_skill import MoveSkill, completed, stopped_by
 
 
 def spiral_for(ctx: RobotContext, plan: SearchPlan) -> Spiral:

@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wbc.errors import ConfigError
-from wbc.pose_error import check_target
-from wbc.robot_model import RobotModel
-from wbc.tool_pose import tool_pose_at
+from wbc.geometry.pose_error import check_target
+from wbc.geometry.tool_pose import tool_pose_at
+from wbc.model.robot_model import RobotModel
 
 
 def _rigid(name: str, T) -> np.ndarray:

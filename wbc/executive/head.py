@@ -35,8 +35,8 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
-from .context import RobotContext
-from .vision_tracker import MONITOR_RATE, SERVO_RATE
+from wbc.executive.context import RobotContext
+from wbc.executive.vision_tracker import MONITOR_RATE, SERVO_RATE
 
 ROLES = ("board", "wrist")
 

@@ -22,9 +22,8 @@ from typing import NamedTuple
 import py_trees
 from py_trees.common import Access, Status
 
+from wbc.executive.context import MoveRequest, RobotContext
 from wbc.moves import MoveResult, MoveStatus
-
-from .context import MoveRequest, RobotContext
 
 
 class NoMove(NamedTuple):

@@ -33,14 +33,13 @@ import py_trees
 from py_trees.common import Access, ParallelPolicy, Status
 
 from wbc.errors import ConfigError
-
-from .attempts import Attempts
-from .context import RobotContext
-from .drive_up import AverageBoardPose, arm_pose, back_away, drive_up, face_board, move_in, turn_to_glimpse
-from .force_skills import check, find_hole, insert, plan_offset, push_through, release, touch
-from .head import VisualSearch, keep_in_view
-from .sim_time import SimTimeout
-from .visual_servo import VisualServo
+from wbc.executive.attempts import Attempts
+from wbc.executive.context import RobotContext
+from wbc.executive.drive_up import AverageBoardPose, arm_pose, back_away, drive_up, face_board, move_in, turn_to_glimpse
+from wbc.executive.force_skills import check, find_hole, insert, plan_offset, push_through, release, touch
+from wbc.executive.head import VisualSearch, keep_in_view
+from wbc.executive.sim_time import SimTimeout
+from wbc.executive.visual_servo import VisualServo
 
 STRATEGIES = ("vs", "fi", "vs-fi")
 

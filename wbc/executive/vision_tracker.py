@@ -17,10 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from wbc.errors import ConfigError
+from wbc.executive.geometry import RigGeometry
 from wbc.perception import StereoReading, StereoTagPipeline
 from wbc.robot_interface import RobotInterface
-
-from .geometry import RigGeometry
 
 #: vision modes: rendered images through the detector, or the robot's on-board corner detector
 VISION_MODES = ("render", "project")

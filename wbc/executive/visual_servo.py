@@ -26,13 +26,12 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from wbc.insertion import PhaseOutcome
+from wbc.executive.context import MoveRequest, RobotContext
+from wbc.executive.insertion import PhaseOutcome
+from wbc.executive.vision_tracker import MONITOR_RATE, SERVO_RATE
+from wbc.geometry.rotations import exp_so3
 from wbc.moves import GoToPose
 from wbc.moves.go_to_pose import log_so3
-from wbc.rotations import exp_so3
-
-from .context import MoveRequest, RobotContext
-from .vision_tracker import MONITOR_RATE, SERVO_RATE
 
 
 class VisualServo(py_trees.behaviour.Behaviour):

@@ -6,15 +6,15 @@ A move is a primitive (:class:`GoToPose`, :class:`Velocity`, :class:`Spiral`, :c
 which returns a :class:`MoveResult`.
 """
 
-from .condition_row import MoveConstraintRow
-from .conditions import MoveConstraint
-from .drive_path import DrivePath, planar_pose
-from .go_to_pose import GoToPose
-from .joint_pose import JointPose
-from .primitive import MoveStart, Primitive
-from .regulator import ForceRegulator, RegulatorSet
-from .result import ConstraintEvent, MoveResult, MoveStatus, MoveTrace
-from .runner import (
+from wbc.moves.condition_row import MoveConstraintRow
+from wbc.moves.conditions import MoveConstraint
+from wbc.moves.drive_path import DrivePath, planar_pose
+from wbc.moves.go_to_pose import GoToPose
+from wbc.moves.joint_pose import JointPose
+from wbc.moves.primitive import MoveStart, Primitive
+from wbc.moves.regulator import ForceRegulator, RegulatorSet
+from wbc.moves.result import ConstraintEvent, MoveResult, MoveStatus, MoveTrace
+from wbc.moves.runner import (
            SAFETY_FORCE,
            MoveExecution,
            make_controller,
@@ -23,9 +23,9 @@ from .runner import (
            takes_twist,
            tracking_gain_of,
 )
-from .sample import MoveSample
-from .spiral import Spiral
-from .velocity_move import Velocity
+from wbc.moves.sample import MoveSample
+from wbc.moves.spiral import Spiral
+from wbc.moves.velocity_move import Velocity
 
 __all__ = ["SAFETY_FORCE", "ConstraintEvent", "DrivePath", "ForceRegulator", "GoToPose", "JointPose",
            "MoveConstraint", "MoveConstraintRow", "MoveExecution", "MoveResult", "MoveSample", "MoveStart",

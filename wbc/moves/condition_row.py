@@ -7,10 +7,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from wbc.constraints import Constraint, ConstraintTerm, TickContext
-from wbc.robot_model import Kinematics, RobotModel
+from wbc.model.robot_model import Kinematics, RobotModel
 
 if TYPE_CHECKING:
-    from .conditions import MoveConstraint
+    from wbc.moves.conditions import MoveConstraint
 
 
 class MoveConstraintRow(ConstraintTerm):

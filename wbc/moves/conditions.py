@@ -45,10 +45,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from wbc.errors import ConstraintSpecError
-from wbc.robot_model import RobotModel
-
-from .condition_row import MoveConstraintRow
-from .sample import MoveSample
+from wbc.model.robot_model import RobotModel
+from wbc.moves.condition_row import MoveConstraintRow
+from wbc.moves.sample import MoveSample
 
 QUANTITIES = ("position", "velocity", "force")
 LINEAR_AXES = ("x", "y", "z")

@@ -23,11 +23,11 @@ import math
 
 import numpy as np
 
-from wbc.errors import ConfigError, positive
+from wbc.errors import ConfigError
+from wbc.geometry.rotations import rotation_angle
+from wbc.geometry.validation import positive
 from wbc.moves.conditions import MoveSample
-from wbc.rotations import rotation_angle
-
-from .primitive import MoveStart, Primitive, check_positive
+from wbc.moves.primitive import MoveStart, Primitive, check_positive
 
 _PEAK = 1.875      # peak of ds/dx of the quintic blend
 

@@ -7,11 +7,10 @@ import math
 import numpy as np
 
 from wbc.errors import ConfigError
+from wbc.geometry.pose_error import check_target
+from wbc.geometry.rotations import exp_so3, rotation_angle
 from wbc.moves.conditions import MoveSample
-from wbc.pose_error import check_target
-from wbc.rotations import exp_so3, rotation_angle
-
-from .primitive import MoveStart, Primitive, check_frame, check_positive
+from wbc.moves.primitive import MoveStart, Primitive, check_frame, check_positive
 
 
 def log_so3(R: np.ndarray) -> np.ndarray:

@@ -6,8 +6,7 @@ import numpy as np
 
 from wbc.errors import TargetError
 from wbc.moves.conditions import MoveSample
-
-from .primitive import MoveStart, Primitive, check_positive, check_vector
+from wbc.moves.primitive import MoveStart, Primitive, check_positive, check_vector
 
 
 class JointPose(Primitive):

@@ -18,9 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.errors import ConfigError, ModelError, TargetError, positive
+from wbc.errors import ConfigError, ModelError, TargetError
+from wbc.geometry.validation import positive
+from wbc.model.robot_model import RobotModel
 from wbc.moves.conditions import MoveSample
-from wbc.robot_model import RobotModel
 
 
 @dataclass

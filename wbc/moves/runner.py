@@ -32,16 +32,15 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from wbc.constraints import LockedJoints
+from wbc.control.qp_controller import QPController, default_constraints
+from wbc.control.rmrc import RMRC
 from wbc.errors import ConfigError, SolverError, TargetError
+from wbc.model.robot_model import RobotModel
 from wbc.moves.conditions import MoveConstraint, MoveSample
-from wbc.qp_controller import QPController, default_constraints
-from wbc.rmrc import RMRC
+from wbc.moves.primitive import MoveStart, Primitive, check_positive
+from wbc.moves.regulator import RegulatorSet
+from wbc.moves.result import ConstraintEvent, MoveResult, MoveStatus, MoveTrace
 from wbc.robot_interface import RobotInterface
-from wbc.robot_model import RobotModel
-
-from .primitive import MoveStart, Primitive, check_positive
-from .regulator import RegulatorSet
-from .result import ConstraintEvent, MoveResult, MoveStatus, MoveTrace
 
 #: default force safety limit [N] on |F| (an unexpected collision stops the arm)
 SAFETY_FORCE = 60.0

@@ -9,8 +9,7 @@ import numpy as np
 
 from wbc.errors import ConfigError
 from wbc.moves.conditions import MoveSample
-
-from .primitive import MoveStart, Primitive, check_frame, check_positive
+from wbc.moves.primitive import MoveStart, Primitive, check_frame, check_positive
 
 
 def arc_length(theta: float, b: float) -> float:
@@ -59,7 +58,8 @@ class Spiral(Primitive):
     NOTES: pitch 1 mm at 20 mm/s found a 3 mm hole from up to 20 mm away in 13.5 s on average; slower spirals timed
     out. The pitch must keep every point of the disc close enough to the path for the nose to drop in as it slides
     past: in this scene within about 1.5-2 mm of the hole's axis (a pitch of 3 mm; 4-5 mm stepped over the hole in
-    some trials), although a straight push centres the nose from about 3 mm (wbc.insertion has the measurements).
+    some trials), although a straight push centres the nose from about 3 mm (wbc.executive.insertion has the
+    measurements).
     """
 
     def __init__(self, pitch: float = 0.001, speed: float = 0.02, max_radius: float = 0.025,

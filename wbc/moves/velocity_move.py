@@ -7,10 +7,9 @@ import math
 import numpy as np
 
 from wbc.errors import ConfigError
+from wbc.geometry.rotations import exp_so3
 from wbc.moves.conditions import MoveSample
-from wbc.rotations import exp_so3
-
-from .primitive import MoveStart, Primitive, check_frame, check_positive, check_vector
+from wbc.moves.primitive import MoveStart, Primitive, check_frame, check_positive, check_vector
 
 
 class Velocity(Primitive):

@@ -6,15 +6,15 @@ pair and returns a :class:`StereoReading`. Built on numpy and OpenCV only: it ne
 code runs on a real camera's images.
 """
 
-from .calibration import StereoCalibration
-from .corner_refinement import refine_edge_lines, refine_subpix_adaptive
-from .detection import REFINEMENTS, TagDetector, check_image
-from .errors import PerceptionError
-from .pipeline import StereoTagPipeline
-from .pose_fit import POSE_METHODS, fit_rigid, fit_tag_pose, pnp_rotation
-from .reading import StereoReading, TagObservation, quad_area_px
-from .tags import TAG36H11_COUNT, Fiducial
-from .triangulation import Triangulation, triangulate
+from wbc.perception.calibration import StereoCalibration
+from wbc.perception.corner_refinement import refine_edge_lines, refine_subpix_adaptive
+from wbc.perception.detection import REFINEMENTS, TagDetector, check_image
+from wbc.perception.errors import PerceptionError
+from wbc.perception.pipeline import StereoTagPipeline
+from wbc.perception.pose_fit import POSE_METHODS, fit_rigid, fit_tag_pose, pnp_rotation
+from wbc.perception.reading import StereoReading, TagObservation, quad_area_px
+from wbc.perception.tags import TAG36H11_COUNT, Fiducial
+from wbc.perception.triangulation import Triangulation, triangulate
 
 __all__ = ["POSE_METHODS", "REFINEMENTS", "TAG36H11_COUNT", "Fiducial", "PerceptionError", "StereoCalibration",
            "StereoReading", "StereoTagPipeline", "TagDetector", "TagObservation", "Triangulation", "check_image",

@@ -12,8 +12,7 @@ import cv2
 import numpy as np
 
 from wbc.errors import ConfigError
-
-from ._rigid import checked_rigid, finite_matrix, frozen, inv_rigid
+from wbc.perception._rigid import checked_rigid, finite_matrix, frozen, inv_rigid
 
 #: Smallest accepted baseline |t| of ``T_left_right`` [m].
 MIN_BASELINE = 1e-6

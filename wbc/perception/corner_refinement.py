@@ -11,8 +11,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from ._quad import quad_side_px
-from .triangulation import undistort_px
+from wbc.perception._quad import quad_side_px
+from wbc.perception.triangulation import undistort_px
 
 #: Cells across a 36h11 tag's black square.
 _CELLS = 8

@@ -17,11 +17,10 @@ import cv2
 import numpy as np
 
 from wbc.errors import ConfigError
-
-from ._quad import quad_area_px, quad_side_px
-from .corner_refinement import refine_edge_lines, refine_subpix_adaptive
-from .errors import PerceptionError
-from .tags import check_tag_id
+from wbc.perception._quad import quad_area_px, quad_side_px
+from wbc.perception.corner_refinement import refine_edge_lines, refine_subpix_adaptive
+from wbc.perception.errors import PerceptionError
+from wbc.perception.tags import check_tag_id
 
 #: Corner refinement options of :class:`TagDetector` (the first is the default).
 REFINEMENTS = ("edges", "subpix-adaptive", "none", "aruco-subpix", "apriltag")

@@ -8,14 +8,13 @@ from collections.abc import Iterable, Mapping
 import numpy as np
 
 from wbc.errors import ConfigError
-
-from .calibration import StereoCalibration
-from .detection import TagDetector, check_image
-from .errors import PerceptionError
-from .pose_fit import POSE_METHODS, fit_tag_pose
-from .reading import StereoReading, TagObservation
-from .tags import Fiducial, check_tag_id
-from .triangulation import triangulate_with_depths
+from wbc.perception.calibration import StereoCalibration
+from wbc.perception.detection import TagDetector, check_image
+from wbc.perception.errors import PerceptionError
+from wbc.perception.pose_fit import POSE_METHODS, fit_tag_pose
+from wbc.perception.reading import StereoReading, TagObservation
+from wbc.perception.tags import Fiducial, check_tag_id
+from wbc.perception.triangulation import triangulate_with_depths
 
 
 class StereoTagPipeline:

@@ -15,12 +15,11 @@ import cv2
 import numpy as np
 
 from wbc.errors import ConfigError
-
-from ._rigid import rigid
-from .calibration import StereoCalibration
-from .errors import PerceptionError
-from .tags import Fiducial
-from .triangulation import project_both, project_px
+from wbc.perception._rigid import rigid
+from wbc.perception.calibration import StereoCalibration
+from wbc.perception.errors import PerceptionError
+from wbc.perception.tags import Fiducial
+from wbc.perception.triangulation import project_both, project_px
 
 #: Pose methods of :func:`fit_tag_pose` (the first is the default).
 POSE_METHODS = ("stereo-pnp", "stereo")

@@ -11,9 +11,9 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ._quad import quad_area_px
-from ._rigid import frozen, inv_rigid
-from .errors import PerceptionError
+from wbc.perception._quad import quad_area_px
+from wbc.perception._rigid import frozen, inv_rigid
+from wbc.perception.errors import PerceptionError
 
 
 def _frozen_or_none(a) -> np.ndarray | None:

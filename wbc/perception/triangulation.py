@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .calibration import StereoCalibration
-from .errors import PerceptionError
+from wbc.perception.calibration import StereoCalibration
+from wbc.perception.errors import PerceptionError
 
 
 @dataclass(frozen=True)

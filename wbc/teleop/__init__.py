@@ -1,7 +1,7 @@
 """wbc.teleop: the interactive viser viewer of the simulated mobile WAM (teleop and trial replay).
 
 :class:`TeleopApp` serves a :class:`TeleopSession` (the real-time simulation loop) on a viser page; :class:`ReplayApp`
-plays a re-simulated campaign trial (:mod:`wbc.replay`). The names load lazily, so that the camera process, which
+plays a re-simulated campaign trial (:mod:`wbc.trials.replay`). The names load lazily, so that the camera process, which
 imports one module of this package, does not import viser and the executive.
 """
 

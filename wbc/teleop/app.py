@@ -22,11 +22,10 @@ import time
 import numpy as np
 
 from wbc.executive import STRATEGIES
-
-from .camera_process import CameraProcess
-from .scene_view import SceneView
-from .server import DEFAULT_HOST, DEFAULT_PORT, Page, stop_server
-from .session import TeleopSession, wxyz_of
+from wbc.teleop.camera_process import CameraProcess
+from wbc.teleop.scene_view import SceneView
+from wbc.teleop.server import DEFAULT_HOST, DEFAULT_PORT, Page, stop_server
+from wbc.teleop.session import TeleopSession, wxyz_of
 
 NUDGE_STEP = 0.05          # [m] per nudge button press
 #: display precision of the readouts (viser rounds a number to its step)

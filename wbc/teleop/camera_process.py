@@ -33,8 +33,7 @@ def _worker(conn, spec: dict, tag_ids, labels, width: int) -> None:
 
     cv2.setNumThreads(1)
     from wbc.sim import StateRenderer
-
-    from .camera_panel import StereoPanel
+    from wbc.teleop.camera_panel import StereoPanel
 
     renderer = None
     try:

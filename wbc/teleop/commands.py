@@ -10,8 +10,7 @@ import threading
 import time
 
 from wbc.errors import ConfigError
-
-from .server import check_port
+from wbc.teleop.server import check_port
 
 
 def _serve(app, duration: float | None, banner: str) -> None:
@@ -28,7 +27,7 @@ def _serve(app, duration: float | None, banner: str) -> None:
 
 
 def teleop_command(args: argparse.Namespace) -> int:
-    from .app import TeleopApp
+    from wbc.teleop.app import TeleopApp
 
     check_port(args.port)
     app = TeleopApp(host=args.host, port=args.port, start=tuple(args.start), seed=args.seed,
@@ -46,7 +45,7 @@ def teleop_command(args: argparse.Namespace) -> int:
 
 
 def replay_command(args: argparse.Namespace) -> int:
-    from wbc.replay import load_trial, resimulate
+    from wbc.trials.replay import load_trial, resimulate
 
     check_port(args.port)
     stored, config = load_trial(args.results, args.trial, args.controller)
@@ -60,7 +59,7 @@ def replay_command(args: argparse.Namespace) -> int:
     summary = {"trial_id": args.trial, "matches": rec.matches, "mismatches": rec.mismatches,
                "frames": len(rec.times), "sim_time_s": rec.record["sim_time_s"], "success": rec.record["success"]}
     if not args.check:
-        from .replay_app import ReplayApp
+        from wbc.teleop.replay_app import ReplayApp
 
         app = ReplayApp(rec, host=args.host, port=args.port)
         try:

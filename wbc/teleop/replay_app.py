@@ -1,5 +1,5 @@
-"""The replay page: a re-simulated campaign trial (:class:`wbc.replay.Recording`) in the teleop viewer's scene, with
-a time slider, play/pause and a playback speed. The slider's callback only notes the time asked for; one playback
+"""The replay page: a re-simulated campaign trial (:class:`wbc.trials.replay.Recording`) in the teleop viewer's scene,
+with a time slider, play/pause and a playback speed. The slider's callback only notes the time asked for; one playback
 thread moves the scene (in one batch per frame) and, while playing, the slider."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ from __future__ import annotations
 import threading
 import time
 
-from .scene_view import SceneView
-from .server import DEFAULT_HOST, DEFAULT_PORT, Page, stop_server
+from wbc.teleop.scene_view import SceneView
+from wbc.teleop.server import DEFAULT_HOST, DEFAULT_PORT, Page, stop_server
 
 SPEEDS = ("0.5x", "1x", "2x", "5x")
 

@@ -21,12 +21,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import ConfigError
+from wbc.errors import ConfigError
 
 if TYPE_CHECKING:  # annotations only: importing wbc.sim.scene_meshes imports mujoco
     import viser
 
-    from ..sim.scene_meshes import SceneMeshes
+    from wbc.sim.scene_meshes import SceneMeshes
 
 __all__ = ["SceneView"]
 

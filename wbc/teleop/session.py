@@ -36,13 +36,12 @@ import numpy as np
 from wbc.errors import ConfigError, WbcError
 from wbc.executive import STRATEGIES, Executive, StrategyParams, build_tree
 from wbc.executive.context import MoveRequest
-from wbc.insertion_trial import CONTROLLERS, default_scene
+from wbc.geometry.rotations import matrix_from_quat, quat_from_matrix
 from wbc.moves import GoToPose
 from wbc.moves.result import MoveStatus
-from wbc.rotations import matrix_from_quat, quat_from_matrix
-from wbc.trial import check_start, robot_side, start_base_pose
-
-from .tick_clock import TickClock, TickStats
+from wbc.teleop.tick_clock import TickClock, TickStats
+from wbc.trials.insertion_trial import CONTROLLERS, default_scene
+from wbc.trials.strategy_trial import check_start, robot_side, start_base_pose
 
 MODES = ("hold", "teleop", "strategy")
 #: the shoulder (joint 2's axis) frame the reach is measured from, and the fraction of the sampled reach allowed

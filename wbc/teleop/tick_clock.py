@@ -17,7 +17,7 @@ import math
 import time
 from dataclasses import asdict, dataclass
 
-from wbc.errors import positive
+from wbc.geometry.validation import positive
 
 
 @dataclass

@@ -1,0 +1,173 @@
+"""The strategy campaigns (wbc campaign): planning, the results file (append, flush, resume after SIGKILL, a torn
+line, a refused directory), the report, the faults with their recoveries, and the Ray backend's identical file."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import ray
+
+import wbc
+from wbc.campaign.backends import start_ray
+from wbc.campaign.faults import FaultRates
+from wbc.campaign.plan import GRID_HEADINGS, GRID_X, GRID_Y, plan_compare, plan_grid
+from wbc.campaign.strategies import run_strategy_campaign
+from wbc.trials.strategy_trial import run_trial
+
+FIELDS = ("trial_id", "seed", "start", "strategy", "controller", "success", "attempts", "attempt_outcomes",
+          "attempt_times_s", "faults", "reason", "sim_time_s")
+
+
+def _lines(path):
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def test_compare_plans_paired_starts():
+    p = plan_compare(trials=3, seed=5)
+    assert [t.trial_id for t in p.trials] == list(range(9))
+    by = {(t.strategy, t.trial_id % 3): t for t in p.trials}
+    for k in range(3):
+        a, b, c = by[("vs", k)], by[("fi", k)], by[("vs-fi", k)]
+        assert a.start == b.start == c.start and a.seed == b.seed == c.seed == 5 + k
+        x, y, h = a.start
+        assert 1.5 <= x <= 2.5 and -2 <= y <= 2 and -60 <= h <= 60
+
+
+def test_grid_plans_spec_10s_starts_and_lists_what_it_left_out():
+    p = plan_grid(seed=0)
+    assert len(p.trials) + len(p.excluded) == len(GRID_X) * len(GRID_Y) * len(GRID_HEADINGS) == 135
+    far = [e for e in p.excluded if "over 3 m" in e["reason"]]
+    assert len(far) == 10 and all(math.hypot(*e["start"][:2]) > 3.0 for e in far)
+    assert all(math.hypot(t.start[0], t.start[1]) <= 3.0 for t in p.trials)
+    hidden = [e for e in p.excluded if "not visible" in e["reason"]]
+    assert hidden and all(e["start"][2] != 0.0 for e in hidden)      # facing the board, the tag is always in view
+    assert [t.trial_id for t in p.trials] == list(range(len(p.trials)))
+
+
+def test_a_campaign_writes_records_a_report_and_refuses_to_mix(tmp_path):
+    out = tmp_path / "c"
+    s = run_strategy_campaign("compare", out, trials=1, workers=1, progress=False)
+    recs = _lines(out / "results.jsonl")
+    assert len(recs) == 3 and sorted(r["strategy"] for r in recs) == ["fi", "vs", "vs-fi"]
+    for r in recs:
+        assert all(k in r for k in FIELDS), set(FIELDS) - set(r)
+        assert len(r["attempt_outcomes"]) == r["attempts"] == len(r["attempt_times_s"])
+    assert s["done"] == s["planned"] == 3 and set(s["groups"]) == {"vs/qp", "fi/qp", "vs-fi/qp"}
+    text = (out / "report.md").read_text()
+    for needle in ("| strategy | controller | trials | successes | success % | failed attempts",
+                   "time per successful trial", "success_map.png", "times.png"):
+        assert needle in text
+    assert (out / "success_map.png").stat().st_size > 10_000 and (out / "times.png").stat().st_size > 10_000
+    # the same configuration again needs --resume; another configuration is refused, naming what differs
+    with pytest.raises(wbc.ConfigError, match="--resume"):
+        run_strategy_campaign("compare", out, trials=1, workers=1, progress=False)
+    with pytest.raises(wbc.ConfigError, match="another configuration.*vision"):
+        run_strategy_campaign("compare", out, trials=1, workers=1, vision="render", progress=False)
+    # the other controller may run the same campaign into the directory: the report then compares the two
+    s2 = run_strategy_campaign("compare", out, trials=1, workers=1, controller="rmrc", max_trials=1, progress=False)
+    assert {"vs/qp", "vs/rmrc"} <= set(s2["groups"]) and s2["done"] == 4
+
+
+def test_resume_after_sigkill_loses_and_repeats_nothing(tmp_path):
+    out = tmp_path / "k"
+    cmd = [sys.executable, "-m", "wbc.cli", "campaign", "compare", "--out", str(out), "--trials", "2",
+           "--workers", "1"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    results = out / "results.jsonl"
+    t0 = time.time()
+    while time.time() - t0 < 120:
+        if results.exists() and len(results.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.2)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = _lines(results)
+    assert 2 <= len(before) < 6
+    with open(results, "a") as f:                       # a torn last line, as a kill in mid-write leaves
+        f.write('{"run_id": 5, "trial_id": 5, "succ')
+    again = subprocess.run([*cmd, "--resume", "--json"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    good = []
+    for line in results.read_text().splitlines():
+        try:
+            good.append(json.loads(line))
+        except json.JSONDecodeError:
+            assert line.startswith('{"run_id": 5')          # only the torn line is unreadable
+    ids = [r["trial_id"] for r in good]
+    assert sorted(ids) == list(range(6))                 # every trial once: none lost, none repeated
+    assert [r["trial_id"] for r in good[:len(before)]] == [r["trial_id"] for r in before]
+    assert json.loads(again.stdout.strip().splitlines()[-1])["done"] == 6
+
+
+@pytest.fixture(scope="module")
+def ray_instance():
+    start_ray(2)          # from a neutral working directory (Ray puts it on the workers' sys.path)
+    yield
+    ray.shutdown()
+
+
+def test_the_ray_backend_writes_the_same_results(tmp_path, ray_instance):
+    local, remote = tmp_path / "local", tmp_path / "ray"
+    run_strategy_campaign("compare", local, trials=1, workers=1, progress=False, max_trials=2)
+    run_strategy_campaign("compare", remote, trials=1, workers=2, progress=False, max_trials=2, backend="ray")
+
+    def key(path):
+        recs = _lines(path / "results.jsonl")
+        return {r["trial_id"]: {k: v for k, v in r.items() if k != "wall_time_s"} for r in recs}
+
+    assert key(local) == key(remote) and len(key(local)) == 2
+
+
+# ================================================================================ faults
+def test_fault_rates_validate_and_schedule_from_the_seed():
+    with pytest.raises(wbc.ConfigError, match="probability"):
+        FaultRates(message_loss=1.5)
+    with pytest.raises(wbc.ConfigError, match="rate"):
+        FaultRates(spike_rate=-1.0)
+    r = FaultRates.all_on()
+    a, la = r.draw(3)
+    b, lb = r.draw(3)
+    c, _ = r.draw(4)
+    assert a.heartbeat_losses == b.heartbeat_losses and a.force_spikes == b.force_spikes and la == lb == 0.02
+    assert a.heartbeat_losses != c.heartbeat_losses
+    assert not FaultRates().any and FaultRates.all_on().any
+
+
+@pytest.mark.parametrize("fault,rates", [
+    ("heartbeat_loss", {"heartbeat_loss_rate": 0.2}),
+    ("lost_message", {"message_loss": 0.3}),
+    ("occlusion", {"occlusion_rate": 0.2}),
+    ("frame_drop", {"frame_drop": 0.3}),
+    ("force_spike", {"spike_rate": 0.3}),
+])
+def test_each_fault_is_injected_and_recovered(fault, rates):
+    r = run_trial("vs-fi", (2.0, 0.5, 20.0), seed=2, faults=rates)
+    inj, rec = r["faults"]["injected"], r["faults"]["recovered"]
+    assert inj[fault] > 0 and rec[fault] == inj[fault], r["faults"]
+    others = [k for k in inj if k != fault]
+    assert all(inj[k] == 0 for k in others)
+    assert r["success"], r["reason"]
+    texts = " ".join(e for _, e in r["events"])
+    if fault == "heartbeat_loss":
+        assert "the arm's safety halted it" in texts and "halt cleared" in texts
+    if fault == "lost_message":
+        assert "no acknowledgement" in texts and "asking again" in texts
+
+
+def test_cli_fault_options(capsys):
+    from wbc.cli import _build_parser, fault_rates
+
+    args = _build_parser().parse_args(["campaign", "grid", "--out", "x", "--faults", "all", "--spike-rate", "0"])
+    f = fault_rates(args)
+    assert f["spike_rate"] == 0.0 and f["message_loss"] == 0.02
+    args = _build_parser().parse_args(["campaign", "grid", "--out", "x"])
+    assert fault_rates(args) is None
+    args = _build_parser().parse_args(["campaign", "grid", "--out", "x", "--frame-drop", "0.1"])
+    assert fault_rates(args)["frame_drop"] == 0.1 and fault_rates(args)["spike_rate"] == 0.0

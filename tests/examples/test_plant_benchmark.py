@@ -1,0 +1,39 @@
+"""examples/benchmark_plant.py runs (short variants), so the speed figure and the campaign cannot rot."""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+SCRIPT = pathlib.Path(__file__).resolve().parents[2] / "examples" / "benchmark_plant.py"
+
+
+def _run(*args: str, cwd: pathlib.Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, cwd=cwd,
+                          env=dict(os.environ), timeout=300)
+
+
+def test_benchmark_quick_writes_its_json(tmp_path):
+    out = tmp_path / "bench.json"
+    proc = _run("--quick", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads(out.read_text())
+    assert res["kind"] == "benchmark" and res["controller"] == "qp"
+    assert res["sim_time_s"] > 1.0 and res["real_time_factor"] > 0.0      # a figure, not a timed test
+    assert res["tick_us"]["median"] > res["plant_step_us"]["median"] > 0.0
+    assert all(c["inserted"] and c["hole"] == "target" for c in res["cycles"])
+    assert max(c["max_penetration_m"] for c in res["cycles"]) < 1e-3
+    assert "real-time factor" in proc.stdout
+
+
+def test_campaign_short(tmp_path):
+    out = tmp_path / "campaign.json"
+    proc = _run("--campaign", "3", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads(out.read_text())
+    assert res["kind"] == "campaign" and res["n"] == 3 and len(res["runs"]) == 3
+    assert res["max_penetration_um"] < 1000.0
+    assert res["inserted_wrong_hole"] == 0

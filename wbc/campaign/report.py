@@ -1,0 +1,187 @@
+"""A strategy campaign's report: SPEC 10's metrics per strategy and controller, the faults injected and recovered, a
+map of success by start pose and the time distributions, written to ``report.md`` beside the results.
+
+Metrics (per strategy and controller): trials, successes, success %, failed attempts (attempts that did not end in
+a passed check, plus one for a trial that failed with none), time per attempt, per trial and per successful trial
+(mean and standard deviation, robot time [s]; attempts timed from the end of the rough base move and the arm's
+deployment), mean attempts per successful trial. Standard deviations are population ones (numpy's default).
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+
+from wbc.campaign.faults import FAULTS
+from wbc.campaign.runner import load_records, markdown_table
+
+
+def _ms(xs) -> tuple[float | None, float | None]:
+    a = np.asarray(list(xs), dtype=float)
+    return (float(a.mean()), float(a.std())) if a.size else (None, None)
+
+
+def summarize(records: list[dict]) -> dict:
+    """SPEC 10's metrics of ``records`` (one group)."""
+    ok = [r for r in records if r.get("success")]
+    attempt_times = [t for r in records for t in r.get("attempt_times_s", [])]
+    failed_attempts = sum(max(r.get("attempts", 0) - (1 if r.get("success") else 0), 0 if r.get("success") else 1)
+                          for r in records)
+    injected = {f: 0 for f in FAULTS}
+    recovered = {f: 0 for f in FAULTS}
+    for r in records:
+        fl = r.get("faults") or {}
+        for f in FAULTS:
+            injected[f] += int((fl.get("injected") or {}).get(f, 0))
+            recovered[f] += int((fl.get("recovered") or {}).get(f, 0))
+    m_att, s_att = _ms(attempt_times)
+    m_tr, s_tr = _ms(r["sim_time_s"] for r in records)
+    m_ok, s_ok = _ms(r["sim_time_s"] for r in ok)
+    return {"trials": len(records), "successes": len(ok),
+            "success_pct": 100.0 * len(ok) / len(records) if records else None,
+            "failed_attempts": failed_attempts,
+            "attempts_per_success": float(np.mean([r["attempts"] for r in ok])) if ok else None,
+            "attempt_time_mean_s": m_att, "attempt_time_std_s": s_att,
+            "trial_time_mean_s": m_tr, "trial_time_std_s": s_tr,
+            "success_time_mean_s": m_ok, "success_time_std_s": s_ok,
+            "wall_time_mean_s": float(np.mean([r.get("wall_time_s", 0.0) for r in records])) if records else None,
+            "faults_injected": injected, "faults_recovered": recovered,
+            "failures": [{"trial_id": r["trial_id"], "start": r["start"], "reason": r.get("reason")}
+                         for r in records if not r.get("success")]}
+
+
+def _f(v, fmt=".2f") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def groups(records: list[dict]) -> dict[tuple[str, str], list[dict]]:
+    out: dict[tuple[str, str], list[dict]] = {}
+    for r in sorted(records, key=lambda r: (r["strategy"], r["controller"], r["trial_id"])):
+        out.setdefault((r["strategy"], r["controller"]), []).append(r)
+    return out
+
+
+def _spread(heading_deg: float) -> float:
+    return 0.07 * heading_deg / 30.0
+
+
+def _map(path: pathlib.Path, records: list[dict], excluded: list[dict], title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = sorted({(r["strategy"], r["controller"]) for r in records})
+    fig, axes = plt.subplots(1, max(1, len(keys)), figsize=(5.2 * max(1, len(keys)), 5.2), squeeze=False,
+                             constrained_layout=True)
+    for ax, key in zip(axes[0], keys or [("", "")], strict=False):
+        for r in records:
+            if (r["strategy"], r["controller"]) != key:
+                continue
+            s = r["start"]
+            h = np.radians(s["heading_deg"])
+            # the robot faces the board (up the plot) at heading 0; y to the robot's left is plotted leftwards
+            dx, dy = -0.16 * np.sin(h), 0.16 * np.cos(h)
+            color = "tab:green" if r.get("success") else "tab:red"
+            # the five headings of a grid position side by side (0.07 m per 30 deg), so that each shows
+            ax.arrow(-s["y_m"] + _spread(s["heading_deg"]), -s["x_m"], dx, dy, width=0.012, head_width=0.05,
+                     color=color, alpha=0.85, length_includes_head=True)
+        for e in excluded:
+            x, y, h = e["start"]
+            ax.plot(-y + _spread(h), -x, "x", color="0.55", ms=4)
+        ax.plot([-0.4, 0.4], [0.0, 0.0], color="k", lw=4)
+        ax.text(0.0, 0.08, "board", ha="center", fontsize=8)
+        ax.set_aspect("equal")
+        ax.set_xlim(-2.6, 2.6)
+        ax.set_ylim(-2.9, 0.3)
+        ax.set_xlabel("to the side [m] (the robot's left is left)")
+        ax.set_ylabel("in front of the board [m]")
+        ok = sum(1 for r in records if (r["strategy"], r["controller"]) == key and r.get("success"))
+        n = sum(1 for r in records if (r["strategy"], r["controller"]) == key)
+        ax.set_title(f"{key[0].upper()} ({key[1]}): {ok} / {n}; green success, red failure, x left out;\n"
+                     "arrows: the start heading (the five headings of a position side by side)", fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _times(path: pathlib.Path, records: list[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    for key, rs in groups(records).items():
+        label = f"{key[0].upper()} ({key[1]})"
+        att = [t for r in rs for t in r.get("attempt_times_s", [])]
+        if att:
+            a0.hist(att, bins=np.arange(0.0, max(att) + 1.0, 0.5), alpha=0.5, label=label)
+        a1.hist([r["sim_time_s"] for r in rs], bins=20, alpha=0.5, label=label)
+    a0.set_xlabel("time per attempt [s] (robot time, from the end of the deployment)")
+    a1.set_xlabel("time per trial [s] (robot time, search to back-away)")
+    for a in (a0, a1):
+        a.set_ylabel("count")
+        a.legend(fontsize=8)
+        a.grid(alpha=0.3)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def write_report(out: pathlib.Path, plan, config: dict) -> dict:
+    """Write ``report.md``, ``success_map.png``, ``times.png`` and ``summary.json`` for the campaign in ``out``;
+    returns the summary ({"groups": {"strategy/controller": metrics}, "excluded": [...], "done": n, "planned": n})."""
+    records = list(load_records(out / "results.jsonl", "run_id").values())
+    excluded = list(plan.excluded)
+    summary = {"kind": plan.kind, "config": config, "planned": len(plan.trials), "done": len(records),
+               "groups": {f"{k[0]}/{k[1]}": summarize(v) for k, v in groups(records).items()},
+               "excluded": excluded}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    title = ("Strategy comparison (SPEC 10)" if plan.kind == "compare" else "Reliability grid, VS-FI (SPEC 10)")
+    if records:
+        _map(out / "success_map.png", records, excluded, title)
+        _times(out / "times.png", records)
+    faults = config.get("faults")
+    lines = [f"# {title}", "",
+             f"{len(records)} of {len(plan.trials)} planned trials done; vision: {config['vision']}; seed "
+             f"{config['seed']}; faults: {'none' if not faults else json.dumps(faults)}.", ""]
+    header = ["strategy", "controller", "trials", "successes", "success %", "failed attempts",
+              "attempts per success", "time per attempt [s] mean / std", "time per trial [s] mean / std",
+              "time per successful trial [s] mean / std"]
+    rows = []
+    for name, m in summary["groups"].items():
+        s, c = name.split("/")
+        rows.append([s.upper(), c, m["trials"], m["successes"], _f(m["success_pct"], ".1f"), m["failed_attempts"],
+                     _f(m["attempts_per_success"]), f"{_f(m['attempt_time_mean_s'])} / {_f(m['attempt_time_std_s'])}",
+                     f"{_f(m['trial_time_mean_s'], '.1f')} / {_f(m['trial_time_std_s'], '.1f')}",
+                     f"{_f(m['success_time_mean_s'], '.1f')} / {_f(m['success_time_std_s'], '.1f')}"])
+    lines += [markdown_table(header, rows), ""]
+    if records:
+        lines += ["![success by start pose](success_map.png)", "", "![time distributions](times.png)", ""]
+    if faults:
+        fh = ["strategy", "controller"] + [f"{f} (injected / recovered)" for f in FAULTS]
+        frows = [[n.split("/")[0].upper(), n.split("/")[1]] +
+                 [f"{m['faults_injected'][f]} / {m['faults_recovered'][f]}" for f in FAULTS]
+                 for n, m in summary["groups"].items()]
+        lines += ["## Faults", "", markdown_table(fh, frows), "",
+                  "A halt counts as recovered when the arm was enabled again and moved on, a lost request when it "
+                  "was asked again and delivered; frames, occlusions and spurious forces when the trial still "
+                  "succeeded after them.", ""]
+    fails = [(n, f) for n, m in summary["groups"].items() for f in m["failures"]]
+    lines += ["## Failures", ""]
+    lines += [f"- {n}: trial {f['trial_id']} from ({f['start']['x_m']:.2f} m, {f['start']['y_m']:.2f} m, "
+              f"{f['start']['heading_deg']:.0f} deg): {f['reason']}" for n, f in fails] or ["None."]
+    lines.append("")
+    if excluded:
+        lines += ["## Starts left out", ""]
+        lines += [f"- ({e['start'][0]:g} m, {e['start'][1]:g} m, {e['start'][2]:g} deg): {e['reason']}"
+                  for e in excluded]
+        lines.append("")
+    (out / "report.md").write_text("\n".join(lines))
+    return summary
+
+
+__all__ = ["groups", "summarize", "write_report"]

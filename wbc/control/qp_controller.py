@@ -1,0 +1,483 @@
+"""The weighted-QP whole-body controller: RMRC's control law recast as a QP with limits.
+
+Each tick, at configuration q, with one kinematics pass shared by every term::
+
+    minimise    sum_i  1/2 v^T H_i v + c_i^T v              (tasks: pose, manipulability, posture, base, damping)
+    subject to  G v <= h,  A v = b,  lb <= v <= ub          (constraints: joint-limit dampers, velocity limits, ...)
+
+over the control inputs v (base inputs first, then the arm joints; see wbc.RobotModel). With the default terms
+(:func:`default_tasks`) the objective's minimiser is RMRC's command, v = J+ x_dot + k_null N grad M: the pose task
+gives the pseudo-inverse (the regularisation metric W acts only in the pose task's null space, so the pseudo-inverse
+is undamped except near singularities, where RMRC's own damping rule applies), and the manipulability task's linear
+term over the metric's curvature gives the null-space climb at RMRC's rate. A test checks the two commands agree to
+1e-7 wherever no constraint is active. What the QP adds is what RMRC cannot express: joint-limit dampers and velocity
+limits as hard rows, locked joints, and the base held once the end-effector is on a still target, or while a damper
+binds, as far as that does not make the arm's manipulability fall faster (:meth:`QPController._held_base`).
+
+Three steps make the QP keep RMRC's virtues where the one-QP form would trade them away:
+
+* uniform scaling into the velocity limits (``scale_to_limits``, default on): when the unconstrained minimiser of the
+  objective asks an input for more than its limit, the linear term is divided by the largest ratio, which scales
+  that minimiser down uniformly (RMRC scales its command the same way); clipping input by input instead lets the
+  arm stretch to make up for a saturated base, which cost the arm a fifth of its manipulability on far reaches;
+* an exact hierarchy when a constraint is active: the null-space projection keeps the secondary tasks off the pose
+  only while no bound or row is active, so when one is (a joint-limit damper, say) and it moves the solution off the
+  objective's unconstrained minimiser, the tick is solved again in two stages, the pose task and the metric alone
+  (v1), then the whole objective under J v = J v1 (``last_stages`` is 3 then, 1 otherwise);
+* the interior shortcut: when that minimiser lies in the box it is the QP's solution, taken exactly rather than to a
+  solver's tolerance (``interior_shortcut``).
+
+Building (:meth:`QPController.build`, returns an inspectable :class:`wbc.control.qp.QP`) is separate from solving
+(:meth:`QPController.solve`). The solver objects are kept across ticks and warm-started: DAQP's workspace (the
+default) or one proxsuite dense solver per problem shape, updated every tick; any qpsolvers backend can be chosen by
+name instead. A failed or infeasible solve never returns NaN: it
+returns a safe command (damped least squares on the pose task, clipped into the box; zero if the box is empty) and
+sets ``status``; with ``strict=True`` it raises :class:`wbc.SolverError` carrying the problem.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from wbc.constraints import Constraint, ConstraintTerm, JointLimitDamper, TickContext, VelocityLimit
+from wbc.control import fast_kernel, kernels
+from wbc.control.fast_path import DefaultFastPath, default_terms
+from wbc.control.qp import QP
+from wbc.control.qp_solvers import make_backend
+from wbc.errors import ConfigError, SolverError
+from wbc.model.robot_model import RobotModel
+from wbc.settings import bump
+from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, PostureTask, Task
+
+
+def default_tasks(robot: RobotModel) -> list[Task]:
+    """The default objective: RMRC's law (SPEC 4) as QP terms, with a base hold on a still target.
+
+    Pose (gain 4 1/s, 0.5 m/s cap); damping 1e-5 on every input, which with no base weight in the metric
+    (BaseTask.cost 0) makes the null-space projector the orthogonal one RMRC uses; the manipulability climb at cost
+    2e-5, whose linear term over that 1e-5 curvature gives RMRC's climb rate k_null = 2; posture at cost 0 (off:
+    RMRC has none, and any posture weight changes the null-space metric; set a cost to use it); the base's hold
+    once the end-effector is on a still target (BaseTask.hold_cost). So when no constraint is active the command
+    is RMRC's (to 1e-7, tested) until the target is reached, after which the arm climbs alone where that keeps its
+    manipulability rising; where RMRC would cross a joint limit the dampers hold the arm inside and the hierarchy
+    keeps the pose.
+    Measured on examples/compare_rmrc_qp.py (README)."""
+    frame = FrameTask()
+    tasks: list[Task] = [frame, ManipulabilityTask(cost=2e-5), PostureTask(robot, cost=0.0)]
+    if robot.base is not None:
+        tasks.append(BaseTask(robot, frame))
+    tasks.append(DampingTask(robot, cost=1e-5))
+    return tasks
+
+
+def default_constraints(robot: RobotModel) -> list[ConstraintTerm]:
+    """The default rows: joint-limit velocity dampers and velocity limits."""
+    return [JointLimitDamper(), VelocityLimit()]
+
+
+class QPController:
+    """Weighted-QP whole-body controller (see the module docstring).
+
+    Parameters:
+
+    * ``tasks`` and ``constraints`` replace the defaults (:func:`default_tasks`, :func:`default_constraints`);
+    * ``solver``: "daqp" (default: DAQP's reusable workspace, warm working set), "proxsuite" (one dense ProxQP
+      object updated and warm-started every tick) or "qpsolvers:<name>" for any qpsolvers backend
+      (wbc.available_backends()). On the mobile WAM's default QP, proxsuite's update-and-solve takes about 10 us,
+      DAQP's about 4 us, for the same solution within 6e-7 (examples/benchmark_controllers.py times whole ticks);
+    * ``strict``: raise :class:`wbc.SolverError` instead of falling back to a safe command;
+    * ``hierarchy``: "projected" (default) adds the secondary tasks (posture, manipulability;
+      ``Task.role == "secondary"``) and the regularisation metric W (the damping and base-weight tasks) through the
+      null-space projector N = I - W^-1 J^T (J W^-1 J^T)^-1 J of the pose task's Jacobian J, as RMRC adds its
+      null-space climb; then no secondary task can bias the pose at convergence (the argument is in
+      wbc.control.kernels.add_projected), and the metric does not damp the pseudo-inverse (W's range-space part would
+      slow every reach by w / sigma^2: measured, a 1e-5 damping left the arm's minimum manipulability 1e-5 to 7e-5 below
+      RMRC's on every far reach). The range space is damped only near the pose task's singularities, by RMRC's rule
+      (FrameTask.singular_damping). "weighted" sums every task as it is: a soft hierarchy set by the weights alone,
+      which leaves a steady pose error wherever a secondary task keeps the robot moving in the null space
+      (measured 0.2-0.6 mm on the mobile WAM at the edge of its reach);
+    * ``fast_path`` (default True): build the QP of the default terms in one compiled pass (wbc.control.fast_path; the
+    same
+      QP, about 15 us less per tick); False forces the modular build;
+    * ``scale_to_limits`` (default True): the uniform scaling described in the module docstring (``last_ratio``
+      holds the ratio of the last build, 0 when not computed).
+    * ``interior_shortcut`` (default True; with uniform scaling): the scaling solves the objective's
+      unconstrained minimiser anyway; when it lies in the box (and no row is present), it is the QP's solution (a
+      convex QP's minimum with no constraint active), so the solver is not called that tick (``last_shortcut`` says
+      whether it was used). The same solution as the solver's, exactly rather than to the solver's tolerance
+      (a test checks they agree to 1e-9); False calls the solver every tick.
+
+    After each call, ``status`` is "solved" or "fallback: <reason>", ``last_qp`` the problem just solved and
+    ``last_v`` the command returned.
+    """
+
+    HIERARCHIES = ("projected", "weighted")
+
+    def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
+                 constraints: Sequence[ConstraintTerm] | None = None, solver: str = "daqp",
+                 strict: bool = False, hierarchy: str = "projected", fast_path: bool = True,
+                 scale_to_limits: bool = True, interior_shortcut: bool = True) -> None:
+        if not isinstance(robot, RobotModel):
+            raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
+        dt = float(dt)
+        if not (np.isfinite(dt) and dt > 0):
+            raise ConfigError(f"dt must be a positive number of seconds; got {dt}")
+        self.robot = robot
+        self.dt = dt
+        self.tasks: list[Task] = list(default_tasks(robot) if tasks is None else tasks)
+        self.constraints: list[ConstraintTerm] = list(default_constraints(robot) if constraints is None
+                                                      else constraints)
+        for t in self.tasks:
+            if not isinstance(t, Task):
+                raise ConfigError(f"tasks must be wbc.tasks.Task instances; got {type(t).__name__}")
+        for c in self.constraints:
+            if not isinstance(c, ConstraintTerm):
+                raise ConfigError(f"constraints must be wbc.constraints.ConstraintTerm instances; got "
+                                  f"{type(c).__name__}")
+        # highest priority first: later (lower-priority) boxes are clipped into the box the earlier ones leave
+        self._ordered = sorted(self.constraints, key=lambda c: -c.priority)
+        self.frame_task: FrameTask | None = next((t for t in self.tasks if isinstance(t, FrameTask)), None)
+        self.strict = bool(strict)
+        if hierarchy not in self.HIERARCHIES:
+            raise ConfigError(f"unknown hierarchy {hierarchy!r}; valid: {', '.join(self.HIERARCHIES)}")
+        self.hierarchy = hierarchy
+        self._project = hierarchy == "projected" and self.frame_task is not None
+        self._scale_to_limits = bool(scale_to_limits)
+        self.interior_shortcut = bool(interior_shortcut)
+        self.last_shortcut = False
+        self.backend = make_backend(solver)
+        self.solver = solver
+        nv = robot.nv
+        self._H = np.zeros((nv, nv))
+        self._c = np.zeros(nv)
+        self._H2 = np.zeros((nv, nv))
+        self._c2 = np.zeros(nv)
+        self._W = np.zeros((nv, nv))
+        self._Hp = np.zeros((nv, nv))       # primary-only objective (pose task and metric), for the two-stage solve
+        self._zero_c, self._zero_c2 = np.zeros(nv), np.zeros(nv)
+        self._minimiser = np.zeros(nv)      # the scaled unconstrained minimiser of the last modular build
+        self._interior = False              # whether it lies in that build's box (then it is the QP's solution)
+        self._G6, self._L6 = np.zeros((6, 6)), np.zeros((6, 6))      # the singular damping's work arrays
+        self._cp = np.zeros(nv)
+        self._scale_work = (np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv, dtype=np.int64))
+        vlim = next((c for c in self.constraints if isinstance(c, VelocityLimit)), None)
+        self._vlim = vlim
+        self.last_ratio = 0.0
+        self.last_stages = 1
+        self._primary = [t for t in self.tasks if t.role not in ("secondary", "regularizer")]
+        self._secondary = [t for t in self.tasks if t.role == "secondary"]
+        self._regularizers = [t for t in self.tasks if t.role == "regularizer"]
+        self._null_space_terms = [t for t in self._regularizers if hasattr(t, "accumulate_null_space")]
+        self._climb = next((t for t in self.tasks if isinstance(t, ManipulabilityTask)), None)
+        self._base_task = next((t for t in self.tasks if isinstance(t, BaseTask)), None)
+        self._metric_diag: np.ndarray | None = None
+        self.last_base_held = False
+        self._lb = np.zeros(nv)
+        self._ub = np.zeros(nv)
+        self.last_v = np.zeros(nv)
+        self._ctx = TickContext(dt, self.last_v)    # the previous command is last_v itself (one buffer)
+        self._loose = np.where(np.isfinite(robot.v_max), 10.0 * robot.v_max, 1e3)
+        self._loose_lo = -self._loose
+        self._no_rows, self._no_vals = np.zeros((0, nv)), np.zeros(0)
+        terms = default_terms(self) if fast_path else None
+        self._fast = DefaultFastPath(self, terms) if terms is not None else None
+        self._qp = QP(self._H, self._c, self._no_rows, self._no_vals, self._no_rows, self._no_vals, self._lb,
+                      self._ub, robot.input_names, [])
+        if self._fast is not None:
+            cb = self._fast.cbox
+            self._qp_fast = QP(self._fast.H, cb[0], self._no_rows, self._no_vals, self._no_rows, self._no_vals, cb[1],
+                               cb[2], robot.input_names, [], self._fast.Hp, self._fast.cp)
+            rows = [("velocity_limit", 0, 0)] + ([("locked_joints", 0, 0)] if terms[7] is not None else [])
+            self._fast_rows = rows
+            self._fast_rows_damper = rows + [("joint_limit_damper", 0, 0)]
+        self._kin = None
+        self.status = "not run"
+        self.last_qp: QP | None = None
+
+    @property
+    def scale_to_limits(self) -> bool:
+        """Whether the objective is scaled uniformly into the velocity limits (see the module docstring)."""
+        return self._scale_to_limits
+
+    @scale_to_limits.setter
+    def scale_to_limits(self, value: bool) -> None:
+        self._scale_to_limits = bool(value)
+        bump()
+
+    # ------------------------------------------------------------------ build
+    def build(self, q: np.ndarray) -> QP:
+        """The QP of this tick at configuration q.
+
+        The returned object and its arrays are the controller's own, rewritten by the next build: use
+        ``qp.copy()`` to keep one.
+        """
+        robot = self.robot
+        if self._fast is not None and self.frame_task.target is not None:
+            fast = self._fast
+            self._kin = fast.build(robot.check_q(q, finite=False))     # the kernel checks finiteness
+            self._metric_diag = fast.wv[fast_kernel.V_W]     # the metric of this build (a view the kernel rewrites)
+            qp = self._qp_fast
+            qp.rows = self._fast_rows_damper if fast.aux[fast_kernel.A_DAMPER] > 0 else self._fast_rows
+            self.last_ratio = float(fast.aux[fast_kernel.A_RATIO])
+            self.last_qp = qp
+            return qp
+        kin = robot.kinematics(robot.check_q(q))
+        self._kin = kin
+        self._metric_diag = None        # the modular build's metric is self._W
+        H, c = self._H, self._c
+        H.fill(0.0)
+        c.fill(0.0)
+        if self._project:
+            H2, c2, W = self._H2, self._c2, self._W
+            H2.fill(0.0)
+            c2.fill(0.0)
+            W.fill(0.0)
+            for task in self._primary:
+                task.accumulate(robot, kin, H, c)
+            for task in self._secondary:
+                task.accumulate(robot, kin, H2, c2)
+            for task in self._regularizers:
+                task.accumulate(robot, kin, W, c)
+            bare = np.flatnonzero(np.diag(W) <= 0.0)
+            W[bare, bare] = 1e-9    # an input nothing else weighs: keeps the metric positive definite
+            measure = "arm" if self._climb is None else self._climb.measure
+            for task in self._null_space_terms:  # a regulariser's own null-space part (BaseTask's null weight)
+                task.accumulate_null_space(robot, kin, H2, c2, W, measure)
+            ft = self.frame_task
+            J = ft.jacobian(robot, kin)
+            # the range space is damped only near the pose task's singularities (RMRC's rule); the metric acts in
+            # the null space, with the secondary terms
+            r = J.shape[0]
+            lam2 = kernels.singular_damping(J, ft.singular_damping ** 2, ft.singular_threshold, self._G6[:r, :r],
+                                            self._L6[:r, :r])
+            Hp = self._Hp
+            Hp[:] = H
+            self._cp[:] = c
+            H2 += W
+            if (kernels.add_projected(J, W, H2, c2, H, c)
+                    and kernels.add_projected(J, W, W, self._zero_c, Hp, self._zero_c2)):
+                if lam2 > 0.0:      # the range-space damping lam2 P^T P, P = I - N = W^-1 J^T (J W^-1 J^T)^-1 J
+                    X = np.linalg.solve(W, J.T)
+                    P = X @ np.linalg.solve(J @ X, J)
+                    H += lam2 * (P.T @ P)
+                    Hp += lam2 * (P.T @ P)
+            else:
+                H += H2     # the pose task is singular to the metric: the plain sum this tick
+                c += c2
+                Hp += W
+                H.flat[:: robot.nv + 1] += lam2
+                Hp.flat[:: robot.nv + 1] += lam2
+        else:
+            for task in self.tasks:
+                task.accumulate(robot, kin, H, c)
+        # the box starts loose (a multiple of the rated speeds) so that it is always finite for the solver
+        lb, ub = self._lb, self._ub
+        lb[:] = self._loose_lo
+        ub[:] = self._loose
+        rows = []
+        Gs = As = None
+        ctx = self._ctx
+        for term in self._ordered:
+            con: Constraint = term.compute(robot, kin, ctx)
+            if con.inactive:
+                continue
+            if con.has_bounds:
+                kernels.merge_bounds(lb, ub, con.lb_idx, con.lb_val, con.ub_idx, con.ub_val)
+            ni, ne = len(con.h), len(con.b)
+            if ni:
+                Gs = [] if Gs is None else Gs
+                Gs.append(con)
+            if ne:
+                As = [] if As is None else As
+                As.append(con)
+            rows.append((con.name, ni, ne))
+        qp = self._qp
+        if Gs is None:
+            qp.G, qp.h = self._no_rows, self._no_vals
+        else:
+            qp.G, qp.h = np.vstack([k.G for k in Gs]), np.concatenate([k.h for k in Gs])
+        if As is None:
+            qp.A, qp.b = self._no_rows, self._no_vals
+        else:
+            qp.A, qp.b = np.vstack([k.A for k in As]), np.concatenate([k.b for k in As])
+        qp.rows = rows
+        qp.Hp, qp.cp = (self._Hp, self._cp) if self._project and self._secondary else (None, None)
+        self.last_ratio = 0.0
+        self._interior = False
+        if self.scale_to_limits:
+            v_max = robot.v_max if self._vlim is None else self._vlim.scale * robot.v_max
+            self.last_ratio = kernels.uniform_scale(H, c, lb, ub, v_max, *self._scale_work)
+            if self.last_ratio > 1.0:
+                self._cp /= self.last_ratio
+            if self.last_ratio > 0.0:       # the scaled unconstrained minimiser, on the free inputs
+                x, idx = self._scale_work[2], self._scale_work[3]
+                nf = int(np.count_nonzero(lb < ub))
+                m = self._minimiser
+                m.fill(0.0)
+                m[idx[:nf]] = x[:nf] / max(self.last_ratio, 1.0)
+                self._interior = (Gs is None and As is None and bool(np.all(m >= lb)) and bool(np.all(m <= ub)))
+        self.last_qp = qp
+        return qp
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, qp: QP) -> np.ndarray:
+        """Solve a built QP; returns a finite command within the box, falling back to a safe one on failure.
+
+        The object :meth:`build` returned is solved as it was built (the interior shortcut reuses the build's own
+        minimiser); to solve a changed problem, change and pass a copy (``qp.copy()``), which goes to the solver."""
+        fast = self._fast
+        if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.aux[fast_kernel.A_INTERIOR]:
+            # the unconstrained minimiser is in the box (finite, checked by the kernel): it is the solution, and
+            # nothing is left to check or clip
+            v = fast.sol.copy()
+            self.last_v[:] = v
+            self.last_shortcut = True
+            self.last_stages = 1
+            self.status = "solved"
+            return v
+        if qp is self._qp and self.interior_shortcut and self._interior:
+            v, status = self._minimiser.copy(), "solved"      # the same, for the modular build
+            self.last_shortcut = True
+        else:
+            v, status = self._backend_solve(qp)
+            self.last_shortcut = False
+        self.last_stages = 1
+        if status == "solved":
+            # one compiled pass: the largest violation, whether a bound or row is active, and the clip into the box
+            if fast is not None and qp is self._qp_fast:      # a box and no rows, always
+                worst, active = kernels.finalize_box(qp.lb, qp.ub, v, self.last_v, 1e-9)
+            else:
+                worst, active = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
+            # a constraint at its bound that did not move the solution off the objective's unconstrained minimiser
+            # (the uniform scaling puts the fastest input exactly at its limit) leaves the projection exact
+            if self.last_shortcut:
+                active = False
+            elif active:
+                minimiser = None
+                if fast is not None and qp is self._qp_fast and fast.aux[fast_kernel.A_INTERIOR]:
+                    minimiser = fast.sol
+                elif qp is self._qp and self.last_ratio > 0.0:
+                    minimiser = self._minimiser
+                active = minimiser is None or not np.allclose(v, minimiser, rtol=1e-9, atol=1e-12)
+            if active and qp.Hp is not None and self._kin is not None:
+                v = self._two_stage(qp, v)
+                if self.last_stages > 1:
+                    worst, _ = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
+            if worst > 1e-5:
+                status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
+        if status != "solved":
+            if self.strict:
+                raise SolverError(f"QP solve failed ({status}); the problem is attached as .problem", qp.copy(),
+                                  status)
+            v = self._safe_command(qp)
+            status = f"fallback: {status}"
+            self.last_v[:] = v
+        self.status = status
+        return v
+
+    def _backend_solve(self, qp: QP) -> tuple[np.ndarray, str]:
+        """The backend's (v, status); a backend rejecting the problem is a failed solve, not an exception."""
+        try:
+            return self.backend.solve(qp)
+        except (ValueError, RuntimeError) as e:
+            return np.zeros(qp.n), f"{self.solver}: {e}"
+
+    def _two_stage(self, qp: QP, v: np.ndarray) -> np.ndarray:
+        """The hierarchy solved exactly when a constraint is active (the one-QP null-space projection is exact only
+        when none is): stage 1 solves the pose task and the metric alone under every constraint (v1); stage 2
+        solves the whole objective under the same constraints plus J v = J v1, so the secondary tasks keep the
+        pose rate that stage 1 achieved and cannot bias the pose. Falls back to v (the one-QP solution) if a stage
+        fails. Sets ``last_stages`` to 3 (the one-QP solve and both stages) when it ran. While a joint-limit damper
+        binds, stage 2 is also tried with the base held (:meth:`_held_base`)."""
+        if qp.Hp is None or qp.cp is None:
+            return v
+        v1, status = self._backend_solve(QP(qp.Hp, qp.cp, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, qp.input_names,
+                                            qp.rows))
+        if status != "solved":
+            return v
+        J = self.frame_task.jacobian(self.robot, self._kin)
+        A2, b2 = np.vstack([qp.A, J]), np.concatenate([qp.b, J @ v1])
+        v2, status = self._backend_solve(QP(qp.H, qp.c, qp.G, qp.h, A2, b2, qp.lb, qp.ub, qp.input_names, qp.rows))
+        self.last_stages = 3
+        if status != "solved":
+            return v1
+        held = self._held_base(qp, J, A2, b2, v2)
+        return v2 if held is None else held
+
+    def _held_base(self, qp: QP, J: np.ndarray, A2: np.ndarray, b2: np.ndarray, v2: np.ndarray) -> np.ndarray | None:
+        """Stage 2 again with the base's share of the null-space motion weighed BaseTask.hold_cost, while a
+        joint-limit damper binds: the arm, held off a limit, cannot move as the pose asks, and the least-norm answer
+        lets the base make up much of it (on the held-out Panda's far reaches where RMRC's own path crosses a limit,
+        up to 1.16 times RMRC's base travel). The command is v2 + beta (v_held - v2) with the largest beta in [0, 1]
+        that keeps the rate of the climbed manipulability at or above min(0, g . v2) (g its gradient over the
+        inputs): the base held where M then falls no faster, and the mix continuous in the data (both answers are
+        feasible, so is the mix); None when beta is 0 (``last_base_held`` says whether it was used). Measured on
+        those reaches: the base travel excess fell from up to 1.16x to up to 1.04x at the same minimum
+        manipulability."""
+        self.last_base_held = False
+        base, robot, kin = self._base_task, self.robot, self._kin
+        if base is None or base.hold_cost <= 0.0 or not any(r[0] == "joint_limit_damper" for r in qp.rows):
+            return None
+        W = self._W if self._metric_diag is None else np.diag(self._metric_diag)
+        try:
+            X = np.linalg.solve(W, J.T)
+            N = np.eye(robot.nv) - X @ np.linalg.solve(J @ X, J)
+        except np.linalg.LinAlgError:
+            return None
+        Nb = N[: robot.n_base]
+        vh, status = self._backend_solve(QP(qp.H + base.hold_cost * (Nb.T @ Nb), qp.c, qp.G, qp.h, A2, b2, qp.lb,
+                                            qp.ub, qp.input_names, qp.rows))
+        if status != "solved":
+            return None
+        measure = "arm" if self._climb is None else self._climb.measure
+        g = kin.B.T @ robot.manipulability_and_gradient(kin, measure == "arm")[1]
+        rate, rate_held = float(g @ v2), float(g @ vh)
+        floor = min(0.0, rate)
+        if rate_held >= floor:
+            beta = 1.0
+        else:   # the most of the held answer that keeps the rate at the floor (both are feasible: so is the mix)
+            beta = (floor - rate) / (rate_held - rate)
+        if beta <= 0.0:
+            return None
+        self.last_base_held = True
+        return v2 + beta * (vh - v2)
+
+    def _safe_command(self, qp: QP) -> np.ndarray:
+        """Damped least squares on the pose task, clipped into the box; zero when the box or the task is unusable."""
+        nv = qp.n
+        lb, ub = qp.lb, qp.ub
+        if not np.all(lb <= ub + 1e-12):
+            return np.zeros(nv)
+        v = np.zeros(nv)
+        kin = self._kin
+        ft = self.frame_task
+        if kin is not None and ft is not None and ft.target is not None:
+            J = ft.jacobian(self.robot, kin)
+            r = ft.rate(ft.error(self.robot, kin))
+            A = J @ J.T + 1e-2 * np.eye(J.shape[0])
+            v = J.T @ np.linalg.solve(A, r)
+            if not np.all(np.isfinite(v)):
+                v = np.zeros(nv)
+        zero_ok = np.all(lb <= 0.0) and np.all(ub >= 0.0)
+        v = np.clip(v, lb, ub)
+        if len(qp.b) or (len(qp.h) and np.any(qp.G @ v > qp.h)):
+            # rows the clip cannot honour: stand still if that is feasible, else the clipped command
+            return np.zeros(nv) if zero_ok and (not len(qp.h) or np.all(qp.h >= 0)) else v
+        return v
+
+    # ------------------------------------------------------------------ the contract
+    def velocity(self, q: np.ndarray, target: np.ndarray, twist: np.ndarray | None = None) -> np.ndarray:
+        """Command v (nv,) driving the end-effector to the world pose ``target`` (4, 4): finite, within limits.
+
+        ``twist``: the target's own world twist [v; w] (6,) [m/s; rad/s] when it moves (feed-forward), else None.
+        """
+        if self.frame_task is None:
+            raise ConfigError("this controller has no FrameTask to take a target; add one to tasks")
+        self.frame_task.set_target(target, twist)
+        return self.solve(self.build(q))
+
+    def __repr__(self) -> str:
+        return (f"QPController(solver={self.solver!r}, tasks={[type(t).__name__ for t in self.tasks]}, "
+                f"constraints={[type(c).__name__ for c in self.constraints]})")

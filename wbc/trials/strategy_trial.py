@@ -1,0 +1,217 @@
+"""One whole simulated trial (SPEC 9-10): the plant from a start pose relative to the board, the robot side built as a
+real robot's would be (its model, calibration, mounts, the task board's drawing), a strategy's tree run by the
+executive, and the verdict from the ground truth.
+
+Start pose (``start`` = (X [m], Y [m], heading [deg])): the base's origin X metres in front of the target hole along
+the board's normal, Y metres to the side (positive: to the robot's left when it faces the board), turned
+``heading`` degrees (counter-clockwise seen from above) from facing the board. Accepted: 0.9 <= X <= 4 m (nearer, the
+base would touch the board), |Y| <= 3 m, |heading| <= 90 deg. The arm starts stowed, the head level and forward.
+
+The robot side gets: the controller's model of the mobile WAM; a stereo calibration made from the cameras' nominal
+model with a seeded calibration error (:meth:`StereoCalibration.with_error`, one per trial as each robot has one);
+the nominal mounts (:func:`wbc.sim.nominal_mounts`); and vision either rendered (``vision="render"``: images through
+the tag detector) or projected (``"project"``: the plant's on-board corner detector). Ground truth is read only for
+the verdict: the plug in the target hole and the gripper let go is a success; the check passing with the plug in a
+neighbour is a failure ("plug in the wrong hole").
+
+Randomness: the plant is seeded with ``seed`` (its sensor and projection noise), the calibration error with
+[seed, 1]. Attempts are timed from the end of the deploy (SPEC 10), the trial from the start.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from wbc.campaign.faults import as_rates, fault_summary
+from wbc.errors import ConfigError
+from wbc.executive import (
+    STRATEGIES,
+    VISION_MODES,
+    Executive,
+    RigGeometry,
+    RobotContext,
+    StrategyParams,
+    TaskBoard,
+    VisionTracker,
+    build_tree,
+)
+from wbc.executive.drive_up import floor_normal
+from wbc.model.robot_model import RobotModel
+from wbc.perception import Fiducial, StereoCalibration, StereoTagPipeline
+from wbc.trials.insertion_trial import CONTROLLERS, default_model, default_scene
+
+START_LIMITS = {"x": (0.9, 4.0), "y": (-3.0, 3.0), "heading_deg": (-90.0, 90.0)}
+#: SPEC 10's grid area: X [m], Y [m], heading [deg]
+GRID_AREA = {"x": (1.5, 2.5), "y": (-2.0, 2.0), "heading_deg": (-60.0, 60.0)}
+_HEAD: dict = {}
+
+
+def check_start(start) -> tuple[float, float, float]:
+    """(X, Y, heading_deg) checked against :data:`START_LIMITS` (:class:`wbc.ConfigError` naming the bounds)."""
+    try:
+        x, y, h = (float(v) for v in start)
+    except (TypeError, ValueError):
+        raise ConfigError(f"start must be three numbers (X [m], Y [m], heading [deg]); got {start!r}") from None
+    for name, v in zip(("x", "y", "heading_deg"), (x, y, h), strict=True):
+        lo, hi = START_LIMITS[name]
+        if not (math.isfinite(v) and lo <= v <= hi):
+            where = " (the base would be inside or against the board)" if name == "x" and v < lo else ""
+            raise ConfigError(f"start {name} = {v} is out of range [{lo}, {hi}]{where}")
+    return x, y, h
+
+
+def start_base_pose(scene, start) -> tuple[float, float, float]:
+    """The base's world pose (x, y, yaw) for a start relative to the board (module docstring)."""
+    x, y, h = check_start(start)
+    T = scene.hole_pose("target")
+    n = floor_normal(T)
+    left = np.array([-n[1], n[0], 0.0])            # to the robot's left when it faces the board (-n)
+    p = T[:3, 3] + x * n - y * left
+    yaw = math.atan2(-n[1], -n[0]) + math.radians(h)
+    return float(p[0]), float(p[1]), float(yaw)
+
+
+def board_tag_visible(start, scene=None) -> bool:
+    """Whether the board tag can be seen from ``start`` (some head angle shows it whole to both cameras, nothing in
+    the way: :meth:`wbc.sim.GroundTruth.board_tag_view`), with the arm stowed. Ground truth, for choosing starts."""
+    from wbc.sim import Plant
+
+    scene = scene if scene is not None else default_scene()
+    plant = Plant.from_scene(scene, seed=0, base_pose=start_base_pose(scene, start),
+                             arm_q=np.array(StrategyParams().stow_arm))
+    try:
+        return plant.truth.board_tag_view() is not None
+    finally:
+        plant.close()
+
+
+def sample_start(rng: np.random.Generator, area: dict | None = None, visible: bool = True,
+                 max_draws: int = 100) -> tuple[float, float, float]:
+    """A start (X, Y, heading_deg) uniform in ``area`` (default :data:`GRID_AREA`), redrawn until the board tag is
+    visible from it when ``visible`` (SPEC 10 leaves out starts with no tag in view)."""
+    area = area or GRID_AREA
+    for _ in range(max_draws):
+        start = tuple(float(rng.uniform(*area[k])) for k in ("x", "y", "heading_deg"))
+        if not visible or board_tag_visible(start):
+            return start
+    raise ConfigError(f"no start with the board tag in view in {max_draws} draws from {area}")
+
+
+def head_model() -> RobotModel:
+    """The pan-tilt chain of the mobile WAM (built once per process)."""
+    if "head" not in _HEAD:
+        from wbc.sim import MOBILE_WAM_XML
+
+        _HEAD["head"] = RobotModel.from_mjcf(MOBILE_WAM_XML, "ptu_tilt", arm_joints=("pan", "tilt"))
+    return _HEAD["head"]
+
+
+def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None,
+               message_loss: float = 0.0) -> RobotContext:
+    """The robot side of a trial over ``plant`` (module docstring)."""
+    from wbc.sim import BOARD_TAG, WRIST_TAG, nominal_mounts
+
+    mounts = nominal_mounts(scene)
+    geometry = RigGeometry(head_model(), mounts["T_tilt_left"], mounts["T_ee_wrist"])
+    board = TaskBoard(mounts["T_tag_hole"], scene.config.hole_spacing)
+    cm = plant.camera_model
+    cal = StereoCalibration.from_pinhole(cm.width, cm.height, cm.fovy_deg, cm.T_left_right)
+    cal = cal.with_error(np.random.default_rng([seed, 1]))
+    fids = [Fiducial("board", BOARD_TAG.tag_id, BOARD_TAG.black_size),
+            Fiducial("wrist", WRIST_TAG.tag_id, WRIST_TAG.black_size)]
+    tracker = VisionTracker(plant, StereoTagPipeline(cal, fids, board="board", wrist="wrist"), geometry, mode=vision)
+    return RobotContext(plant, default_model(), controller=controller, tracker=tracker, geometry=geometry,
+                        board=board, say=say, message_loss=message_loss, rng=np.random.default_rng([seed, 4]))
+
+
+def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, vision: str = "project",
+              controller: str = "qp", say=None, on_tree=None, max_sim_time: float = 150.0,
+              max_wall_time: float = 900.0, faults=None, on_step=None) -> dict:
+    """Run one trial; returns its JSON-ready record: ``success``, ``attempts``, ``sim_time_s``, ``attempt_times_s``,
+    ``seed``, ``strategy``, ``start``, ``hole`` (ground truth: the hole the plug is in, or None), ``reason`` (why it
+    failed; None on success), ``controller``, ``vision``, ``wall_time_s``, ``plug_held_by_gripper`` (ground truth at
+    the end), ``truth`` (where the base really parked), ``phases``, ``attempt_results``, ``events``. ``say`` is
+    called with each event's text as it happens, ``on_tree`` (if given) with the tree's text before the run; the run
+    is bounded by ``max_sim_time`` [s] of robot time and ``max_wall_time`` [s] of computing. ``faults``: fault rates
+    (:class:`wbc.campaign.faults.FaultRates` or a dict of its fields; None: none), scheduled from the seed; the record's
+    ``faults`` then counts each fault injected and recovered. ``on_step`` (if given) is called as
+    ``on_step(plant, ctx)`` after every control period (e.g. to record the run for a replay)."""
+    from wbc.sim import Plant
+
+    if strategy not in STRATEGIES:
+        raise ConfigError(f"unknown strategy {strategy!r}; valid: {', '.join(STRATEGIES)}")
+    if vision not in VISION_MODES:
+        raise ConfigError(f"unknown vision mode {vision!r}; valid: {', '.join(VISION_MODES)}")
+    if controller not in CONTROLLERS:
+        raise ConfigError(f"unknown controller {controller!r}; valid: {', '.join(CONTROLLERS)}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be a non-negative integer; got {seed!r}")
+    seed = int(seed)
+    start = check_start(start)
+    wall0 = time.perf_counter()
+    scene = default_scene()
+    rates = as_rates(faults)
+    plant_faults, message_loss = rates.draw(seed, horizon=max_sim_time) if rates is not None else (None, 0.0)
+    plant = Plant.from_scene(scene, seed=seed, base_pose=start_base_pose(scene, start),
+                             arm_q=np.array(StrategyParams().stow_arm), faults=plant_faults)
+    truth: dict = {}
+    T_hole = scene.hole_pose("target")
+
+    def watch(text: str) -> None:
+        # ground truth for the record only: where the base really parked, relative to the hole
+        if "drive up:" in text or "refine the park:" in text:
+            truth["park" if "refine" in text else "park_first"] = _base_in_hole_frame(plant.truth.base_pose(), T_hole)
+        if say is not None:
+            say(text)
+
+    try:
+        ctx = robot_side(plant, scene, seed, vision, controller, say=watch, message_loss=message_loss)
+        root = build_tree(strategy, ctx)
+        ex = Executive(ctx, root, max_sim_time=max_sim_time, max_wall_time=max_wall_time)
+        if on_tree is not None:
+            on_tree(ex.show())
+        if on_step is None:
+            res = ex.run()
+        else:
+            ex.begin()
+            try:
+                while ex.step():
+                    on_step(plant, ctx)
+            finally:
+                res = ex.finish()
+        st = plant.truth.plug_state()
+        hole = st.inserted_hole
+        success = res.success and hole == "target"
+        reason = res.reason
+        if res.success and hole != "target":
+            reason = f"plug in the {hole} hole" if hole else "the check passed but the plug is not in a hole"
+        times = []
+        for k, a in enumerate(ctx.log.attempts):
+            t_from = a.t_start if k or ctx.attempt_clock is None else ctx.attempt_clock
+            times.append(a.t_end - t_from)
+        return {"success": bool(success), "attempts": len(ctx.log.attempts), "sim_time_s": res.sim_time_s,
+                "attempt_times_s": times, "seed": seed, "strategy": strategy,
+                "start": {"x_m": start[0], "y_m": start[1], "heading_deg": start[2]}, "hole": hole,
+                "reason": None if success else reason, "controller": controller, "vision": vision,
+                "wall_time_s": time.perf_counter() - wall0, "plug_held_by_gripper": bool(st.held),
+                "truth": truth,
+                "faults": fault_summary(plant, ctx.log, plant.time(), bool(success)) if rates is not None else None,
+                "phases": [p.to_dict() for p in ctx.log.phases],
+                "attempt_results": [a.to_dict() for a in ctx.log.attempts],
+                "events": [[t, e] for t, e in ctx.log.events]}
+    finally:
+        plant.close()
+
+
+def _base_in_hole_frame(base_pose, T_hole: np.ndarray) -> dict:
+    """The true base pose as (X in front [m], Y to the side [m], heading [deg]) relative to the hole (the start's
+    convention)."""
+    n = floor_normal(T_hole)
+    left = np.array([-n[1], n[0], 0.0])
+    d = np.array([base_pose[0], base_pose[1], 0.0]) - T_hole[:3, 3] * np.array([1.0, 1.0, 0.0])
+    yaw0 = math.atan2(-n[1], -n[0])
+    h = (base_pose[2] - yaw0 + math.pi) % (2 * math.pi) - math.pi
+    return {"x_m": float(d @ n), "y_m": float(-(d @ left)), "heading_deg": math.degrees(h)}
