@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 import pathlib
 import subprocess
 import sys
@@ -44,12 +45,15 @@ CASES = {
 }
 
 
-def _run(tmp_path: pathlib.Path, body: str) -> subprocess.CompletedProcess:
+def _run(tmp_path: pathlib.Path, body: str, require: bool = False) -> subprocess.CompletedProcess:
     (tmp_path / "pytest.ini").write_text("[pytest]\n")  # the tiny directory is its own rootdir
     (tmp_path / "conftest.py").write_text(CONFTEST.format(tests=str(TESTS)))
     (tmp_path / "test_tiny.py").write_text(textwrap.dedent(body))
+    env = {k: v for k, v in os.environ.items() if k != skip_policy.REQUIRE_HARDWARE}
+    if require:
+        env[skip_policy.REQUIRE_HARDWARE] = "1"
     return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)],
-                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120, env=env)
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -63,6 +67,16 @@ def test_exit_status_follows_the_policy(tmp_path, case):
         assert "unexpected skips" in proc.stdout
     else:
         assert "UNEXPECTED SKIP" not in proc.stdout
+
+
+@pytest.mark.parametrize("case", ["hardware_skip", "hardware_skipif"])
+def test_required_hardware_makes_its_skips_fail(tmp_path, case):
+    """With WBC_REQUIRE_HARDWARE=1 (CI, after installing the hardware) an "optional hardware:" skip fails the run."""
+    body, expected, _ = CASES[case]
+    assert expected == 0
+    proc = _run(tmp_path, body, require=True)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "UNEXPECTED SKIP" in proc.stdout and "optional hardware" in proc.stdout
 
 
 def test_this_suite_uses_the_policy():

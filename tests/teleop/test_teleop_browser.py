@@ -5,14 +5,13 @@ closed mid-run without stopping anything; the loop holds its 500 Hz tick while b
 plays a re-simulated campaign trial: Play and Pause through the page, the scene at the paused time.
 
 Chromium is found as ``$WBC_CHROMIUM``, ``chromium`` or ``chromium-browser`` on the PATH and runs at background
-priority (:mod:`wbc.teleop.browser`: here it shares the simulation's 2 cores). Without it the test fails
-with the reason, unless the run is marked as having no browser (``WBC_NO_BROWSER=1``: a skip whose reason starts with
-"optional hardware:", which the skip policy allows).
+priority (:mod:`wbc.teleop.browser`: here it shares the simulation's 2 cores). A machine without Chromium skips these
+tests as optional hardware, with the command that installs it; ``.ci/run`` installs it and sets
+``WBC_REQUIRE_HARDWARE=1``, which makes that skip a failure (tests/skip_policy.py).
 """
 
 from __future__ import annotations
 
-import os
 import time
 
 import numpy as np
@@ -29,11 +28,8 @@ def chromium_path() -> str:
     path = headless.find_chromium()
     if path:
         return path
-    if os.environ.get("WBC_NO_BROWSER") == "1":
-        pytest.skip("optional hardware: no browser on this machine (WBC_NO_BROWSER=1)")
-    pytest.fail("no Chromium found for the browser test: install Debian's chromium package (apt-get install "
-                "chromium), point WBC_CHROMIUM at a Chromium binary, or mark the run as having no browser with "
-                "WBC_NO_BROWSER=1")
+    pytest.skip("optional hardware: no Chromium for the browser tests; install Debian's package (sudo apt-get "
+                "install chromium) or point WBC_CHROMIUM at a Chromium binary")
 
 
 @pytest.fixture(scope="module")

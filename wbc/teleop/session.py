@@ -23,7 +23,6 @@ for the verdict only, as in :func:`wbc.run_trial`).
 
 from __future__ import annotations
 
-import functools
 import gc
 import math
 import queue
@@ -76,27 +75,30 @@ class Frame:
     target_echo: bool = False
 
 
-class _Timed:
-    """Wraps a controller's ``velocity`` to time it (the controller tick: kinematics, the QP or pseudo-inverse, the
-    command); the wrapper keeps the signature, so the move runner still sees a feed-forward twist."""
+class TimedController:
+    """A controller that times its commands: ``velocity`` calls the inner controller's and writes its wall time [s]
+    into ``timer.last_s`` (one timer shared by the session's controllers: the last tick's, whichever ran it); every
+    other attribute is the inner controller's. The controller itself is left as it is."""
 
-    def __init__(self) -> None:
-        self.last_s = 0.0
+    def __init__(self, inner, timer: CommandTimer) -> None:
+        self.inner = inner
+        self.timer = timer
 
-    def wrap(self, controller) -> None:
-        if getattr(controller, "_wbc_timed", False):
-            return
-        inner = controller.velocity
+    def velocity(self, q: np.ndarray, T_world_target: np.ndarray, twist: np.ndarray | None = None) -> np.ndarray:
+        t = time.perf_counter()
+        out = self.inner.velocity(q, T_world_target, twist)
+        self.timer.last_s = time.perf_counter() - t
+        return out
 
-        @functools.wraps(inner)
-        def velocity(*args, **kwargs):
-            t = time.perf_counter()
-            out = inner(*args, **kwargs)
-            self.last_s = time.perf_counter() - t
-            return out
+    def __getattr__(self, name: str):
+        return getattr(self.inner, name)
 
-        controller.velocity = velocity
-        controller._wbc_timed = True
+
+@dataclass
+class CommandTimer:
+    """Wall time [s] of the last controller command (:class:`TimedController`)."""
+
+    last_s: float = 0.0
 
 
 class TeleopSession:
@@ -133,7 +135,7 @@ class TeleopSession:
         self.publish_period = 1.0 / publish_rate
         self.camera_period = 1.0 / camera_rate
         self.retarget_period = float(retarget_period)
-        self._timer = _Timed()
+        self._timer = CommandTimer()
         self.controller = controller
         self.ctx = self._context(controller)
         self.model = self.ctx.model
@@ -408,8 +410,7 @@ class TeleopSession:
     # ------------------------------------------------------------------ state and frames
     def _context(self, controller: str):
         ctx = robot_side(self.plant, self.scene, self.seed, "project", controller)
-        for c in ctx.controllers.values():
-            self._timer.wrap(c)
+        ctx.controllers = {role: TimedController(c, self._timer) for role, c in ctx.controllers.items()}
         return ctx
 
     def _ee_world(self) -> np.ndarray:

@@ -256,3 +256,6 @@ def measure_vision(distance: float, angle_deg: float = 0.0, samples: int = 20, m
                         calibration_error=bool(calibration_error), jitter=bool(jitter), pos_err=pos_err,
                         rot_err_deg=rot_err, detected=detected, pixel_area=area, frame_s=frame_s,
                         status=tuple(status))
+
+
+__all__ = ["MAX_DISTANCE_M", "MODES", "VisionResult", "measure_vision"]
