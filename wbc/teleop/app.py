@@ -7,8 +7,8 @@ Three threads of ours, besides viser's own (its event loop and the callback pool
   and sends the bodies' poses and the readouts to every browser in one batch (``server.atomic()``);
 * the **camera** thread, at the camera rate (2 Hz): sends the last snapshot of the stereo pair's state
   (:meth:`wbc.sim.SnapshotCameras.state`) to a child process that renders it, finds the tags with the robot's
-  detector and draws them (:class:`~wbc.teleop.camera_process.CameraProcess`: in this process the drawing held up the
-  500 Hz loop by up to 400 ms), and shows the two images it sends back.
+  detector and draws them (:class:`~wbc.teleop.camera_process.CameraProcess`, so that the drawing never holds up the
+  500 Hz loop), and shows the two images it sends back.
 
 Every browser sees the same page: the scene and the GUI are the server's, not a client's, so a second browser shows
 the same state and a browser closed mid-run changes nothing but the client count.

@@ -1,7 +1,7 @@
 """The viewer's camera images, made in a process of their own.
 
-Rendering a stereo pair and finding the tags in it cost about 30 + 50 ms here; in the simulation's process that work
-held up a 500 Hz loop by up to 400 ms (measured: the drawing holds the GIL for parts of a frame). So a child process
+Rendering a stereo pair and finding the tags in it take tens of milliseconds and hold the GIL for parts of a frame,
+which a 500 Hz loop in the same process cannot afford (README, "Teleop and replay in the browser"). So a child process
 (``spawn``: a fresh interpreter, its own GL contexts) gets the plant's model once
 (:meth:`wbc.sim.SnapshotCameras.renderer_spec`) and then one state snapshot at a time
 (:meth:`wbc.sim.SnapshotCameras.state`, about 2 kB); it renders both cameras (:class:`wbc.sim.StateRenderer`), runs

@@ -1,4 +1,4 @@
-"""The package's main job until the insertion exists: an RMRC reach of the mobile WAM to the edge of the arm's reach.
+"""The reach demo (``wbc reach``): an RMRC reach of the mobile WAM to the edge of the arm's reach.
 
 The robot starts with its base at the origin and its arm deployed (:data:`DEPLOYED_ARM`). The target is a point
 :data:`REACH` [m] from the shoulder (the origin of body ``wam_link1``) in a seeded random direction forward of the
@@ -9,7 +9,7 @@ target (a test checks it for the locked base), but only nearly stretched, which 
 with the base unlocked the base drives closer and the arm ends far better conditioned.
 
 :func:`reach_demo` runs :class:`wbc.RMRC` at ``dt`` on the controller's own model (pure kinematics, integrated with
-:meth:`wbc.RobotModel.integrate`; no plant yet) and records, every tick, the tracking errors and two manipulabilities:
+:meth:`wbc.RobotModel.integrate`, no plant) and records, every tick, the tracking errors and two manipulabilities:
 of the whole-body Jacobian (``robot.manipulability(q)``: base inputs and arm joints, a property of the configuration,
 reported the same way for the locked base) and of the arm's Jacobian alone (``arm_only=True``), the one that says
 whether the arm itself is near a singularity.

@@ -4,10 +4,10 @@ alignment from the ground truth plus a seeded error, then :class:`wbc.executive.
 Set-up (:func:`run_insertion`). The plant (:class:`wbc.sim.Plant`, seeded with the trial's seed) starts with the base
 parked at the origin facing the board (:func:`wbc.sim.default_board_pose`: target hole 1.05 m ahead, 1.0 m up) and
 the arm stowed (:data:`STOW_ARM`); a :class:`wbc.moves.JointPose` move deploys it to :data:`DEPLOY_ARM` (a fixed
-joint pose that holds the plug about 8 cm in front of the target hole; 4.1 s). Vision comes in a later issue; until
-then the rough alignment is the true pose of the hole in the robot's base frame (from the plant's ground truth, the
-base's true pose composed with the board's) moved by an error drawn uniformly in a disc of radius ``max_offset``
-(20 mm) in the board's plane: radius max_offset sqrt(u), angle 2 pi u', with u, u' from
+joint pose that holds the plug about 8 cm in front of the target hole). This trial measures the force insertion alone,
+without vision: its rough alignment is the true pose of the hole in the robot's base frame (from the plant's ground
+truth, the base's true pose composed with the board's) moved by an error drawn uniformly in a disc of radius
+``max_offset`` (20 mm) in the board's plane: radius max_offset sqrt(u), angle 2 pi u', with u, u' from
 ``numpy.random.default_rng(seed)``. Times are simulated; the insertion's ``sim_time_s`` starts after the deploy (SPEC 10
 times attempts from the end of the deployment).
 
