@@ -1,4 +1,4 @@
-"""Campaign of the force insertion (issue 4, "Done when"): N seeded trials of wbc.executive.insertion over the MuJoCo
+"""Campaign of the force insertion (issue 4, "Done when"): N seeded trials of wbc.ForceInsertion over the MuJoCo
 plant, each from a rough alignment with an error drawn uniformly in a 20 mm disc in the board's plane (seeds 0..N-1).
 
 Each trial's result is appended to a JSONL file as one line and flushed as the trial ends (seed, config, every

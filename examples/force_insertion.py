@@ -2,7 +2,7 @@
 
 The base is parked in front of the task board, the arm deploys (a joint-pose move), and the rough alignment is the true
 pose of the target hole plus a seeded error of up to 20 mm in the board's plane (the stand-alone force insertion; the
-whole trials of `wbc run` align by vision). Then the constrained moves of wbc.executive.insertion: approach a 10 mm
+whole trials of `wbc run` align by vision). Then the constrained moves of wbc.ForceInsertion: approach a 10 mm
 stand-off, touch the board (F_z <= -12 N), spiral for the hole while a regulator holds F_z at -14 N (stop when |F_xy| >
 20 N), push until the plug bottoms out (F_z <= -40 N), and pull back: a stop at F_z > +20 N says the plug held. Retried
 up to 3 times.
@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 
-from wbc.executive.insertion import PHASES, RELEASE
+from wbc.executive.records import PHASES, RELEASE
 from wbc.trials.insertion_trial import run_insertion
 
 HERE = pathlib.Path(__file__).resolve().parent

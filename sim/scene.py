@@ -20,7 +20,7 @@
   about the hole's radius off the axis (2.7-3.6 mm over 100 seeded pushes, by direction and tilt); from 4 mm on it
   stops on the surface. Sliding over the hole under the -14 N contact hold is another matter: the nose drops in
   and catches only where it passes within about 1.5-2 mm of the axis, so SPEC 8's spiral needs a pitch of about
-  3 mm (:mod:`wbc.executive.insertion` has the measurements).
+  3 mm (the README has the measurements, "The force insertion alone").
 * **Contact** (NOTES' measured settings): plug-vs-board and plug-vs-floor only through explicit ``<pair>`` elements,
   ``solref`` 0.002 1, ``solimp`` 0.95 0.99 0.0005 0.5 2, friction 0.3, ``condim`` 3, ``solreffriction`` 0.02 1,
   margin 0; physics at 1 ms, implicitfast, elliptic cone, Newton, 100 iterations. Nose and shank are paired with

@@ -20,7 +20,9 @@ from wbc.errors import (
     TargetError,
     WbcError,
 )
-from wbc.executive.insertion import ForceInsertion, InsertionConfig, InsertionResult
+from wbc.executive.force_insertion import ForceInsertion
+from wbc.executive.params import InsertionConfig
+from wbc.executive.records import InsertionResult
 from wbc.geometry.pose_error import pose_error
 from wbc.geometry.rotations import orientation_error, quat_from_matrix
 from wbc.lazy_exports import lazy_exports

@@ -15,9 +15,8 @@ from hypothesis import strategies as st
 from py_trees.common import Status
 
 import wbc
-from wbc.executive import Attempts, SimTimeout, SimWait
+from wbc.executive import Attempts, InsertionConfig, PhaseOutcome, SearchPlan, SimTimeout, SimWait, StrategyParams
 from wbc.executive.drive_up import mean_pose
-from wbc.executive.insertion import InsertionConfig, PhaseOutcome, SearchPlan
 from wbc.geometry.rotations import exp_so3
 from wbc.moves import DrivePath, MoveStart
 
@@ -73,7 +72,7 @@ class _Ctx:
     """The little of a RobotContext the attempt loop uses."""
 
     def __init__(self) -> None:
-        from wbc.executive.context import RunLog
+        from wbc.executive.run_log import RunLog
 
         self.log = RunLog()
         self.attempt = 0
@@ -157,7 +156,7 @@ def _drive(goal, q0=(0.0, 0.0, 0.0)):
     model = _model()
     q = model.neutral()
     q[model.base_idx] = q0
-    q[model.arm_idx] = (0.0, -1.4, 0.0, 2.9, 0.0, -1.4, 0.0)
+    q[model.arm_idx] = StrategyParams().stow_arm
     prim = DrivePath(goal)
     prim.start(MoveStart(0.0, model.fk(q), q, model))
     return prim, model, q
@@ -237,7 +236,7 @@ def test_mean_pose_recovers_a_pose_from_noisy_copies():
 def test_the_robot_side_imports_neither_mujoco_nor_the_sim(tmp_path):
     """Skills and strategies (the executive, the moves, the perception, the force insertion) load in a fresh
     interpreter without MuJoCo or wbc.sim (started outside the checkout, as CI's installed package)."""
-    code = ("import sys, wbc.executive, wbc.moves, wbc.perception, wbc.executive.insertion\n"
+    code = ("import sys, wbc.executive, wbc.moves, wbc.perception, wbc.executive.force_insertion\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] == 'mujoco' or m == 'wbc.sim' "
             "or m.startswith('wbc.sim.'))\n"
             "print(repr(bad), 'py_trees' in sys.modules)")

@@ -1,19 +1,17 @@
-"""The constrained-move constraint spec (wbc.moves.conditions): validation at construction, what each
-quantity measures from a sample, the envelope and regulator-error semantics, and the QP row it compiles to."""
+"""The compatibility constructor MoveConstraint (wbc.moves.move_constraint) over the three uses of a condition:
+validation at construction with messages naming the choices, axis spellings, relation aliases and names, the envelope
+and the stop conditions of MoveConstraint.until, and the regulator's error."""
 
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pytest
-from conftest import home, mobile_wam
-from wbc.constraints import JointLimitDamper, LockedJoints, TickContext, VelocityLimit
+from conftest import mobile_wam
 
 import wbc
-from wbc.geometry.rotations import exp_so3, matrix_from_rpy
-from wbc.moves.conditions import MoveConstraint, MoveConstraintRow, MoveSample
+from wbc.moves import MoveConstraint, MoveSample
 
 
 def _pose(R=None, p=(0.0, 0.0, 0.0)) -> np.ndarray:
@@ -136,131 +134,3 @@ def test_regulator_error_only_while_violated_except_for_equality():
     assert lt.error(19.0) == 0.0 and lt.error(25.0) == pytest.approx(5.0)
     gt = MoveConstraint("force", "z", ">", -30.0, mode="regulator", gain=0.001)
     assert gt.error(-10.0) == 0.0 and gt.error(-35.0) == pytest.approx(-5.0)
-
-
-# ---------------------------------------------------------------------------------------------- measurement
-def test_force_in_ee_world_and_named_frames():
-    R = matrix_from_rpy(0.3, -0.5, 1.1)
-    F = np.array([1.0, 2.0, -12.0, 0.1, -0.2, 0.3])
-    Tf = _pose(matrix_from_rpy(0.0, 0.0, 0.7), (1.0, 2.0, 0.5))
-    s = _sample(_pose(R, (0.4, 0.1, 1.0)), wrench=F, frames={"base": Tf})
-    assert MoveConstraint("force", "z", "<", 0.0).measure(s) == pytest.approx(-12.0)
-    world = R @ F[:3]
-    for k, ax in enumerate("xyz"):
-        assert MoveConstraint("force", ax, "<", 0.0, frame="world").measure(s) == pytest.approx(world[k])
-        assert MoveConstraint("force", ax, "<", 0.0, frame="base").measure(s) == pytest.approx(
-            (Tf[:3, :3].T @ world)[k])
-    assert MoveConstraint("force", "xyz", "<", 0.0, frame="world").measure(s) == pytest.approx(np.linalg.norm(F[:3]))
-    assert MoveConstraint("force", "roll", "<", 0.0).measure(s) == pytest.approx(0.1)
-    assert MoveConstraint("force", "yaw", "<", 0.0, frame="world").measure(s) == pytest.approx((R @ F[3:])[2])
-    with pytest.raises(wbc.ConstraintSpecError, match="no pose of frame 'tilt'"):
-        MoveConstraint("force", "z", "<", 0.0, frame="tilt").measure(s)
-
-
-def test_position_in_ee_frame_is_the_displacement_from_the_start_pose():
-    R0 = matrix_from_rpy(0.2, 0.4, -0.6)
-    T0 = _pose(R0, (1.0, 0.5, 0.8))
-    d = np.array([0.01, -0.02, 0.03])           # start-frame displacement
-    T = _pose(R0 @ exp_so3(np.array([0.0, 0.0, 0.1])), T0[:3, 3] + R0 @ d)
-    s = _sample(T, T0=T0)
-    for k, ax in enumerate("xyz"):
-        assert MoveConstraint("position", ax, "<", 1.0).measure(s) == pytest.approx(d[k])
-        assert MoveConstraint("position", ax, "<", 9.0, frame="world").measure(s) == pytest.approx(T[k, 3])
-    assert MoveConstraint("position", "xyz", "<", 1.0).measure(s) == pytest.approx(np.linalg.norm(d))
-    assert MoveConstraint("position", "yaw", "<", 1.0).measure(s) == pytest.approx(0.1)
-    assert MoveConstraint("position", "roll", "<", 1.0).measure(s) == pytest.approx(0.0, abs=1e-12)
-    # a magnitude of angles is the rotation angle
-    s2 = _sample(_pose(R0 @ exp_so3(np.array([0.3, -0.2, 0.1]))), T0=_pose(R0))
-    assert MoveConstraint("position", ("roll", "pitch", "yaw"), "<", 1.0).measure(s2) == pytest.approx(
-        math.sqrt(0.14))
-    # world Euler angles follow R = Rz(yaw) Ry(pitch) Rx(roll)
-    s3 = _sample(_pose(matrix_from_rpy(0.3, -0.4, 1.2)))
-    got = [MoveConstraint("position", a, "<", 9.0, frame="world").measure(s3) for a in ("roll", "pitch", "yaw")]
-    assert got == pytest.approx([0.3, -0.4, 1.2])
-
-
-def test_velocity_components():
-    R = matrix_from_rpy(0.0, 0.5, 0.0)
-    tw = np.array([0.1, 0.0, -0.2, 0.0, 0.3, 0.0])
-    s = _sample(_pose(R), twist=tw)
-    assert MoveConstraint("velocity", "z", "<", 1.0, frame="world").measure(s) == pytest.approx(-0.2)
-    assert MoveConstraint("velocity", "x", "<", 1.0).measure(s) == pytest.approx((R.T @ tw[:3])[0])
-    assert MoveConstraint("velocity", "xyz", "<", 1.0).measure(s) == pytest.approx(math.hypot(0.1, 0.2))
-    assert MoveConstraint("velocity", "pitch", "<", 1.0).measure(s) == pytest.approx(0.3)
-    with pytest.raises(wbc.ConstraintSpecError, match="no twist"):
-        MoveConstraint("velocity", "x", "<", 1.0).measure(_sample())
-
-
-def test_direction_of_a_regulated_axis_and_of_a_magnitude():
-    R = matrix_from_rpy(0.1, 0.2, 0.3)
-    s = _sample(_pose(R), wrench=(3.0, 4.0, -9.0, 0, 0, 0))
-    reg_z = MoveConstraint("force", "z", "=", -14.0, mode="regulator", gain=0.001, tolerance=1.0)
-    assert reg_z.direction(s) == pytest.approx(R[:, 2])
-    reg_xy = MoveConstraint("force", "xy", "<", 2.0, mode="regulator", gain=0.001)
-    assert reg_xy.direction(s) == pytest.approx(R @ np.array([0.6, 0.8, 0.0]))
-    assert not reg_xy.direction(_sample(_pose(R))).any()
-
-
-# ---------------------------------------------------------------------------------------------- rows
-def test_row_term_is_cached_and_only_for_row_mode():
-    c = MoveConstraint("position", "x", "<", 0.01, mode="row")
-    assert isinstance(c.row(), MoveConstraintRow) and c.row() is c.row()
-    with pytest.raises(wbc.ConstraintSpecError, match="only mode 'row'"):
-        MoveConstraint("force", "z", "<", 1.0).row()
-
-
-@pytest.mark.parametrize("frame", ["ee", "world", "wam_link2"])
-@pytest.mark.parametrize("relation", ["<", ">", "="])
-def test_position_row_is_the_damper_of_its_value(frame, relation):
-    """Rows are g v <= h (or = b) with g the value's rate along the inputs: checked by finite differences through
-    the robot's control model (the value's change must be non-zero first)."""
-    robot = mobile_wam("differential")
-    q = home(robot)
-    T0 = robot.fk(q)
-    kw = dict(tolerance=0.001) if relation == "=" else {}
-    c = MoveConstraint("position", "y", relation, 0.02, mode="row", frame=frame, row_gain=5.0, **kw)
-    term = c.row()
-    ctx = TickContext(0.002, np.zeros(robot.nv))
-    assert term.compute(robot, robot.kinematics(q), ctx).inactive            # disarmed: no rows
-    term.arm(T0)
-    q1 = robot.integrate(q, np.r_[0.0, 0.0, 0.05 * np.ones(7)], 1.0)
-
-    def value(qq):
-        Tf = T0 if frame == "ee" else (np.eye(4) if frame == "world" else robot.fk(q1, frame))
-        return float(Tf[:3, 1] @ (robot.fk(qq)[:3, 3] - Tf[:3, 3]))
-
-    kin = robot.kinematics(q1)
-    con = term.compute(robot, kin, ctx)
-    G, h = (con.A, con.b) if relation == "=" else (con.G, con.h)
-    sign = -1.0 if relation == ">" else 1.0
-    eps = 1e-6
-    fd = np.array([(value(robot.integrate(q1, eps * e, 1.0)) - value(robot.integrate(q1, -eps * e, 1.0))) / (2 * eps)
-                   for e in np.eye(robot.nv)])
-    assert np.abs(fd).max() > 1e-2
-    if frame != "wam_link2":        # a moving frame's own motion is not differentiated (documented)
-        np.testing.assert_allclose(sign * G[0], fd, atol=1e-6)
-    assert h[0] == pytest.approx(5.0 * sign * (0.02 - value(q1)))
-    term.disarm()
-    assert term.compute(robot, kin, ctx).inactive
-
-
-def test_velocity_row_caps_the_qp_command():
-    """A QP with a velocity row "ee speed along world x < 0.02 m/s" chasing a target 10 cm ahead along x."""
-    robot = mobile_wam("differential")
-    q = home(robot)
-    cap = MoveConstraint("velocity", "x", "<", 0.02, mode="row", frame="world")
-    ctrl = wbc.QPController(robot, constraints=[JointLimitDamper(), VelocityLimit(), LockedJoints(["base"]),
-                                                cap.row()])
-    T = robot.fk(q)
-    target = T.copy()
-    target[0, 3] += 0.1
-    free = wbc.QPController(robot, constraints=[JointLimitDamper(), VelocityLimit(), LockedJoints(["base"])])
-    v_free = free.velocity(q, target)
-    J = robot.jacobian(q)
-    assert (J @ v_free)[0] > 0.1                 # unconstrained it would go much faster
-    v = ctrl.velocity(q, target)                 # disarmed: same as free
-    assert (J @ v)[0] == pytest.approx((J @ v_free)[0], rel=1e-3)
-    cap.row().arm(T)
-    v = ctrl.velocity(q, target)
-    assert (J @ v)[0] == pytest.approx(0.02, abs=1e-5)
-    cap.row().disarm()

@@ -16,6 +16,8 @@ from wbc.geometry.rotations import exp_so3, rotation_angle
 from wbc.moves import (
     GoToPose,
     JointPose,
+    MoveConstraint,
+    MoveSample,
     MoveStart,
     MoveStatus,
     Spiral,
@@ -24,7 +26,6 @@ from wbc.moves import (
     run_move,
     takes_twist,
 )
-from wbc.moves.conditions import MoveConstraint, MoveSample
 
 
 def _start(robot, q=None) -> MoveStart:

@@ -1,10 +1,11 @@
 """Attempts: the retry of SPEC 9 as a py_trees decorator over one insertion attempt.
 
 Each time its child (one attempt: alignment, insertion, check) fails, the decorator closes the attempt's record
-(:class:`wbc.executive.insertion.AttemptResult` from the moves logged since it began), plans the next search from the
-end-effector positions the last spiral saw (:func:`wbc.executive.insertion.next_search`: resume inside a find that did
-not hold, or sweep again between the last spiral's turns; the plan on the blackboard's ``/wbc/search_plan`` moves the
-alignment waypoint so that the next spiral explores a different part of the board) and runs the child again. It
+(:class:`wbc.executive.records.AttemptResult` from the moves logged since it began), plans the next search from the
+end-effector positions the last spiral saw (:func:`wbc.executive.search_plan.next_search`: resume inside a find that
+did not hold, or sweep again between the last spiral's turns; the plan on the blackboard's ``/wbc/search_plan``
+moves the alignment waypoint so that the next spiral explores a different part of the board) and runs the child
+again. It
 succeeds with the child, and fails after ``max_attempts`` failed attempts, or at once when a move faulted or the arm
 was halted (``/wbc/fatal``), with a message saying why.
 """
@@ -17,7 +18,9 @@ import py_trees
 from py_trees.common import Access, Status
 
 from wbc.executive.context import RobotContext
-from wbc.executive.insertion import AttemptResult, SearchPlan, next_search
+from wbc.executive.executive import failure_reason
+from wbc.executive.records import AttemptResult
+from wbc.executive.search_plan import SearchPlan, next_search
 
 _EVENTS = (("touch", "board_found"), ("find_hole", "hole_found"), ("insert", "plug_inserted"))
 
@@ -59,8 +62,6 @@ class Attempts(py_trees.decorators.Decorator):
         chk = [p for p in phases if p.name == "check"]
         if chk:
             events["check"] = chk[-1].t_end
-        from wbc.executive.executive import failure_reason
-
         if phases and (passed or not phases[-1].ok):
             outcome = phases[-1].label                # the phase that ended the attempt
         elif self.decorated.status == Status.FAILURE:

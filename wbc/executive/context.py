@@ -1,6 +1,6 @@
 """RobotContext: what the skills share: the robot (through its interface), the controllers, the vision tracker, the
-one motion that may run at a time, the head command, and the run's log. The executive's loop calls :meth:`tick`
-once per control period.
+one motion that may run at a time, the parameters, and the run's log. The executive's loop calls :meth:`tick` once
+per control period.
 
 One tick: watch the arm's safety (clear a halt once the link is back), poll the vision (at its rate), command the
 running move (:class:`wbc.moves.MoveExecution`), send the heartbeat, step the robot, let the move observe the new
@@ -11,121 +11,24 @@ robot only through this context, i.e. the robot interface and the perception pac
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable
 
 import numpy as np
 
 from wbc.errors import ConfigError
 from wbc.executive.geometry import RigGeometry, TaskBoard
-from wbc.executive.insertion import InsertionConfig, PhaseOutcome
+from wbc.executive.move_request import MoveRequest
+from wbc.executive.params import InsertionConfig, StrategyParams
+from wbc.executive.records import PhaseOutcome
+from wbc.executive.run_log import RunLog
 from wbc.executive.vision_tracker import VisionTracker
 from wbc.model.robot_model import RobotModel
-from wbc.moves import MoveConstraint, MoveExecution, MoveResult, MoveSample, Primitive, make_controller
+from wbc.moves import MoveExecution, MoveResult, MoveSample, make_controller
 from wbc.moves.drive_path import planar_pose
 from wbc.robot_interface import RobotInterface
 
 CONTROLLER_ROLES = ("arm", "whole", "drive")
 _ROBOT_METHODS = [name for name in dir(RobotInterface) if not name.startswith("_") and name != "control_period"]
-
-
-@dataclass(frozen=True)
-class MoveRequest:
-    """A constrained move to start: ``primitive``, hard-limit/regulator ``constraints``, the controller ``role``
-    ("arm": arm-only; "whole": base and arm; "drive": the base alone, the arm locked), ``timeout`` [s],
-    ``on_tick`` called with every sample of the move."""
-
-    primitive: Primitive
-    constraints: Sequence[MoveConstraint] = ()
-    role: str = "arm"
-    timeout: float = 30.0
-    on_tick: Callable[[MoveSample], None] | None = None
-
-
-@dataclass
-class StrategyParams:
-    """SPEC 8's visual-servo numbers and the set-up moves (SI units; angles [rad]).
-
-    Waypoints are tool poses relative to the board's tag (:meth:`TaskBoard.tool_waypoint`): ``far_standoff`` 7 cm
-    from the surface (tolerance ``far_tolerance`` 3 cm, base and arm), ``near_standoff`` 2 cm (``near_tolerance``
-    1 cm, arm only), ``through_depth`` beyond the surface for VS's push through the hole; ``angle_tolerance`` 5 deg
-    on each of roll, pitch and yaw; the PID gains ``kp`` 0.7 (SPEC), ``kd``, ``ki`` (the source gives none: 0);
-    ``servo_speed`` / ``servo_speed_whole`` [m/s] and ``servo_turn`` [rad/s] the speed limits of each servo step;
-    ``hold_time`` [s] without a usable reading before the servo stops the arm, ``lost_time`` [s] before it fails.
-    Drive-up: ``park_distance`` [m] from the hole to the base's origin along the board's normal, ``readings`` averaged
-    first, ``park_tolerance`` (distance [m], angle [rad]) beyond which the park is refined from near readings,
-    ``drive_speed`` [m/s], ``drive_turn`` [rad/s]; ``move_in`` [m] along the tool's axis after the deploy, under
-    ``move_in_force`` [N] on |F| in every direction; ``back_away`` [m]; ``deploy_arm`` / ``stow_arm`` joint poses
-    [rad] and ``arm_speed`` [rad/s]. Head: the visual search's ``search_pans`` and ``search_tilts`` [rad] and
-    ``search_dwell`` [s] per stop; ``lost_after`` [s] without a pose before a watched tag counts as lost;
-    ``view_zone`` (pan, tilt) [rad] half-widths about the optical axis within which a tag is left where it is in
-    the image (the cameras' half fields of view are about 33 and 26 deg)."""
-
-    far_standoff: float = 0.07
-    far_tolerance: float = 0.03
-    near_standoff: float = 0.02
-    near_tolerance: float = 0.01
-    through_depth: float = 0.03
-    through_speed: float = 0.02
-    angle_tolerance: float = math.radians(5.0)
-    kp: float = 0.7
-    kd: float = 0.0
-    ki: float = 0.0
-    servo_speed: float = 0.10
-    servo_speed_whole: float = 0.15
-    servo_turn: float = 0.5
-    hold_time: float = 0.5
-    lost_time: float = 4.0
-    servo_timeout: float = 20.0
-    park_distance: float = 1.13
-    park_tolerance: tuple[float, float] = (0.05, math.radians(3.0))
-    readings: int = 5
-    drive_speed: float = 0.4
-    drive_turn: float = 0.6
-    move_in: float = 0.04
-    move_in_force: float = 20.0
-    back_away: float = 0.5
-    deploy_arm: tuple[float, ...] = (0.0, 0.70, 0.0, 1.91, 0.0, -1.04, 0.0)
-    stow_arm: tuple[float, ...] = (0.0, -1.4, 0.0, 2.9, 0.0, -1.4, 0.0)
-    arm_speed: float = 1.0
-    search_pans: tuple[float, ...] = tuple(0.25 * k for k in range(-11, 12))
-    search_tilts: tuple[float, ...] = (0.0, -0.35)
-    search_dwell: float = 0.3
-    lost_after: float = 1.0
-    view_zone: tuple[float, float] = (0.35, 0.25)
-
-    def validate(self) -> None:
-        for name in ("far_standoff", "far_tolerance", "near_standoff", "near_tolerance", "through_depth",
-                     "through_speed", "angle_tolerance", "kp", "servo_speed", "servo_speed_whole", "servo_turn",
-                     "hold_time", "lost_time", "servo_timeout", "park_distance", "drive_speed", "drive_turn",
-                     "move_in", "move_in_force", "back_away", "arm_speed", "search_dwell", "lost_after"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"StrategyParams.{name} must be a positive number; got {v!r}")
-        for name in ("kd", "ki"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ConfigError(f"StrategyParams.{name} must be a non-negative gain; got {v!r}")
-        if not isinstance(self.readings, int) or self.readings < 1:
-            raise ConfigError(f"StrategyParams.readings must be a positive integer; got {self.readings!r}")
-        if self.lost_time <= self.hold_time:
-            raise ConfigError("StrategyParams.lost_time must exceed hold_time")
-        if len(self.deploy_arm) != 7 or len(self.stow_arm) != 7:
-            raise ConfigError("deploy_arm and stow_arm need 7 joint angles")
-
-
-@dataclass
-class RunLog:
-    """What happened, in robot time: ``phases`` (one :class:`wbc.executive.insertion.PhaseOutcome` per finished move),
-    ``events`` ((t [s], text)), the run's ``attempts`` (:class:`wbc.executive.insertion.AttemptResult`, filled in by the
-    attempt loop), ``recovered`` {fault: count} the skills rode out, ``lost_requests`` the requests lost on the
-    executive's link."""
-
-    phases: list[PhaseOutcome] = field(default_factory=list)
-    events: list[tuple[float, str]] = field(default_factory=list)
-    attempts: list[dict] = field(default_factory=list)
-    recovered: dict[str, int] = field(default_factory=dict)
-    lost_requests: int = 0
 
 
 class RobotContext:
@@ -135,7 +38,8 @@ class RobotContext:
     (differential base); ``controller``: "qp" or "rmrc" for the arm-only and whole-body moves (the base-only drive
     always uses the QP, the one controller that can lock the arm); ``tracker``: a :class:`VisionTracker` (None: no
     vision); ``geometry`` / ``board``: :class:`RigGeometry` / :class:`TaskBoard`; ``insertion`` / ``params``: the
-    force insertion's :class:`wbc.executive.insertion.InsertionConfig` and :class:`StrategyParams`; ``say``: called with
+    force insertion's :class:`wbc.executive.params.InsertionConfig` and :class:`wbc.executive.params.StrategyParams`
+    (validated here); ``say``: called with
     each event's text (e.g. ``print``); ``controllers``: {role: controller} to use instead of building them (at least
     "arm"); ``message_loss``: the probability that a request from the executive to a skill is lost on the way (fault
     injection; ``rng`` draws it). The current skill's name is :attr:`phase` (set by the skills); the robot time the
@@ -232,7 +136,7 @@ class RobotContext:
             self.move.cancel(reason)
 
     def record(self, name: str, res: MoveResult, ok: bool, label: str, value: float | None = None) -> PhaseOutcome:
-        """Log a finished move as a :class:`wbc.executive.insertion.PhaseOutcome` (and say it)."""
+        """Log a finished move as a :class:`wbc.executive.records.PhaseOutcome` (and say it)."""
         rec = PhaseOutcome(name=name, status=res.status.value, ok=ok, label=label, t_start=res.start_time,
                            t_end=res.end_time, value=value, force=[float(x) for x in res.end_wrench[:3]],
                            distance=res.distance, message=res.message)
@@ -264,23 +168,19 @@ class RobotContext:
         return np.linalg.inv(self.model.fk(q, "base")) @ self.model.fk(q)
 
     # ------------------------------------------------------------------ the tick
-    #: how often [s] the context tries to clear a halt, and how long [s] the arm must then stay enabled to count
-    HALT_RETRY = 0.3
-    HALT_SETTLE = 0.2
-
     def _watch_halt(self) -> None:
         """The arm's safety halted it (a missed heartbeat): keep sending heartbeats, clear the halt every
-        :attr:`HALT_RETRY` s (while the link is still down the watchdog halts it again), and count a recovery once
-        the arm has stayed enabled :attr:`HALT_SETTLE` s after a clear."""
+        ``params.halt_retry`` [s] (while the link is still down the watchdog halts it again), and count a recovery
+        once the arm has stayed enabled ``params.halt_settle`` [s] after a clear."""
         robot, now = self.robot, self.robot.time()
         if robot.arm_halted():
             if self._halt_t is None:
                 self._halt_t = self._clear_t = now
                 self.event("the arm's safety halted it (heartbeats lost); waiting for the link")
-            if now - self._clear_t >= self.HALT_RETRY:
+            if now - self._clear_t >= self.params.halt_retry:
                 robot.clear_halt()
                 self._clear_t = now
-        elif self._halt_t is not None and now - self._clear_t >= self.HALT_SETTLE:
+        elif self._halt_t is not None and now - self._clear_t >= self.params.halt_settle:
             self.event(f"halt cleared: the link is back after {now - self._halt_t:.1f} s")
             self.fault_recovered("heartbeat_loss")
             self._halt_t = None
@@ -306,4 +206,4 @@ class RobotContext:
         self.robot.command_base(0.0, 0.0)
 
 
-__all__ = ["CONTROLLER_ROLES", "MoveRequest", "RobotContext", "RunLog", "StrategyParams"]
+__all__ = ["CONTROLLER_ROLES", "RobotContext"]

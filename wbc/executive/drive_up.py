@@ -24,10 +24,13 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
-from wbc.executive.context import MoveRequest, RobotContext
+from wbc.executive.context import RobotContext
+from wbc.executive.move_request import MoveRequest
 from wbc.executive.move_skill import MoveSkill, NoMove, completed
+from wbc.executive.params import MOVE_TIMEOUT_MARGIN
 from wbc.executive.vision_tracker import MONITOR_RATE, SERVO_RATE
-from wbc.moves import DrivePath, JointPose, MoveConstraint, Velocity
+from wbc.moves import DrivePath, HardStop, JointPose, Velocity
+from wbc.moves.primitive import QUINTIC_PEAK
 
 
 def mean_pose(poses: list[np.ndarray]) -> np.ndarray:
@@ -100,11 +103,13 @@ def _wrap(a: float) -> float:
 
 
 def _drive(ctx: RobotContext, goal, length: float, turns: float) -> MoveRequest:
-    """A base-only :class:`DrivePath` to ``goal`` (x, y, yaw) at the params' speeds (3 cm, 3 deg), timed out 5 s
-    after the path's own time for ``length`` [m] of driving and ``turns`` [rad] of turning."""
+    """A base-only :class:`DrivePath` to ``goal`` (x, y, yaw) at the params' speeds and ``drive_tolerance``, timed
+    out ``drive_timeout_margin`` [s] after the path's own time for ``length`` [m] of driving and ``turns`` [rad] of
+    turning, 1.875 (length / drive_speed + turns / drive_turn)."""
     p = ctx.params
-    prim = DrivePath(goal, speed=p.drive_speed, turn_rate=p.drive_turn, tolerance=(0.03, math.radians(3.0)))
-    return MoveRequest(prim, role="drive", timeout=1.875 * (length / p.drive_speed + turns / p.drive_turn) + 5.0)
+    prim = DrivePath(goal, speed=p.drive_speed, turn_rate=p.drive_turn, tolerance=p.drive_tolerance)
+    return MoveRequest(prim, role="drive", timeout=QUINTIC_PEAK * (length / p.drive_speed + turns / p.drive_turn)
+                       + p.drive_timeout_margin)
 
 
 def _turn_by(ctx: RobotContext, turn: float) -> MoveRequest:
@@ -113,10 +118,12 @@ def _turn_by(ctx: RobotContext, turn: float) -> MoveRequest:
     return _drive(ctx, (x, y, yaw + turn), 0.0, abs(turn))
 
 
-def face_board(ctx: RobotContext, name: str = "face the board", within: float = 0.35) -> MoveSkill:
-    """Turn the base on the spot towards the board's estimate when it lies more than ``within`` [rad] off the base's
-    heading (the stowed arm beside the head hides the board from one camera at large bearings; ahead, both see it)."""
+def face_board(ctx: RobotContext, name: str = "face the board", within: float | None = None) -> MoveSkill:
+    """Turn the base on the spot towards the board's estimate when it lies more than ``within`` [rad] (default
+    ``params.face_within``) off the base's heading (the stowed arm beside the head hides the board from one camera at
+    large bearings; ahead, both see it)."""
     skill: MoveSkill
+    within = ctx.params.face_within if within is None else within
 
     def request() -> MoveRequest | NoMove:
         T = np.linalg.inv(ctx.T_odom_base()) @ skill.bb.get("/wbc/T_odom_board")
@@ -177,21 +184,22 @@ def back_away(ctx: RobotContext, name: str = "back away") -> MoveSkill:
 
 
 def arm_pose(ctx: RobotContext, q_arm, name: str) -> MoveSkill:
-    """Move the arm to a fixed joint pose (deploy, stow)."""
+    """Move the arm to a fixed joint pose ``q_arm`` [rad] (the deploy and stow postures of ``params``)."""
     def request() -> MoveRequest:
-        return MoveRequest(JointPose(q_arm, max_speed=ctx.params.arm_speed), timeout=15.0)
+        return MoveRequest(JointPose(q_arm, max_speed=ctx.params.arm_speed), timeout=ctx.params.arm_timeout)
 
     return MoveSkill(name, ctx, request, completed("done", "did not get there"))
 
 
 def move_in(ctx: RobotContext, name: str = "move in") -> MoveSkill:
-    """Along the tool's axis by ``move_in`` [m] with a hard limit |F| < ``move_in_force`` in every direction."""
+    """Along the tool's axis by ``move_in`` [m] at ``move_in_speed`` [m/s] with a hard stop |F| < ``move_in_force``
+    [N] in every direction."""
     p = ctx.params
-    guard = MoveConstraint("force", "xyz", "<", p.move_in_force, mode="hard", name="move_in_force")
+    guard = HardStop("force", "xyz", "<", p.move_in_force, name="move_in_force")
 
     def request() -> MoveRequest:
-        return MoveRequest(Velocity([0, 0, 0.05, 0, 0, 0], distance=p.move_in), [guard],
-                           timeout=p.move_in / 0.05 + 2.0)
+        return MoveRequest(Velocity([0, 0, p.move_in_speed, 0, 0, 0], distance=p.move_in), [guard],
+                           timeout=p.move_in / p.move_in_speed + MOVE_TIMEOUT_MARGIN)
 
     return MoveSkill(name, ctx, request, completed("moved in", "move-in stopped"))
 

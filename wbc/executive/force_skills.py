@@ -1,19 +1,26 @@
-"""The force insertion's skills (SPEC 8, FI): touch the board, find the hole, insert, check, release; and the
-approach to a given rough alignment. Each is a :class:`MoveSkill` over one arm-only constrained move with SPEC 8's
-thresholds (:class:`wbc.executive.insertion.InsertionConfig`; forces in the gripper (ee) frame, pushing into the board
-reads F_z < 0), so FI, VS-FI and :class:`wbc.executive.insertion.ForceInsertion` run the same implementation.
+"""The force insertion's skills (SPEC 8, FI): the approach to a given rough alignment, touch the board, find the
+hole, insert, check, release. Each is a :class:`MoveSkill` over one arm-only constrained move with SPEC 8's thresholds
+(:class:`wbc.executive.params.InsertionConfig` ``c``; forces in the gripper (ee) frame, pushing into the board reads
+F_z < 0), so the FI, VS-FI and force-insertion trees (:mod:`wbc.executive.strategies`) run the same implementation.
+A move of known length times out :data:`wbc.executive.params.MOVE_TIMEOUT_MARGIN` after its nominal time.
 
-* touch: velocity along the tool's +z at ``touch_speed`` until F_z <= -12 N (hard limit "board_found"), at most
-  ``travel`` [m] (completing that travel: board not found);
+* approach: :class:`wbc.moves.GoToPose` to the tool pose ``c.standoff`` in front of the spiral's starting point,
+  plug axis along the hole's, relative to the blackboard's ``/wbc/alignment`` (T_<frame>_hole, frame): relative to
+  a frame of the robot, so that the base's coarse odometry cancels out of the ee-to-hole move;
+* touch: velocity along the tool's +z at ``c.touch_speed`` until F_z <= ``c.touch_force`` (hard stop
+  "board_found"), at most ``travel`` [m] (completing that travel: board not found);
 * find hole: :class:`wbc.moves.Spiral` in the tool's X-Y plane from the blackboard's ``/wbc/search_plan`` (start
-  radius and phase), while the "=" regulator holds F_z at -14 N with the rate gain 0.0015 m/(N s); hard limit
-  |F_xy| > 20 N ("hole_found": the nose dropped into a hole and caught); the ee positions seen during it go to
-  ``/wbc/spiral`` (for the next attempt's plan);
-* insert: push along +z until F_z <= -40 N ("bottomed_out"); a push that ends otherwise still succeeds as a skill
-  (the check decides), unless the move faulted;
-* check: pull back along -z until F_z > +20 N ("plug_held": the plug held, success); a pull that completes means the
-  plug came back with the gripper (failure);
-* release: go on pulling back; the spring gripper lets go of the held plug.
+  radius and phase), while an "=" :class:`wbc.moves.Regulator` holds F_z at ``c.contact_force`` with the rate gain
+  ``c.contact_gain``; hard stop |F_xy| > ``c.hole_force`` ("hole_found": the nose dropped into a hole and caught on
+  its rim while the spiral pulled on; a spiral that completes found no hole); the ee positions seen during it go to
+  ``/wbc/spiral`` (for the next attempt's plan, :func:`wbc.executive.search_plan.next_search`);
+* insert: push along +z until F_z <= ``c.bottom_force`` ("bottomed_out": the head bottomed out), at most
+  ``c.insert_travel``; a push that ends otherwise still succeeds as a skill (the check decides), unless the move
+  faulted or was halted;
+* check: pull back along -z until F_z > ``c.check_force`` ("plug_held": the plug held in the board, success); a
+  pull that completes means the plug came back with the gripper (failure);
+* release: go on pulling back by ``c.release_distance``; the spring gripper lets go of the held plug (it succeeds
+  when the move completes with |F_z| < :data:`wbc.executive.params.RELEASE_FORCE`).
 """
 
 from __future__ import annotations
@@ -23,11 +30,19 @@ import math
 import numpy as np
 from py_trees.common import Access
 
-from wbc.executive.context import MoveRequest, RobotContext
-from wbc.executive.insertion import SearchPlan
+from wbc.executive.context import RobotContext
+from wbc.executive.move_request import MoveRequest
 from wbc.executive.move_skill import MoveSkill, completed, stopped_by
+from wbc.executive.params import (
+    APPROACH_ANGLE_TOLERANCE,
+    APPROACH_TIMEOUT,
+    APPROACH_TURN,
+    MOVE_TIMEOUT_MARGIN,
+    RELEASE_FORCE,
+)
+from wbc.executive.search_plan import SearchPlan
 from wbc.geometry.tool_pose import tool_pose_at
-from wbc.moves import GoToPose, MoveConstraint, MoveResult, MoveSample, MoveStatus, Spiral, Velocity
+from wbc.moves import GoToPose, HardStop, MoveResult, MoveSample, MoveStatus, Regulator, Spiral, Velocity
 
 
 def spiral_for(ctx: RobotContext, plan: SearchPlan) -> Spiral:
@@ -43,8 +58,7 @@ def plan_offset(ctx: RobotContext, plan: SearchPlan) -> tuple[float, float]:
 
 
 def approach(ctx: RobotContext, name: str = "approach") -> MoveSkill:
-    """GoToPose to the tool pose ``standoff`` in front of the spiral's starting point, relative to the blackboard's
-    ``/wbc/alignment`` (T_<frame>_hole, frame) (the rough alignment)."""
+    """GoToPose to the tool pose in front of the spiral's starting point (see the module docstring)."""
     c = ctx.insertion
     skill: MoveSkill
 
@@ -54,9 +68,9 @@ def approach(ctx: RobotContext, name: str = "approach") -> MoveSkill:
         goal = tool_pose_at(T_fh, c.standoff)
         ox, oy = plan_offset(ctx, plan)
         goal[:3, 3] += goal[:3, 0] * ox + goal[:3, 1] * oy
-        prim = GoToPose(goal, max_lin_speed=c.approach_speed, max_ang_speed=0.5,
-                        tolerance=(c.approach_tolerance, math.radians(0.5)), frame=frame)
-        return MoveRequest(prim, timeout=10.0)
+        prim = GoToPose(goal, max_lin_speed=c.approach_speed, max_ang_speed=APPROACH_TURN,
+                        tolerance=(c.approach_tolerance, APPROACH_ANGLE_TOLERANCE), frame=frame)
+        return MoveRequest(prim, timeout=APPROACH_TIMEOUT)
 
     skill = MoveSkill(name, ctx, request, completed("at the stand-off", "approach failed"))
     skill.bb.register_key("/wbc/alignment", access=Access.READ)
@@ -68,11 +82,11 @@ def touch(ctx: RobotContext, travel: float | None = None, name: str = "touch") -
     """Forward until the board is felt (see the module docstring); ``travel`` [m] default standoff + margin."""
     c = ctx.insertion
     dist = travel if travel is not None else c.standoff + c.touch_margin
-    until = MoveConstraint.until("force", "z", "<=", c.touch_force, name="board_found")
+    until = HardStop.until("force", "z", "<=", c.touch_force, name="board_found")
 
     def request() -> MoveRequest:
         return MoveRequest(Velocity([0, 0, c.touch_speed, 0, 0, 0], distance=dist), [until],
-                           timeout=dist / c.touch_speed + 2.0)
+                           timeout=dist / c.touch_speed + MOVE_TIMEOUT_MARGIN)
 
     return MoveSkill(name, ctx, request, stopped_by("board_found", "board found", "board not found"))
 
@@ -80,9 +94,9 @@ def touch(ctx: RobotContext, travel: float | None = None, name: str = "touch") -
 def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
     """Spiral under the contact hold until the nose catches in a hole (see the module docstring)."""
     c = ctx.insertion
-    hold = MoveConstraint("force", "z", "=", c.contact_force, mode="regulator", gain=c.contact_gain,
-                          tolerance=c.contact_tolerance, name="contact_hold")
-    found = MoveConstraint.until("force", "xy", ">", c.hole_force, name="hole_found")
+    hold = Regulator("force", "z", "=", c.contact_force, gain=c.contact_gain, tolerance=c.contact_tolerance,
+                     name="contact_hold")
+    found = HardStop.until("force", "xy", ">", c.hole_force, name="hole_found")
     positions: list[np.ndarray] = []
     state: dict = {}
     skill: MoveSkill
@@ -94,7 +108,7 @@ def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
         positions.clear()
         spiral = spiral_for(ctx, skill.bb.get("/wbc/search_plan"))
         state["spiral"] = spiral
-        return MoveRequest(spiral, [hold, found], timeout=spiral.duration + 2.0, on_tick=log)
+        return MoveRequest(spiral, [hold, found], timeout=spiral.duration + MOVE_TIMEOUT_MARGIN, on_tick=log)
 
     def judge(res: MoveResult):
         for e in res.ended_by:
@@ -123,11 +137,11 @@ def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
 def insert(ctx: RobotContext, name: str = "insert") -> MoveSkill:
     """Push until the head bottoms out (see the module docstring)."""
     c = ctx.insertion
-    until = MoveConstraint.until("force", "z", "<=", c.bottom_force, name="bottomed_out")
+    until = HardStop.until("force", "z", "<=", c.bottom_force, name="bottomed_out")
 
     def request() -> MoveRequest:
         return MoveRequest(Velocity([0, 0, c.insert_speed, 0, 0, 0], distance=c.insert_travel), [until],
-                           timeout=c.insert_travel / c.insert_speed + 2.0)
+                           timeout=c.insert_travel / c.insert_speed + MOVE_TIMEOUT_MARGIN)
 
     def judge(res: MoveResult):
         for e in res.ended_by:
@@ -142,11 +156,12 @@ def push_through(ctx: RobotContext, stop_force: float, travel: float, name: str 
     """VS's last waypoint: along the tool's axis to ``travel`` [m] ahead (beyond the surface), stopped when F_z
     reaches ``stop_force`` [N] (negative: pushing); success either way unless the move faulted (the check or the
     force search that follows decides)."""
-    until = MoveConstraint.until("force", "z", "<=", stop_force, name="pushed")
+    until = HardStop.until("force", "z", "<=", stop_force, name="pushed")
     speed = ctx.params.through_speed
 
     def request() -> MoveRequest:
-        return MoveRequest(Velocity([0, 0, speed, 0, 0, 0], distance=travel), [until], timeout=travel / speed + 2.0)
+        return MoveRequest(Velocity([0, 0, speed, 0, 0, 0], distance=travel), [until],
+                           timeout=travel / speed + MOVE_TIMEOUT_MARGIN)
 
     def judge(res: MoveResult):
         for e in res.ended_by:
@@ -159,27 +174,27 @@ def push_through(ctx: RobotContext, stop_force: float, travel: float, name: str 
 
 
 def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
-    """Pull back: a stop on +20 N means the plug held (see the module docstring)."""
+    """Pull back: a stop on ``check_force`` means the plug held (see the module docstring)."""
     c = ctx.insertion
-    held = MoveConstraint.until("force", "z", ">", c.check_force, name="plug_held")
+    held = HardStop.until("force", "z", ">", c.check_force, name="plug_held")
 
     def request() -> MoveRequest:
         return MoveRequest(Velocity([0, 0, -c.pull_speed, 0, 0, 0], distance=c.pull_distance), [held],
-                           timeout=c.pull_distance / c.pull_speed + 2.0)
+                           timeout=c.pull_distance / c.pull_speed + MOVE_TIMEOUT_MARGIN)
 
     return MoveSkill(name, ctx, request, stopped_by("plug_held", "plug held", "plug came back"))
 
 
 def release(ctx: RobotContext, name: str = "release") -> MoveSkill:
-    """Pull on after a passed check until the gripper has let go (|F_z| < 5 N at the end)."""
+    """Pull on after a passed check until the gripper has let go (see the module docstring)."""
     c = ctx.insertion
 
     def request() -> MoveRequest:
         return MoveRequest(Velocity([0, 0, -c.release_speed, 0, 0, 0], distance=c.release_distance),
-                           timeout=c.release_distance / c.release_speed + 2.0)
+                           timeout=c.release_distance / c.release_speed + MOVE_TIMEOUT_MARGIN)
 
     def judge(res: MoveResult):
-        let_go = res.completed and abs(float(res.end_wrench[2])) < 5.0
+        let_go = res.completed and abs(float(res.end_wrench[2])) < RELEASE_FORCE
         return let_go, "gripper let go" if let_go else "gripper still pulled", None
 
     return MoveSkill(name, ctx, request, judge)

@@ -2,19 +2,20 @@
 monitor that points the head at the tags for the rest of the run.
 
 :class:`VisualSearch` visits a pattern of head angles, dwelling ``search_dwell`` [s] at each once the head has
-arrived (within 0.02 rad), and succeeds on the first reading taken since it began (on the way between stops too: each
-reading carries the head angles it was taken at) in which the watched tags have poses. Its default pattern sweeps the
-pans of ``StrategyParams.search_pans`` outwards from straight ahead, right then left, at each of ``search_tilts`` in
-turn; a recovery search (``around_estimate=True``) visits offsets of +-0.3 and +-0.6 rad in pan and
-+-0.25 rad in tilt around the direction where the tags are expected, and needs every tag the monitor watches.
+arrived (within ``search_arrival`` [rad]; parameters of :class:`wbc.executive.params.StrategyParams`), and succeeds on
+the first reading taken since it began (on the way between stops too: each reading carries the head angles it was
+taken at) in which the watched tags have poses. Its default pattern sweeps the pans of ``search_pans`` outwards from
+straight ahead, right then left, at each of ``search_tilts`` in turn; a recovery search (``around_estimate=True``)
+visits the offsets ``recovery_pans`` x ``recovery_tilts`` around the direction where the tags are expected, and
+needs every tag the monitor watches.
 It fails when the pattern is exhausted ("board tag not seen"); a board tag seen meanwhile by one camera only is
 noted on the blackboard (``/wbc/board_glimpse``, its direction as an odometry-frame yaw from the tag's pixel centre
 through that camera's intrinsics and the head's kinematics), for :func:`wbc.executive.drive_up.turn_to_glimpse`.
 
 :class:`TagsInView` is the monitor's condition: SUCCESS while the tags it watches had poses within ``lost_after`` [s]
-(then it keeps the head on them, moving it as little as keeps each tag's expected direction within
-``StrategyParams.view_zone`` of the optical axis (:func:`least_head_motion`), and the board's estimate on the
-blackboard up to date), FAILURE otherwise. A
+(then it keeps the head on them, moving it as little as keeps each tag's expected direction within ``view_zone``
+of the optical axis (:func:`least_head_motion`; a change under ``head_deadband`` is not sent), and the board's
+estimate on the blackboard up to date), FAILURE otherwise. A
 watched tag counts from the start when it is expected (``expect``: the board's, found by the search; the wrist's once
 the arm is deployed), else once it has come into view; only such tags steer the head, and an expected tag that is
 not seen within ``lost_after`` is lost like any other (the search then looks where it should be).
@@ -93,7 +94,7 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         if self.around:
             target = _expected(ctx, self.bb, self.watch)
             pan0, tilt0 = geo.aim(target) if target is not None else ctx.robot.pan_tilt()
-            stops = [(pan0 + dp, tilt0 + dt) for dp in (0.0, 0.3, -0.3, 0.6, -0.6) for dt in (0.0, 0.25, -0.25)]
+            stops = [(pan0 + dp, tilt0 + dt) for dp in p.recovery_pans for dt in p.recovery_tilts]
         else:                                       # a sweep per tilt, outwards from the middle, to and fro
             pans = sorted(p.search_pans)
             right = [v for v in pans if v <= 0.0][::-1]
@@ -172,7 +173,8 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         target = self._stops[self._k]
         pt = ctx.robot.pan_tilt()
         now = ctx.now()
-        if self._arrived is None and abs(pt[0] - target[0]) < 0.02 and abs(pt[1] - target[1]) < 0.02:
+        arrival = ctx.params.search_arrival
+        if self._arrived is None and abs(pt[0] - target[0]) < arrival and abs(pt[1] - target[1]) < arrival:
             self._arrived = now
         if self._arrived is not None and now - self._arrived >= ctx.params.search_dwell:
             self._next()
@@ -225,7 +227,8 @@ class TagsInView(py_trees.behaviour.Behaviour):
             current = self._last_cmd if self._last_cmd is not None else ctx.robot.pan_tilt()
             cmd = ctx.geometry.clip(*least_head_motion(current, [ctx.geometry.aim(q) for q in pts],
                                                         ctx.params.view_zone))
-            if self._last_cmd is None or max(abs(cmd[0] - self._last_cmd[0]), abs(cmd[1] - self._last_cmd[1])) > 0.01:
+            if self._last_cmd is None or max(abs(cmd[0] - self._last_cmd[0]),
+                                             abs(cmd[1] - self._last_cmd[1])) > ctx.params.head_deadband:
                 ctx.robot.command_pan_tilt(*cmd)
                 self._last_cmd = cmd
         msg = f"{' and '.join(active)} in view"

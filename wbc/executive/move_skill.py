@@ -7,10 +7,10 @@ serves: what it moves, and what counts as success, are given to it.
 
 Faults it rides out:
 * a request to start the move that is lost on the way (:meth:`RobotContext.request_delivered` says so; no move
-  starts): after ``ack_timeout`` [s] without the move starting the skill asks again;
+  starts): after ``ctx.params.ack_timeout`` [s] without the move starting the skill asks again;
 * the arm's safety halting the arm (heartbeats lost on the link): the context clears the halt once the link is
   back (:meth:`RobotContext.tick`) and the skill restarts its move from where the arm is, for up to
-  ``halt_patience`` [s]; a halt that outlasts it, or a controller failure, is fatal: the blackboard's
+  ``ctx.params.halt_patience`` [s]; a halt that outlasts it, or a controller failure, is fatal: the blackboard's
   ``/wbc/fatal`` is set and the attempt loop aborts.
 """
 
@@ -22,7 +22,8 @@ from typing import NamedTuple
 import py_trees
 from py_trees.common import Access, Status
 
-from wbc.executive.context import MoveRequest, RobotContext
+from wbc.executive.context import RobotContext
+from wbc.executive.move_request import MoveRequest
 from wbc.moves import MoveResult, MoveStatus
 
 
@@ -72,9 +73,6 @@ class MoveSkill(py_trees.behaviour.Behaviour):
         self._skip: NoMove | None = None
         self._lost_requests = 0
 
-    ack_timeout = 0.25
-    halt_patience = 8.0
-
     def initialise(self) -> None:
         self.feedback_message = "starting"
         self.ctx.phase = self.name
@@ -105,8 +103,8 @@ class MoveSkill(py_trees.behaviour.Behaviour):
         ctx = self.ctx
         mv = self._move
         if mv is None:                              # the request was lost: no move started
-            if ctx.now() - self._asked >= self.ack_timeout:
-                ctx.event(f"{self.name}: no acknowledgement in {self.ack_timeout:g} s, asking again")
+            if ctx.now() - self._asked >= ctx.params.ack_timeout:
+                ctx.event(f"{self.name}: no acknowledgement in {ctx.params.ack_timeout:g} s, asking again")
                 self._ask()
             self.feedback_message = "waiting for the move to start"
             return Status.RUNNING
@@ -118,7 +116,7 @@ class MoveSkill(py_trees.behaviour.Behaviour):
             now = ctx.now()
             if self._halted_since is None:
                 self._halted_since = now
-            if now - self._halted_since < self.halt_patience:
+            if now - self._halted_since < ctx.params.halt_patience:
                 if not ctx.robot.arm_halted():
                     ctx.event(f"{self.name}: moving again after {now - self._halted_since:.1f} s halted")
                     self._halted_since = None

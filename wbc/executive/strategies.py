@@ -1,4 +1,5 @@
-"""The strategies of SPEC 8 as behaviour trees built from the same skills (SPEC 9's scenario).
+"""The strategies of SPEC 8 as behaviour trees built from the same skills (SPEC 9's scenario), and the force
+insertion alone from a given rough alignment (:func:`force_insertion_tree`, which :class:`wbc.ForceInsertion` runs).
 
     trial (sequence, memory)
       find the board (selector, memory)
@@ -23,7 +24,12 @@ Attempts (sequence, memory):
   the force insertion's touch) -> find the hole -> insert -> check.
 Each alignment waypoint is shifted by the search plan of the attempt loop (:class:`wbc.executive.attempts.Attempts`)
 so that a retry explores a different part of the board; in FI the first search plan is the shifted far waypoint.
-Every behaviour that can wait is bounded by a :class:`SimTimeout`.
+Every behaviour that can wait is bounded by a :class:`SimTimeout` (the searches by ``params.search_timeout``, the
+averagings by ``params.averaging_timeout``, the servos by ``params.servo_timeout``).
+
+The force insertion alone (sequence, memory): attempts (<= ``max_attempts``) of
+approach -> touch -> find the hole -> insert -> check, then the release; the rough alignment and the first search
+plan are the blackboard's ``/wbc/alignment`` and ``/wbc/search_plan``.
 """
 
 from __future__ import annotations
@@ -36,7 +42,7 @@ from wbc.errors import ConfigError
 from wbc.executive.attempts import Attempts
 from wbc.executive.context import RobotContext
 from wbc.executive.drive_up import AverageBoardPose, arm_pose, back_away, drive_up, face_board, move_in, turn_to_glimpse
-from wbc.executive.force_skills import check, find_hole, insert, plan_offset, push_through, release, touch
+from wbc.executive.force_skills import approach, check, find_hole, insert, plan_offset, push_through, release, touch
 from wbc.executive.head import VisualSearch, keep_in_view
 from wbc.executive.sim_time import SimTimeout
 from wbc.executive.visual_servo import VisualServo
@@ -75,6 +81,10 @@ def _waypoint(ctx: RobotContext, standoff: float, shifted: bool):
     return waypoint
 
 
+def _times(n: int) -> str:
+    return {1: "once", 2: "twice"}.get(n, f"{n} times")
+
+
 def _timed(child, seconds: float, ctx: RobotContext):
     return SimTimeout(child, seconds, ctx.now, name=f"{child.name} (<= {seconds:g} s)")
 
@@ -111,35 +121,48 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     p, c = ctx.params, ctx.insertion
     # a search that only glimpsed the tag with one camera turns the base towards it and searches again
     search = py_trees.composites.Selector(name="find the board", memory=True, children=[
-        _timed(VisualSearch("visual search", ctx, ("board",)), 60.0, ctx),
+        _timed(VisualSearch("visual search", ctx, ("board",)), p.search_timeout, ctx),
         py_trees.composites.Sequence(name="turn and search again", memory=True, children=[
-            turn_to_glimpse(ctx), _timed(VisualSearch("search again", ctx, ("board",)), 60.0, ctx)])])
-    approach = py_trees.composites.Sequence(name="approach", memory=True, children=[
-        face_board(ctx), _timed(AverageBoardPose("average board readings", ctx), 10.0, ctx), drive_up(ctx),
-        _timed(AverageBoardPose("average near readings", ctx), 10.0, ctx),
+            turn_to_glimpse(ctx), _timed(VisualSearch("search again", ctx, ("board",)), p.search_timeout, ctx)])])
+    drive = py_trees.composites.Sequence(name="approach", memory=True, children=[
+        face_board(ctx), _timed(AverageBoardPose("average board readings", ctx), p.averaging_timeout, ctx),
+        drive_up(ctx), _timed(AverageBoardPose("average near readings", ctx), p.averaging_timeout, ctx),
         drive_up(ctx, "refine the park", within=p.park_tolerance)])
     far = _timed(VisualServo("VS far waypoint", ctx, _waypoint(ctx, p.far_standoff, strategy == "fi"),
                              p.far_tolerance, whole_body=True), p.servo_timeout, ctx)
     attempts = Attempts(attempt_tree(strategy, ctx), ctx, max_attempts=c.max_attempts)
     # a release judged on one force reading can be fooled by a spurious one: pull once more before giving up
-    finish = [py_trees.decorators.Retry(name="release (twice at most)", child=release(ctx), num_failures=2)]
+    finish = [py_trees.decorators.Retry(name=f"release ({_times(p.release_tries)} at most)", child=release(ctx),
+                                        num_failures=p.release_tries)]
     if strategy == "fi":                       # FI's alignment is the far waypoint: it is redone at each attempt
         attempts = Attempts(py_trees.composites.Sequence(name="FI attempt", memory=True, children=[
             far, attempt_tree("fi", ctx)]), ctx, max_attempts=c.max_attempts)
         insert_children = [MarkAttemptClock(ctx), attempts]
     else:
         insert_children = [MarkAttemptClock(ctx), far, attempts]
-    # the move-in's 20 N guard may trip on a spurious force reading: it moves on from where it stopped, up to 3 times
+    # the move-in's guard may trip on a spurious force reading: it moves on from where it stopped, up to
+    # move_in_tries times
     deploy = py_trees.composites.Sequence(name="deploy", memory=True, children=[
         arm_pose(ctx, p.deploy_arm, "deploy arm"),
-        py_trees.decorators.Retry(name="move in (3 tries)", child=move_in(ctx), num_failures=3)])
+        py_trees.decorators.Retry(name=f"move in ({p.move_in_tries} tries)", child=move_in(ctx),
+                                  num_failures=p.move_in_tries)])
     insert_seq = py_trees.composites.Sequence(name="insert", memory=True, children=insert_children + finish)
     return py_trees.composites.Sequence(name=f"{strategy.upper()} trial", memory=True, children=[
         search,
-        _monitored("approach with the board in view", ctx, ("board",), approach),
+        _monitored("approach with the board in view", ctx, ("board",), drive),
         _monitored("deploy with the board in view", ctx, ("board",), deploy),
         _monitored("insert with both tags in view", ctx, ("board", "wrist"), insert_seq),
         arm_pose(ctx, p.stow_arm, "stow arm"), back_away(ctx)])
 
 
-__all__ = ["STRATEGIES", "MarkAttemptClock", "attempt_tree", "build_tree"]
+def force_insertion_tree(ctx: RobotContext, max_attempts: int | None = None) -> py_trees.behaviour.Behaviour:
+    """The force insertion alone from the blackboard's rough alignment (see the module docstring); ``max_attempts``
+    defaults to ``ctx.insertion.max_attempts``."""
+    n = ctx.insertion.max_attempts if max_attempts is None else max_attempts
+    attempt = py_trees.composites.Sequence(name="FI attempt", memory=True, children=[
+        approach(ctx), touch(ctx), find_hole(ctx), insert(ctx), check(ctx)])
+    return py_trees.composites.Sequence(name="force insertion", memory=True, children=[
+        Attempts(attempt, ctx, max_attempts=n), release(ctx)])
+
+
+__all__ = ["STRATEGIES", "MarkAttemptClock", "attempt_tree", "build_tree", "force_insertion_tree"]

@@ -26,8 +26,9 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from wbc.executive.context import MoveRequest, RobotContext
-from wbc.executive.insertion import PhaseOutcome
+from wbc.executive.context import RobotContext
+from wbc.executive.move_request import MoveRequest
+from wbc.executive.records import PhaseOutcome
 from wbc.executive.vision_tracker import MONITOR_RATE, SERVO_RATE
 from wbc.geometry.rotations import exp_so3
 from wbc.moves import GoToPose
@@ -118,9 +119,9 @@ class VisualServo(py_trees.behaviour.Behaviour):
         goal[:3, 3] = R_m.T @ p_cmd
         goal[:3, :3] = exp_so3(self.kp * r)
         speed = p.servo_speed_whole if self.whole_body else p.servo_speed
-        prim = GoToPose(goal, max_lin_speed=speed, max_ang_speed=p.servo_turn, tolerance=(5e-4, math.radians(0.3)),
+        prim = GoToPose(goal, max_lin_speed=speed, max_ang_speed=p.servo_turn, tolerance=p.servo_step_tolerance,
                         frame="ee")
-        ctx.start_move(MoveRequest(prim, role="whole" if self.whole_body else "arm", timeout=5.0))
+        ctx.start_move(MoveRequest(prim, role="whole" if self.whole_body else "arm", timeout=p.servo_step_timeout))
         self.steps += 1
         self.feedback_message = f"{1e3 * self.error[0]:.0f} mm, {math.degrees(self.error[1]):.1f} deg"
         return Status.RUNNING

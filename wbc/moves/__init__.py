@@ -1,25 +1,27 @@
-"""wbc.moves: constrained moves (SPEC 7): motion primitives, the force regulator, the move runner and its result.
+"""wbc.moves: constrained moves (SPEC 7): motion primitives, the conditions and their uses, the force regulator, the
+move runner and its result.
 
 A move is a primitive (:class:`GoToPose`, :class:`Velocity`, :class:`Spiral`, :class:`JointPose`,
-:class:`DrivePath`) plus constraints
-(:class:`wbc.moves.MoveConstraint`: hard limits, regulators, QP rows), run on a robot by :func:`run_move`,
-which returns a :class:`MoveResult`.
+:class:`DrivePath`) plus conditions (:class:`Condition`: what is measured and what "met" means), each put to one
+use: a :class:`HardStop` (halt the move and report), a :class:`Regulator` (adjust the twist by the force law) or a
+:class:`QpRow` (a row of the controller's QP); :class:`MoveConstraint` builds them from a mode string, as before.
+:func:`run_move` runs a move on a robot and returns a :class:`MoveResult`.
 """
 
-from wbc.moves.condition_row import MoveConstraintRow
-from wbc.moves.conditions import MoveConstraint
+from wbc.moves.condition import Condition
 from wbc.moves.drive_path import DrivePath, planar_pose
 from wbc.moves.go_to_pose import GoToPose
+from wbc.moves.hard_stop import SAFETY_FORCE, HardStop, safety_constraint
 from wbc.moves.joint_pose import JointPose
+from wbc.moves.move_constraint import MoveConstraint
 from wbc.moves.primitive import MoveStart, Primitive
-from wbc.moves.regulator import ForceRegulator, RegulatorSet
+from wbc.moves.qp_row import MoveConstraintRow, QpRow
+from wbc.moves.regulator import ForceRegulator, Regulator, RegulatorSet
 from wbc.moves.result import ConstraintEvent, MoveResult, MoveStatus, MoveTrace
 from wbc.moves.runner import (
-           SAFETY_FORCE,
            MoveExecution,
            make_controller,
            run_move,
-           safety_constraint,
            takes_twist,
            tracking_gain_of,
 )
@@ -27,7 +29,8 @@ from wbc.moves.sample import MoveSample
 from wbc.moves.spiral import Spiral
 from wbc.moves.velocity_move import Velocity
 
-__all__ = ["SAFETY_FORCE", "ConstraintEvent", "DrivePath", "ForceRegulator", "GoToPose", "JointPose",
-           "MoveConstraint", "MoveConstraintRow", "MoveExecution", "MoveResult", "MoveSample", "MoveStart",
-           "MoveStatus", "MoveTrace", "Primitive", "RegulatorSet", "Spiral", "Velocity", "make_controller",
-           "planar_pose", "run_move", "safety_constraint", "takes_twist", "tracking_gain_of"]
+__all__ = ["SAFETY_FORCE", "Condition", "ConstraintEvent", "DrivePath", "ForceRegulator", "GoToPose", "HardStop",
+           "JointPose", "MoveConstraint", "MoveConstraintRow", "MoveExecution", "MoveResult", "MoveSample",
+           "MoveStart", "MoveStatus", "MoveTrace", "Primitive", "QpRow", "Regulator", "RegulatorSet", "Spiral",
+           "Velocity", "make_controller", "planar_pose", "run_move", "safety_constraint", "takes_twist",
+           "tracking_gain_of"]

@@ -26,10 +26,8 @@ import numpy as np
 from wbc.errors import ConfigError
 from wbc.geometry.rotations import rotation_angle
 from wbc.geometry.validation import positive
-from wbc.moves.conditions import MoveSample
-from wbc.moves.primitive import MoveStart, Primitive, check_positive
-
-_PEAK = 1.875      # peak of ds/dx of the quintic blend
+from wbc.moves.primitive import QUINTIC_PEAK, MoveStart, Primitive
+from wbc.moves.sample import MoveSample
 
 
 def _blend(x: float) -> tuple[float, float]:
@@ -63,8 +61,8 @@ class DrivePath(Primitive):
         if g.shape != (3,) or not np.all(np.isfinite(g)):
             raise ConfigError(f"goal must be three finite numbers (x [m], y [m], yaw [rad]); got {goal!r}")
         self.goal = g
-        self.speed = check_positive("speed [m/s]", speed)
-        self.turn_rate = check_positive("turn_rate [rad/s]", turn_rate)
+        self.speed = positive("speed [m/s]", speed)
+        self.turn_rate = positive("turn_rate [rad/s]", turn_rate)
         tol = tuple(float(t) for t in np.atleast_1d(tolerance))
         if len(tol) != 2:
             raise ConfigError(f"tolerance must be (distance [m], angle [rad]); got {tolerance!r}")
@@ -97,7 +95,7 @@ class DrivePath(Primitive):
             if abs(amount) < 1e-9:
                 continue
             rate = self.turn_rate if kind == "turn" else self.speed
-            T = _PEAK * abs(amount) / rate
+            T = QUINTIC_PEAK * abs(amount) / rate
             self._segments.append((kind, pose, amount, t, T))
             t += T
             if kind == "turn":

@@ -18,11 +18,15 @@ import numpy as np
 from wbc.errors import ConfigError
 from wbc.model.robot_model import RobotModel
 from wbc.moves import MoveResult, Velocity, run_move
-from wbc.moves.conditions import MoveConstraint
+from wbc.moves.regulator import Regulator
 from wbc.robot_interface import RobotInterface
 
 #: SPEC 6's gains, kept in the source's ratios; multiplied by one scale [m/(N s)] (examples/force_gain_study.py)
 SOURCE_GAINS = (0.03, 0.1, 0.3)
+#: [N] the band about the commanded force within which a step counts as settled (and the regulator's tolerance)
+STEP_BAND = 2.0
+#: [N] the safety limit of a gain study's move: high, so that an unstable gain's oscillation is seen, not stopped
+STUDY_SAFETY_FORCE = 1000.0
 
 
 @dataclass
@@ -64,7 +68,7 @@ class StepMetrics:
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
 
 
-def step_metrics(t: np.ndarray, f: np.ndarray, target: float, *, band: float = 2.0, contact_force: float = 2.0,
+def step_metrics(t: np.ndarray, f: np.ndarray, target: float, *, band: float = STEP_BAND, contact_force: float = 2.0,
                  hysteresis: float = 1.0, tail: float = 0.3, hold: float = 0.1) -> StepMetrics:
     """:class:`StepMetrics` of the force trace ``f`` [N] at times ``t`` [s] (t[0] = start of the command) for the
     commanded ``target`` [N] (non-zero)."""
@@ -108,7 +112,7 @@ def step_metrics(t: np.ndarray, f: np.ndarray, target: float, *, band: float = 2
 
 
 def force_step(robot: RobotInterface, controller, model: RobotModel, gain: float, target: float = -15.0,
-               duration: float = 1.5, *, axis: str = "z", safety_force: float = 1000.0,
+               duration: float = 1.5, *, axis: str = "z", safety_force: float = STUDY_SAFETY_FORCE,
                on_tick=None) -> tuple[MoveResult, StepMetrics]:
     """Command ``target`` [N] along the ee's ``axis`` with the rate regulator of gain ``gain`` [m/(N s)] for
     ``duration`` [s], from wherever the ee is (arm only). Returns the move's result (status "completed" after the
@@ -118,7 +122,7 @@ def force_step(robot: RobotInterface, controller, model: RobotModel, gain: float
     default 60 N limit of every move would stop (on the robot, keep the limit). ``on_tick`` as for
     :func:`wbc.moves.run_move`.
     """
-    reg = MoveConstraint("force", axis, "=", target, mode="regulator", gain=gain, tolerance=2.0, name="force_step")
+    reg = Regulator("force", axis, "=", target, gain=gain, tolerance=STEP_BAND, name="force_step")
     res = run_move(robot, controller, model, Velocity(np.zeros(6), duration=duration), [reg],
                    timeout=duration + 1.0, safety_force=safety_force, on_tick=on_tick)
     tr = res.trace.arrays()

@@ -9,8 +9,9 @@ import numpy as np
 from wbc.errors import ConfigError
 from wbc.geometry.pose_error import check_target
 from wbc.geometry.rotations import exp_so3, rotation_angle
-from wbc.moves.conditions import MoveSample
-from wbc.moves.primitive import MoveStart, Primitive, check_frame, check_positive
+from wbc.geometry.validation import positive
+from wbc.moves.primitive import MoveStart, Primitive, check_frame
+from wbc.moves.sample import MoveSample
 
 
 def log_so3(R: np.ndarray) -> np.ndarray:
@@ -47,15 +48,15 @@ class GoToPose(Primitive):
                  tolerance: float | tuple[float, float] = (0.001, math.radians(1.0)), frame: str = "world") -> None:
         super().__init__()
         self.goal = check_target(goal).copy()
-        self.max_lin_speed = check_positive("max_lin_speed [m/s]", max_lin_speed)
-        self.max_ang_speed = check_positive("max_ang_speed [rad/s]", max_ang_speed)
+        self.max_lin_speed = positive("max_lin_speed [m/s]", max_lin_speed)
+        self.max_ang_speed = positive("max_ang_speed [rad/s]", max_ang_speed)
         tol = tuple(np.atleast_1d(np.asarray(tolerance, dtype=float)))
         if len(tol) == 1:
             tol = (tol[0], math.radians(1.0))
         if len(tol) != 2:
             raise ConfigError(f"tolerance must be a distance [m] or (distance [m], angle [rad]); got {tolerance!r}")
-        self.tolerance = (check_positive("tolerance (distance) [m]", tol[0]),
-                          check_positive("tolerance (angle) [rad]", tol[1]))
+        self.tolerance = (positive("tolerance (distance) [m]", tol[0]),
+                          positive("tolerance (angle) [rad]", tol[1]))
         self.frame = check_frame(frame)
 
     def _start(self, start: MoveStart) -> None:

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from wbc.errors import TargetError
-from wbc.moves.conditions import MoveSample
-from wbc.moves.primitive import MoveStart, Primitive, check_positive, check_vector
+from wbc.geometry.validation import finite_vector, positive
+from wbc.moves.primitive import QUINTIC_PEAK, MoveStart, Primitive
+from wbc.moves.sample import MoveSample
 
 
 class JointPose(Primitive):
@@ -28,16 +29,16 @@ class JointPose(Primitive):
         self.q_goal = np.array(q_arm, dtype=float)
         if self.q_goal.ndim != 1 or not np.all(np.isfinite(self.q_goal)):
             raise TargetError(f"q_arm must be a vector of finite joint angles [rad]; got {q_arm!r}")
-        self.max_speed = check_positive("max_speed [rad/s]", max_speed)
-        self.tolerance = check_positive("tolerance [rad]", tolerance)
-        self.gain = check_positive("gain [1/s]", gain)
+        self.max_speed = positive("max_speed [rad/s]", max_speed)
+        self.tolerance = positive("tolerance [rad]", tolerance)
+        self.gain = positive("gain [1/s]", gain)
 
     def _start(self, start: MoveStart) -> None:
         model = start.model
         idx = model.arm_idx
         if len(self.q_goal) != len(idx):
             raise TargetError(f"q_arm needs {len(idx)} joint angles (the model's arm joints); got {len(self.q_goal)}")
-        self.q_goal = check_vector("q_arm [rad]", self.q_goal, len(idx))
+        self.q_goal = finite_vector("q_arm [rad]", self.q_goal, len(idx), TargetError)
         lo, hi = model.q_min[idx], model.q_max[idx]
         if np.any(self.q_goal < lo) or np.any(self.q_goal > hi):
             raise TargetError(f"q_arm {np.round(self.q_goal, 3)} is outside the joint ranges {lo} .. {hi}")
@@ -46,7 +47,7 @@ class JointPose(Primitive):
         self._q0 = start.q[idx].copy()
         self._dq = self.q_goal - self._q0
         self._span = float(np.max(np.abs(self._dq))) if len(self._dq) else 0.0
-        self.duration = 1.875 * self._span / self.max_speed
+        self.duration = QUINTIC_PEAK * self._span / self.max_speed
 
     def joint_reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(q_ref, qdot_ref) of the arm [rad, rad/s] at ``t`` [s]."""

@@ -18,10 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.errors import ConfigError, ModelError, TargetError
-from wbc.geometry.validation import positive
+from wbc.errors import ConfigError, ModelError
 from wbc.model.robot_model import RobotModel
-from wbc.moves.conditions import MoveSample
+from wbc.moves.sample import MoveSample
+
+#: the peak of ds/dx of the quintic blend s(x) = 10 x^3 - 15 x^4 + 6 x^5 (at x = 1/2): a segment of length (or
+#: angle) L taking T = QUINTIC_PEAK L / v_peak peaks at v_peak (JointPose, DrivePath)
+QUINTIC_PEAK = 1.875
 
 
 @dataclass
@@ -48,22 +51,11 @@ class MoveStart:
                               f"robot ({e})") from None
 
 
-def check_positive(name: str, value: float) -> float:
-    """A positive finite float, or :class:`wbc.ConfigError`."""
-    return positive(name, value)
-
-
 def check_frame(frame) -> str:
+    """``frame`` if it is a non-empty string (a frame name), else :class:`wbc.ConfigError`."""
     if not isinstance(frame, str) or not frame:
         raise ConfigError(f"frame must be 'ee', 'world' or the name of a frame of the robot; got {frame!r}")
     return frame
-
-
-def check_vector(name: str, value, size: int) -> np.ndarray:
-    v = np.array(value, dtype=float)
-    if v.shape != (size,) or not np.all(np.isfinite(v)):
-        raise TargetError(f"{name} must be {size} finite numbers; got {value!r}")
-    return v
 
 
 class Primitive(ABC):

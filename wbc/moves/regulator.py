@@ -1,41 +1,27 @@
-"""The force regulator of constrained moves (SPEC 6 and 7): the proportional force law as a rate.
+"""Regulator: a condition used to adjust the commanded motion by SPEC 6's proportional force law, as a rate.
 
-Law. Along the regulated direction n (a linear axis of the constraint's frame, or for a magnitude such as |F_xy|
+Law. Along the regulated direction n (a linear axis of the condition's frame, or for a magnitude such as |F_xy|
 the direction of the measured force within those axes), with f_m the measured force component [N] and f_d the
-constraint's bound [N], the end-effector is commanded the velocity
+condition's bound [N], the end-effector is commanded the velocity
 
-    v_n = k (f_m - f_d)        [m/s],   k = the constraint's ``gain`` [m/(N s)]
+    v_n = k (f_m - f_d)        [m/s],   k = the regulator's ``gain`` [m/(N s)]
 
-(for "<" and ">" regulators only while the bound is violated, and always for "="). The reference stops tracking
-its own motion along n: each tick its n-component is re-based on the measured ee position and v_n is the
-reference's velocity along n (fed forward to a controller that takes a twist; for one that does not, the reference
-is put v_n / K_c ahead of the measured position, K_c the controller's tracking gain [1/s], which commands the same
-velocity). The correction persists: when an inequality regulator lets go, the primitive continues from where the
-regulator left the reference. Sign: pushing along the ee's +z into a surface reads f_z < 0; with f_d = -14 N, a
-reading of -20 N gives v_z = -6 k (back off), -10 N gives +4 k (push on). The velocity may be capped
-(``max_speed``).
+(for "<" and ">" regulators only while the bound is violated, and always for "="), capped to +-``max_speed``
+[m/s] when one is given. The reference stops tracking its own motion along n: each tick its n-component is re-based
+on the measured ee position and v_n is the reference's velocity along n (fed forward to a controller that takes a
+twist; for one that does not, the reference is put v_n / K_c ahead of the measured position, K_c the controller's
+tracking gain [1/s], which commands the same velocity). The correction persists: when an inequality regulator lets
+go, the primitive continues from where the regulator left the reference. Sign: pushing along the ee's +z into a
+surface reads f_z < 0; with f_d = -14 N, a reading of -20 N gives v_z = -6 k (back off), -10 N gives +4 k (push on).
 
-Why a rate, not a step per tick. SPEC 6's p_cmd = kp (f_m - f_d) does not say how often the correction is applied.
-The arm holds a contact through its joint servo, so the force follows the servo reference through the arm's
-Cartesian stiffness K along n (here J Kq^-1 J^T at the deployed pose gives K = 1.4e4 N/m along the ee's z, the
-contact itself being far stiffer): f = -K (x_ref - x_surface). Read as a position step every 2 ms tick, the loop
-f_{i+1} - f_d = (1 - k K)(f_i - f_d) is stable only for k K < 2: the SPEC's 0.0015 m/N gives k K = 21 (NOTES
-measured 4.5 against a 3000 N/m prototype: ejected in 49 of 50 trials). As a rate, df/dt = -K v_n = -k K (f - f_d):
-a first-order loop with time constant 1 / (k K) (48 ms for k = 0.0015 m/(N s)) and a per-tick loop gain
-k K dt = 0.04, far inside the discrete limit. Its real limit is the delay in the loop (the 500 Hz servo's ~50 rad/s
-bandwidth, the force estimate's 8 ms low-pass filter, one tick of command latency). Measured on the plant (QP or
-RMRC, arm only), a -15 N step from free space with a 4 mm gap, settling = within +-2 N and staying there, counted
-from contact:
-
-    k [m/(N s)]          0.0005  0.001  0.0015  0.003  0.005  0.006  0.008  0.010  0.012  0.0135
-    settling [s]         0.49    0.21   0.15    0.084  0.044  0.042  0.062  0.14   0.22   never
-    peak (estimate) [N]  -14.9   -15.5  -15.6   -17.8  -23.7  -28.1  -35.4  -59.4  -71.9  -85 (limit cycle)
-
-The fastest settling is near k = 0.005 m/(N s) (k K about 70 1/s); from about 0.0135 (k K about 190 1/s) the tool
-bounces off the surface at about 20 Hz. The overshoot of the faster gains is the impact of the free-space approach,
-which runs at k |f_d| (75 mm/s at 0.005). examples/force_gain_study.py runs the SPEC's three gains. The rate form
-keeps the source's gains meaningful: its 0.0015 m/N contact hold, read as 0.0015 m/(N s), is the slow, overshoot-free
-end of this range; holding -14 N at it while sliding 30 mm at 10-20 mm/s measured F_z = -13.7 +- 0.4 N.
+Why a rate, not a step per tick. The arm holds a contact through its joint servo, so the force follows the servo
+reference through the arm's Cartesian stiffness K along n: f = -K (x_ref - x_surface). Read as a position step
+every tick, the loop f_{i+1} - f_d = (1 - k K)(f_i - f_d) is stable only for k K < 2, which SPEC 6's 0.0015 m/N
+gain exceeds by far against the WAM's stiffness (README, "The plant, the constrained moves and the force servo").
+As a rate, df/dt = -K v_n = -k K (f - f_d): a first-order loop with time constant 1 / (k K), whose per-tick gain
+k K dt stays far inside the discrete limit; its real limit is the delay in the loop (the servo's bandwidth, the
+force estimate's low-pass filter, one tick of command latency). ``examples/force_gain_study.py`` measures the step
+response over the gains.
 """
 
 from __future__ import annotations
@@ -44,16 +30,66 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wbc.errors import ConfigError
-from wbc.moves.conditions import MoveConstraint, MoveSample
+from wbc.errors import ConfigError, ConstraintSpecError
+from wbc.geometry.validation import finite
+from wbc.model.robot_model import RobotModel
+from wbc.moves.condition import Condition
+from wbc.moves.sample import MoveSample
+
+
+class Regulator(Condition):
+    """Adjust the commanded twist by the force law while the value is outside the envelope, and always for "="
+    (see the module docstring). Parameters as for :class:`wbc.moves.Condition`, plus ``gain`` (required: the force
+    law's rate gain k [m/(N s)], positive) and ``max_speed`` (optional: a cap [m/s] on |v_n|, positive). The
+    quantity must be a force on linear axes (x, y, z or a magnitude such as "xy")."""
+
+    mode = "regulator"
+
+    def __init__(self, quantity: str, axes, relation: str, bound: float, *, gain: float | None = None,
+                 max_speed: float | None = None, tolerance: float | None = None, frame: str = "ee",
+                 name: str | None = None, robot: RobotModel | None = None, **others) -> None:
+        super().__init__(quantity, axes, relation, bound, tolerance=tolerance, frame=frame, name=name, robot=robot,
+                         **others)
+        if gain is None:
+            raise ConstraintSpecError("a regulator needs a gain [m/(N s)] (the proportional force law's rate "
+                                      "gain, e.g. 0.0015 for SPEC 8's contact hold)")
+        self.gain = _finite_spec("gain", gain)
+        if self.gain <= 0.0:
+            raise ConstraintSpecError(f"a regulator's gain must be positive [m/(N s)]; got {gain}")
+        if quantity != "force" or not self.linear:
+            raise ConstraintSpecError("a regulator adjusts the motion with the proportional force law: it needs "
+                                      "quantity 'force' on linear axes (x, y, z or a magnitude such as 'xy'); "
+                                      "keep positions and velocities with a QpRow (mode 'row'), or stop on them with "
+                                      "a HardStop (mode 'hard')")
+        self.max_speed: float | None = None
+        if max_speed is not None:
+            self.max_speed = _finite_spec("max_speed", max_speed)
+            if self.max_speed <= 0.0:
+                raise ConstraintSpecError(f"max_speed must be positive [m/s]; got {max_speed}")
+
+    def _extra_repr(self) -> str:
+        return f", gain={self.gain:g}" + (f", max_speed={self.max_speed:g}" if self.max_speed is not None else "")
+
+    def error(self, value: float) -> float:
+        """The force error f_m - f_d [N]: value - bound for "=" (always), and for "<" / ">" only while the value is
+        outside the envelope (zero while it is met)."""
+        if self.relation == "=":
+            return value - self.bound
+        if self.relation == "<":
+            return value - self.bound if value >= self.bound else 0.0
+        return value - self.bound if value <= self.bound else 0.0
+
+
+def _finite_spec(name: str, value) -> float:
+    return finite(name, value, ConstraintSpecError)
 
 
 class ForceRegulator:
-    """One ``"regulator"`` :class:`wbc.moves.MoveConstraint` (see the module docstring)."""
+    """The force law of one :class:`Regulator` (see the module docstring)."""
 
-    def __init__(self, spec: MoveConstraint) -> None:
-        if not isinstance(spec, MoveConstraint) or spec.mode != "regulator":
-            raise ConfigError(f"ForceRegulator needs a MoveConstraint with mode 'regulator'; got {spec!r}")
+    def __init__(self, spec: Regulator) -> None:
+        if not isinstance(spec, Regulator):
+            raise ConfigError(f"ForceRegulator needs a wbc.moves.Regulator; got {spec!r}")
         self.spec = spec
         self.gain = float(spec.gain)
         self.max_speed = spec.max_speed
@@ -81,7 +117,7 @@ class RegulatorSet:
     along its own direction).
     """
 
-    def __init__(self, specs: Sequence[MoveConstraint], feed_forward: bool, tracking_gain: float | None = None) -> None:
+    def __init__(self, specs: Sequence[Regulator], feed_forward: bool, tracking_gain: float | None = None) -> None:
         self.regulators = [ForceRegulator(s) for s in specs]
         self.feed_forward = bool(feed_forward)
         if not self.feed_forward and self.regulators:
@@ -130,3 +166,6 @@ class RegulatorSet:
         T = T_ref.copy()
         T[0, 3], T[1, 3], T[2, 3] = p
         return T, np.array(tw)
+
+
+__all__ = ["ForceRegulator", "Regulator", "RegulatorSet"]

@@ -9,7 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from wbc.moves.conditions import MoveConstraint
+from wbc.moves.condition import Condition
 
 
 class MoveStatus(enum.StrEnum):
@@ -26,9 +26,10 @@ class MoveStatus(enum.StrEnum):
 
 
 class ConstraintEvent(NamedTuple):
-    """A hard limit that tripped: the constraint, the value it measured [its unit], and the robot's time [s]."""
+    """A hard stop that tripped: the condition (a :class:`wbc.moves.HardStop`), the value it measured [its unit], and
+    the robot's time [s]."""
 
-    constraint: MoveConstraint
+    constraint: Condition
     value: float
     time: float
 
@@ -118,11 +119,11 @@ class MoveResult:
         """True when a hard limit ended the move."""
         return self.status is MoveStatus.STOPPED_BY_CONSTRAINT
 
-    def stopped_by(self, constraint: MoveConstraint | str) -> bool:
+    def stopped_by(self, constraint: Condition | str) -> bool:
         """Whether this constraint (or the constraint of this name) tripped."""
         return self.event(constraint) is not None
 
-    def event(self, constraint: MoveConstraint | str) -> ConstraintEvent | None:
+    def event(self, constraint: Condition | str) -> ConstraintEvent | None:
         """The trip event of this constraint (object or name), or None."""
         for e in self.ended_by:
             if e.constraint is constraint or e.constraint.name == constraint:

@@ -1,27 +1,30 @@
-"""run_move: execute one constrained move (a primitive plus constraints) on a robot, tick by tick.
+"""run_move: execute one constrained move (a primitive plus conditions) on a robot, tick by tick.
 
-Each control tick (the robot's period, 2 ms on the WAM), over the :class:`wbc.robot_interface.RobotInterface` only:
+The conditions are taken by their use (:class:`wbc.moves.HardStop`, :class:`wbc.moves.Regulator`,
+:class:`wbc.moves.QpRow`). Each control tick (the robot's period), over the :class:`wbc.robot_interface.RobotInterface`
+only:
 
 1. q for the model: the base pose (x, y, yaw) and the measured arm joints. Arm-only moves (``arm_only=True``,
    the default; the base's odometry is too coarse for millimetre work, SPEC 2) hold the base still
-   (``command_base(0, 0)`` at the start and every 50 ms, so that a lost command cannot leave it moving) and use
-   the odometry sampled at the move's start as the base pose. Whole-body
-   moves start from that odometry sample and dead-reckon the base with the commanded (v, omega) through the
-   model's base kinematics (10 Hz noisy odometry would make the ee estimate jump by centimetres).
+   (``command_base(0, 0)`` at the start and every :data:`BASE_HOLD_PERIOD`, so that a lost command cannot leave it
+   moving) and use the odometry sampled at the move's start as the base pose. Whole-body moves start from that
+   odometry sample and dead-reckon the base with the commanded (v, omega) through the model's base kinematics
+   (the odometry is too slow and noisy to place the ee between its samples).
 2. The primitive's reference (T_ref, twist) at the time since the start; the regulators adjust it
    (:mod:`wbc.moves.regulator`).
 3. ``controller.velocity(q, T_ref, twist)`` (the twist only if the controller takes one); arm-only moves need a
    controller whose base inputs are zero (:func:`make_controller`: QPController with LockedJoints(["base"]) or
    RMRC(lock_base=True)); joint-space primitives (JointPose) give the arm's joint velocities themselves.
 4. ``command_arm_velocity``, ``command_base``, ``heartbeat``, ``step``.
-5. Read the sensors again and evaluate the hard limits on that sample: one that left its envelope stops the move in
+5. Read the sensors again and evaluate the hard stops on that sample: one that left its envelope stops the move in
    this tick (zero arm velocity and zero base command sent at once; the result names it with its value and the
    time); then the robot's halt, the primitive's completion and the timeout.
 
-A force safety limit rides on every move: |F| < ``safety_force`` [N] (default 60 N) in the ee's axes, as a hard
-limit named "safety_force". Hard limits are checked on the start sample too (a move that starts outside an
-envelope ends at once, with zero progress). Row constraints must already be among the controller's constraint
-terms (``spec.row()``; :func:`make_controller` puts them there); the runner arms them for the move.
+A force safety limit rides on every move: |F| < ``safety_force`` [N] (default :data:`wbc.moves.SAFETY_FORCE`) in the
+ee's axes, as a hard stop named "safety_force" (:func:`wbc.moves.safety_constraint`). Hard stops are checked on the
+start sample too (a move that starts outside an envelope ends at once, with zero progress). QP rows must already be
+among the controller's constraint terms (a :class:`wbc.moves.QpRow` is its own term; :func:`make_controller` puts
+the ``rows`` there); the runner arms them for the move and disarms them when it ends.
 """
 
 from __future__ import annotations
@@ -35,22 +38,22 @@ from wbc.constraints import LockedJoints
 from wbc.control.qp_controller import QPController, default_constraints
 from wbc.control.rmrc import RMRC
 from wbc.errors import ConfigError, SolverError, TargetError
+from wbc.geometry.validation import positive
 from wbc.model.robot_model import RobotModel
-from wbc.moves.conditions import MoveConstraint, MoveSample
-from wbc.moves.primitive import MoveStart, Primitive, check_positive
-from wbc.moves.regulator import RegulatorSet
+from wbc.moves.condition import Condition
+from wbc.moves.hard_stop import SAFETY_FORCE, HardStop, safety_constraint
+from wbc.moves.move_constraint import MoveConstraint
+from wbc.moves.primitive import MoveStart, Primitive
+from wbc.moves.qp_row import QpRow
+from wbc.moves.regulator import Regulator, RegulatorSet
 from wbc.moves.result import ConstraintEvent, MoveResult, MoveStatus, MoveTrace
+from wbc.moves.sample import MoveSample
 from wbc.robot_interface import RobotInterface
 
-#: default force safety limit [N] on |F| (an unexpected collision stops the arm)
-SAFETY_FORCE = 60.0
 #: an arm-only move re-sends the zero base command this often [s] (a lost command must not leave the base moving)
 BASE_HOLD_PERIOD = 0.05
-
-
-def safety_constraint(limit: float = SAFETY_FORCE) -> MoveConstraint:
-    """The hard limit |F_xyz| < ``limit`` [N] (ee axes) that rides on every move, named "safety_force"."""
-    return MoveConstraint("force", "xyz", "<", limit, mode="hard", frame="ee", name="safety_force")
+#: the conditions a move takes: its three uses
+_USES = (HardStop, Regulator, QpRow)
 
 
 def make_controller(model: RobotModel, kind: str = "qp", *, arm_only: bool = True, lock_arm: bool = False,
@@ -101,7 +104,7 @@ def tracking_gain_of(controller) -> float | None:
 
 
 def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Primitive,
-             constraints: Sequence[MoveConstraint] = (), *, timeout: float = 30.0,
+             constraints: Sequence[Condition] = (), *, timeout: float = 30.0,
              safety_force: float = SAFETY_FORCE, arm_only: bool = True, tracking_gain: float | None = None,
              record: bool = True, on_tick: Callable[[MoveSample], None] | None = None) -> MoveResult:
     """Run ``primitive`` under ``constraints`` until it completes, a hard limit trips, ``timeout`` [s] of the
@@ -140,23 +143,24 @@ class MoveExecution:
     checked on it) at construction."""
 
     def __init__(self, robot: RobotInterface, controller, model: RobotModel, primitive: Primitive,
-                 constraints: Sequence[MoveConstraint] = (), *, timeout: float = 30.0,
+                 constraints: Sequence[Condition] = (), *, timeout: float = 30.0,
                  safety_force: float = SAFETY_FORCE, arm_only: bool = True, tracking_gain: float | None = None,
                  record: bool = True, on_tick: Callable[[MoveSample], None] | None = None) -> None:
         if not isinstance(model, RobotModel):
             raise ConfigError(f"model must be a wbc.RobotModel; got {type(model).__name__}")
         if not isinstance(primitive, Primitive):
             raise ConfigError(f"primitive must be a wbc.moves.Primitive; got {type(primitive).__name__}")
-        self.timeout = check_positive("timeout [s]", timeout)
+        self.timeout = positive("timeout [s]", timeout)
         cons = list(constraints)
         for c in cons:
-            if not isinstance(c, MoveConstraint):
-                raise ConfigError(f"constraints must be wbc.moves.MoveConstraint; got {type(c).__name__}")
+            if not isinstance(c, _USES):
+                raise ConfigError(f"constraints must be wbc.moves.HardStop, Regulator or QpRow (e.g. built by "
+                                  f"wbc.moves.MoveConstraint); got {type(c).__name__}")
             c.validate_frame(model)
-        safety = safety_constraint(check_positive("safety_force [N]", safety_force))
-        self.hard = [safety] + [c for c in cons if c.mode == "hard"]
-        regs = [c for c in cons if c.mode == "regulator"]
-        self.rows = [c for c in cons if c.mode == "row"]
+        safety = safety_constraint(positive("safety_force [N]", safety_force))
+        self.hard = [safety] + [c for c in cons if isinstance(c, HardStop)]
+        regs = [c for c in cons if isinstance(c, Regulator)]
+        self.rows = [c for c in cons if isinstance(c, QpRow)]
         self.joint_space = primitive.space == "joint"
         if self.joint_space and (regs or self.rows):
             raise ConfigError(f"{primitive.name} moves in joint space: regulators and QP rows do not apply to it "
@@ -165,10 +169,10 @@ class MoveExecution:
             raise ConfigError("controller must have velocity(q, T_world_ee[, twist])")
         terms = getattr(controller, "constraints", ())
         for c in self.rows:
-            if not any(t is c.row() for t in terms):
+            if not any(t is c for t in terms):
                 raise ConfigError(f"row constraint {c.name!r} is not among the controller's constraints: build the "
                                   "controller with it (wbc.moves.make_controller(model, rows=[...]) or "
-                                  "QPController(model, constraints=[..., spec.row()]))")
+                                  "QPController(model, constraints=[..., row]))")
         nb = self.nb = model.n_base
         self.arm_idx = arm_idx = model.arm_idx
         if not arm_only and (model.base is None or nb != 2):
@@ -215,7 +219,7 @@ class MoveExecution:
         self._T_ref = self.T_start
         self._closed = False
         for c in self.rows:
-            c.row().arm(self.T_start)
+            c.arm(self.T_start)
         if robot.arm_halted():
             self._finish(MoveStatus.HALTED, "the arm was halted by its safety before the move started")
         else:
@@ -348,7 +352,7 @@ class MoveExecution:
         if not self._closed:
             self._closed = True
             for c in self.rows:
-                c.row().disarm()
+                c.disarm()
 
     def result(self) -> MoveResult:
         """The :class:`MoveResult` of the ended move (:class:`wbc.ConfigError` while it runs)."""

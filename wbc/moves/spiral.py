@@ -8,8 +8,9 @@ import math
 import numpy as np
 
 from wbc.errors import ConfigError
-from wbc.moves.conditions import MoveSample
-from wbc.moves.primitive import MoveStart, Primitive, check_frame, check_positive
+from wbc.geometry.validation import positive
+from wbc.moves.primitive import MoveStart, Primitive, check_frame
+from wbc.moves.sample import MoveSample
 
 
 def arc_length(theta: float, b: float) -> float:
@@ -55,19 +56,16 @@ class Spiral(Primitive):
     (s(R / b) - s_0) / speed [s], about pi (R^2 - r_0^2) / (pitch speed) (the area swept at pitch x speed per
     second); progress = (s - s_0) / (s(R / b) - s_0).
 
-    NOTES: pitch 1 mm at 20 mm/s found a 3 mm hole from up to 20 mm away in 13.5 s on average; slower spirals timed
-    out. The pitch must keep every point of the disc close enough to the path for the nose to drop in as it slides
-    past: in this scene within about 1.5-2 mm of the hole's axis (a pitch of 3 mm; 4-5 mm stepped over the hole in
-    some trials), although a straight push centres the nose from about 3 mm (wbc.executive.insertion has the
-    measurements).
+    The pitch must keep every point of the disc close enough to the path for the nose to drop in as it slides past
+    (the choice for the force insertion, and its measurements, are in the README: "The force insertion alone").
     """
 
     def __init__(self, pitch: float = 0.001, speed: float = 0.02, max_radius: float = 0.025,
                  frame: str = "ee", *, start_radius: float = 0.0, phase: float = 0.0) -> None:
         super().__init__()
-        self.pitch = check_positive("pitch [m]", pitch)
-        self.speed = check_positive("speed [m/s]", speed)
-        self.max_radius = check_positive("max_radius [m]", max_radius)
+        self.pitch = positive("pitch [m]", pitch)
+        self.speed = positive("speed [m/s]", speed)
+        self.max_radius = positive("max_radius [m]", max_radius)
         self.frame = check_frame(frame)
         try:
             r0 = float(start_radius)

@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 
-from wbc.errors import ConfigError
+from wbc.errors import ConfigError, TargetError
 from wbc.geometry.rotations import exp_so3
-from wbc.moves.conditions import MoveSample
-from wbc.moves.primitive import MoveStart, Primitive, check_frame, check_positive, check_vector
+from wbc.geometry.validation import finite_vector, positive
+from wbc.moves.primitive import MoveStart, Primitive, check_frame
+from wbc.moves.sample import MoveSample
 
 
 class Velocity(Primitive):
@@ -30,13 +31,13 @@ class Velocity(Primitive):
     def __init__(self, twist, frame: str = "ee", *, distance: float | None = None, duration: float | None = None,
                  tolerance: float = 0.001) -> None:
         super().__init__()
-        self.twist = check_vector("twist [m/s; rad/s]", twist, 6)
+        self.twist = finite_vector("twist [m/s; rad/s]", twist, 6, TargetError)
         self.frame = check_frame(frame)
         if distance is not None and duration is not None:
             raise ConfigError("give a Velocity move a distance or a duration, not both")
-        self.distance = None if distance is None else check_positive("distance [m]", distance)
-        self.duration = None if duration is None else check_positive("duration [s]", duration)
-        self.tolerance = check_positive("tolerance [m]", tolerance)
+        self.distance = None if distance is None else positive("distance [m]", distance)
+        self.duration = None if duration is None else positive("duration [s]", duration)
+        self.tolerance = positive("tolerance [m]", tolerance)
         self._speed = float(np.linalg.norm(self.twist[:3]))
         if self.distance is not None and self._speed == 0.0:
             raise ConfigError("a Velocity move with a distance needs a non-zero linear velocity")

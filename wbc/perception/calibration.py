@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 
 from wbc.errors import ConfigError
+from wbc.geometry.validation import nonnegative
 from wbc.perception._rigid import checked_rigid, finite_matrix, frozen, inv_rigid
 
 #: Smallest accepted baseline |t| of ``T_left_right`` [m].
@@ -118,19 +119,16 @@ class StereoCalibration:
         trans_sigma_m^2) per axis [m]. Distortion is kept. The defaults are the size a good checkerboard calibration
         of a 1024 x 768 stereo pair leaves (0.8 px of focal length, 0.15 px of principal point, 0.01 deg and
         0.2 mm of extrinsics), sized so that the calibration's bias alone keeps the typical error within SPEC 5's
-        "generally under 2 cm" out to 2.5 m (examples/calibrate_vision_realism.py tabulates it over 50 seeds; with
-        0.3 px the median at 2.5 m was 22 mm). The principal points dominate: a disparity error of delta px moves
-        depth by z^2 delta / (f b); NOTES: 0.1 deg of yaw biases depth by -32 mm at 1.5 m. All sigmas zero give an
-        identical copy. The draws come from ``rng`` only (reproducible
-        from its seed).
+        "generally under 2 cm" out to 2.5 m (examples/calibrate_vision_realism.py tabulates it). The principal points
+        dominate: a disparity error of delta px moves depth by z^2 delta / (f b). All sigmas zero give an identical
+        copy. The draws come from ``rng`` only (reproducible from its seed).
         """
         if not isinstance(rng, np.random.Generator):
             raise ConfigError(f"rng must be a numpy.random.Generator; got {type(rng).__name__}")
-        sig = {"focal_sigma": focal_sigma, "principal_sigma_px": principal_sigma_px,
-               "rot_sigma_deg": rot_sigma_deg, "trans_sigma_m": trans_sigma_m}
-        for key, val in sig.items():
-            if not (isinstance(val, int | float) and math.isfinite(val) and val >= 0.0):
-                raise ConfigError(f"{key} must be a finite non-negative number; got {val!r}")
+        focal_sigma = nonnegative("focal_sigma", focal_sigma)
+        principal_sigma_px = nonnegative("principal_sigma_px", principal_sigma_px)
+        rot_sigma_deg = nonnegative("rot_sigma_deg", rot_sigma_deg)
+        trans_sigma_m = nonnegative("trans_sigma_m", trans_sigma_m)
         w, h = self.image_size
         Ks = []
         for K in (self.K_left, self.K_right):

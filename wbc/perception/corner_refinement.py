@@ -21,9 +21,8 @@ _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 0.01
 
 def refine_subpix_adaptive(gray: np.ndarray, corners: np.ndarray) -> np.ndarray:
     """(4, 2) corners refined by ``cv2.cornerSubPix`` with half-window w = clip(round(0.6 cell), 3, 5) [px], cell =
-    mean edge / 8: the window sees little more than the corner of the black border and the white around it (on our
-    degraded renders 0.6 cell with w >= 3 beat half a cell with w >= 2 beyond 2 m: [0.75 vs 1.18 px at 2.5 m]). A
-    corner that would move by more than w keeps its input position. Returns a new array."""
+    mean edge / 8: the window sees little more than the corner of the black border and the white around it. A corner
+    that would move by more than w keeps its input position. Returns a new array."""
     w = int(np.clip(round(0.6 * quad_side_px(corners) / _CELLS), 3, 5))
     pts = corners.astype(np.float32).reshape(4, 1, 2)
     refined = cv2.cornerSubPix(gray, pts, (w, w), (-1, -1), _SUBPIX_CRITERIA).reshape(4, 2).astype(np.float64)

@@ -1,12 +1,9 @@
 """Finding AprilTag 36h11 corners in one image: :class:`TagDetector` over OpenCV's ``cv2.aruco.ArucoDetector``.
 
-Corner refinement, measured on synthetic 1024 x 768 renders (fx 788.4 px, 12 cm baseline) degraded as NOTES says
-(contrast x0.4, blur sigma 1.5 px, noise sigma 5), 12.7 cm tag within 23 deg of facing the cameras; corner RMS error
-and stereo position spread across poses at 1.5 m / 3 m: "edges" (the default) [0.11 / 0.37 px, 0.7 / 3.0 mm];
-"apriltag" after removing its +0.5 px offset [0.20 / 0.42 px, 1.7 / 7.9 mm, but 320 ms per full image];
-"subpix-adaptive" [0.46 / 0.90 px, 3.4 / 30 mm]; "aruco-subpix" [1.2 / 1.6 px, 9.8 / 35 mm]; "none" [1.2 / 1.6 px,
-9.5 / 22 mm]. cornerSubPix is pulled inward by the blur; a line fit to a whole edge is not. Detection cost per image
-[10-20 ms full, 1.6-2.7 ms in windows around two tags (``roi_hint``), plus about 1.5 ms per tag for "edges"].
+The detector finds each tag's quad; the corners are then refined by one of :data:`REFINEMENTS`. The default,
+"edges", fits a line to each whole edge of the black square and intersects them, which blur does not pull inward
+(``cv2.cornerSubPix`` is pulled inward by a blurred corner). A windowed search (``roi_hint``: last frame's corners)
+looks only around the hinted tags, and falls back to the full image when a hinted tag is not found there.
 """
 
 from __future__ import annotations
@@ -17,6 +14,7 @@ import cv2
 import numpy as np
 
 from wbc.errors import ConfigError
+from wbc.geometry.validation import nonnegative
 from wbc.perception._quad import quad_area_px, quad_side_px
 from wbc.perception.corner_refinement import refine_edge_lines, refine_subpix_adaptive
 from wbc.perception.errors import PerceptionError
@@ -29,7 +27,7 @@ _ARUCO_REFINE = {"edges": cv2.aruco.CORNER_REFINE_NONE, "subpix-adaptive": cv2.a
                  "none": cv2.aruco.CORNER_REFINE_NONE, "aruco-subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
                  "apriltag": cv2.aruco.CORNER_REFINE_APRILTAG}
 #: What OpenCV's CORNER_REFINE_APRILTAG adds to each corner coordinate [px] (the AprilTag library puts pixel centres
-#: at +0.5; measured +0.45..+0.5 on our renders); "apriltag" refinement subtracts it.
+#: at +0.5); "apriltag" refinement subtracts it.
 APRILTAG_OFFSET_PX = 0.5
 
 
@@ -87,8 +85,7 @@ class TagDetector:
             raise ConfigError(f"tag_ids must not repeat an id; got {list(ids)}")
         if refinement not in REFINEMENTS:
             raise ConfigError(f"unknown refinement {refinement!r}; valid: {', '.join(REFINEMENTS)}")
-        if not (isinstance(roi_margin, int | float) and np.isfinite(roi_margin) and roi_margin >= 0.0):
-            raise ConfigError(f"roi_margin must be a finite non-negative number; got {roi_margin!r}")
+        roi_margin = nonnegative("roi_margin", roi_margin)
         if not (isinstance(roi_pad_px, int) and roi_pad_px >= 0):
             raise ConfigError(f"roi_pad_px must be a non-negative int [px]; got {roi_pad_px!r}")
         if image_size is not None:

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping
 
 import numpy as np
 
 from wbc.errors import ConfigError
+from wbc.geometry.validation import finite
 from wbc.perception.calibration import StereoCalibration
 from wbc.perception.detection import TagDetector, check_image
 from wbc.perception.errors import PerceptionError
@@ -106,12 +106,7 @@ class StereoTagPipeline:
                         stamp: float) -> StereoReading:
         """The reading from already-detected corners: {tag id: (4, 2) [px], OpenCV order} per image (ids not among
         the fiducials are ignored), e.g. projected noisy corners in a fast projection mode."""
-        try:
-            t = float(stamp)
-        except (TypeError, ValueError):
-            raise PerceptionError(f"stamp must be a time in seconds; got {stamp!r}") from None
-        if not math.isfinite(t):
-            raise PerceptionError(f"stamp must be finite; got {stamp!r}")
+        t = finite("stamp [s]", stamp, PerceptionError)
         cl = _checked_corners(corners_left, "corners_left")
         cr = _checked_corners(corners_right, "corners_right")
         tags = {f.name: self._observe(f, cl.get(f.tag_id), cr.get(f.tag_id)) for f in self.fiducials}

@@ -1,10 +1,9 @@
 """A tag's 6-DOF pose from its corners: a rigid (Kabsch) fit to the triangulated corners, and PnP orientation.
 
-NOTES (and our renders): stereo gives a good position but the rotation of 4 triangulated corners is poor (about 4 deg
-at 1.5 m on degraded images, each corner's depth noise tilts the plane), while ``cv2.solvePnP`` with
-``SOLVEPNP_IPPE_SQUARE`` in one image gives about 1.5 deg. The default method, "stereo-pnp", therefore takes the
-position from stereo (the centroid of the triangulated corners, which is the tag centre) and the orientation from PnP
-in the left image; "stereo" takes both from the Kabsch fit.
+Stereo gives a good position, but the rotation of four triangulated corners is poor (each corner's depth noise tilts
+the plane), while ``cv2.solvePnP`` with ``SOLVEPNP_IPPE_SQUARE`` in one image is better conditioned. The default
+method, "stereo-pnp", therefore takes the position from stereo (the centroid of the triangulated corners, which is
+the tag centre) and the orientation from PnP in the left image; "stereo" takes both from the Kabsch fit.
 """
 
 from __future__ import annotations

@@ -35,7 +35,7 @@ import numpy as np
 
 from wbc.errors import ConfigError, WbcError
 from wbc.executive import STRATEGIES, Executive, StrategyParams, build_tree
-from wbc.executive.context import MoveRequest
+from wbc.executive.move_request import MoveRequest
 from wbc.geometry.rotations import matrix_from_quat, quat_from_matrix
 from wbc.moves import GoToPose
 from wbc.moves.result import MoveStatus

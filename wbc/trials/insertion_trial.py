@@ -1,5 +1,5 @@
 """One simulated force-insertion trial: the plant with the base parked in front of the board, the arm deployed, a rough
-alignment from the ground truth plus a seeded error, then :class:`wbc.executive.insertion.ForceInsertion`.
+alignment from the ground truth plus a seeded error, then :class:`wbc.executive.force_insertion.ForceInsertion`.
 
 Set-up (:func:`run_insertion`). The plant (:class:`wbc.sim.Plant`, seeded with the trial's seed) starts with the base
 parked at the origin facing the board (:func:`wbc.sim.default_board_pose`: target hole 1.05 m ahead, 1.0 m up) and
@@ -24,7 +24,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from wbc.errors import ConfigError
-from wbc.executive.insertion import ForceInsertion, InsertionConfig, InsertionResult
+from wbc.executive.force_insertion import ForceInsertion
+from wbc.executive.params import InsertionConfig
+from wbc.executive.records import InsertionResult
 from wbc.model.robot_model import RobotModel
 from wbc.moves import JointPose, make_controller, run_move
 
@@ -41,7 +43,7 @@ _CACHE: dict = {}
 
 @dataclass
 class InsertionTrialResult(InsertionResult):
-    """A simulated trial's record: the strategy's :class:`wbc.executive.insertion.InsertionResult` plus what only the
+    """A simulated trial's record: the strategy's :class:`wbc.executive.records.InsertionResult` plus what only the
     simulation knows or sets up. ``success`` here is the verdict: the check passed and the plug is retained in
     ``target_hole`` (``hole``: the hole it is in, from the ground truth; ``verified`` True); ``seed``, ``offset``
     (board x, y) [m] of the rough alignment's error, ``controller``, ``deploy_time_s``, ``max_penetration_m``,

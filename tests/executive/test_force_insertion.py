@@ -1,7 +1,8 @@
-"""Force insertion (SPEC 8 FI, issue 4 items 6-7) over the plant: a seeded insertion succeeds end to end with each
-controller, the spiral finds the hole from offsets up to 20 mm, failures are reported and retried from a shifted
-search, a spurious force reading is caught by the check and the next attempt succeeds, a plug in a neighbouring hole
-is a failure; the search plan and the config's validation."""
+"""Force insertion (SPEC 8 FI, issue 4 items 6-7) over the plant, through wbc.ForceInsertion
+(wbc.executive.force_insertion): a seeded insertion succeeds end to end with each controller, the spiral finds the hole
+from offsets up to 20 mm, failures are reported and retried from a shifted search, a spurious force reading is caught
+by the check and the next attempt succeeds, a plug in a neighbouring hole is a failure; the trial's set-up pieces and
+the example."""
 
 from __future__ import annotations
 
@@ -12,16 +13,9 @@ import numpy as np
 import pytest
 
 import wbc
-from wbc.executive.insertion import (
-    PHASES,
-    AttemptResult,
-    ForceInsertion,
-    InsertionConfig,
-    PhaseOutcome,
-    SearchPlan,
-    next_search,
-    tool_pose_at,
-)
+from wbc.executive import ForceInsertion, InsertionConfig
+from wbc.executive.records import PHASES
+from wbc.geometry.tool_pose import tool_pose_at
 from wbc.trials.insertion_trial import (  # noqa: E402
     DEPLOY_ARM,
     STOW_ARM,
@@ -199,28 +193,7 @@ def test_the_robot_alone_cannot_verify_the_hole():
         assert not hasattr(res, sim_only) and sim_only not in res.to_dict()
 
 
-# ================================================================================ pieces, no physics
-def _attempt(index, find_ok, phase_list=("approach", "touch", "find_hole")):
-    phases = [PhaseOutcome(n, "completed", n != "find_hole" or find_ok, "", 0.0, 1.0, None, [0, 0, 0], 0.0, "")
-              for n in phase_list]
-    return AttemptResult(index, phases, "", False, 0.0, 1.0)
-
-
-def test_next_search_resumes_inside_a_find_that_did_not_hold_and_interleaves_a_full_sweep():
-    cfg = InsertionConfig()
-    axes = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
-    center = np.zeros(3)
-    path = np.array([[0.0, 0.0, 0.0], [0.004, 0.0, 0.0], [0.0, 0.009, 0.0]])
-    plan = next_search(SearchPlan(), _attempt(1, True), path, center, axes, cfg)
-    assert plan.start_radius == pytest.approx(0.006) and plan.phase == pytest.approx(math.pi)
-    full = np.array([[0.0, 0.0, 0.0], [0.0, -0.0249, 0.0]])
-    plan2 = next_search(plan, _attempt(2, False), full, center, axes, cfg)
-    assert plan2.start_radius == 0.0 and plan2.phase == pytest.approx(1.5 * math.pi)
-    # the board not found: nothing learned, the same spiral again
-    plan3 = next_search(plan2, _attempt(3, False, ("approach", "touch")), None, None, None, cfg)
-    assert (plan3.start_radius, plan3.phase) == (plan2.start_radius, plan2.phase)
-
-
+# ================================================================================ pieces
 def test_tool_pose_points_the_plug_into_the_hole():
     scene = default_scene()
     T_h = scene.hole_pose("target")
@@ -240,13 +213,6 @@ def test_offsets_are_uniform_in_the_disc():
     assert r.max() <= 0.02 and r.max() > 0.0199
     assert abs(np.mean(r < 0.02 / math.sqrt(2.0)) - 0.5) < 0.03          # half the area inside r / sqrt(2)
     assert sample_offset(np.random.default_rng(7), 0.02) == sample_offset(np.random.default_rng(7), 0.02)
-
-
-@pytest.mark.parametrize("field,value", [("touch_force", 12.0), ("spiral_pitch", 0.0), ("contact_gain", math.nan),
-                                         ("max_attempts", 0), ("bottom_force", -70.0), ("alignment_frame", "")])
-def test_bad_config_is_a_config_error(field, value):
-    with pytest.raises(wbc.ConfigError, match=field if field != "bottom_force" else "safety_force"):
-        InsertionConfig(**{field: value}).validate()
 
 
 def test_bad_trial_arguments_name_the_choices():

@@ -1,0 +1,212 @@
+"""The executive's parameters, in one place: :class:`StrategyParams` (the visual servo, the set-up moves, the head,
+the skills' fault handling) and :class:`InsertionConfig` (SPEC 8's force-insertion thresholds and motions), plus the
+few fixed numbers the skills share (module constants, SI units). The force safety limit is the moves' own
+(:data:`wbc.moves.SAFETY_FORCE`), read here, not restated.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from wbc.errors import ConfigError
+from wbc.moves import SAFETY_FORCE
+
+#: [s] a move of known length or duration times out this long after its nominal time
+MOVE_TIMEOUT_MARGIN = 2.0
+#: [rad/s] the approach's turn rate limit
+APPROACH_TURN = 0.5
+#: [rad] the approach's angle tolerance (the distance tolerance is InsertionConfig.approach_tolerance)
+APPROACH_ANGLE_TOLERANCE = math.radians(0.5)
+#: [s] the approach's timeout
+APPROACH_TIMEOUT = 10.0
+#: [N] the release has let go when |F_z| is below this at its end
+RELEASE_FORCE = 5.0
+#: [s] of robot time :class:`wbc.ForceInsertion` allows per attempt before it stops the run
+ATTEMPT_TIME = 60.0
+#: [s] of robot time it allows once more, for the release
+RELEASE_TIME = 30.0
+
+
+def _number(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
+@dataclass
+class StrategyParams:
+    """SPEC 8's visual-servo numbers, the set-up moves, the head and the skills' fault handling (SI units; angles
+    [rad]).
+
+    Waypoints are tool poses relative to the board's tag (:meth:`TaskBoard.tool_waypoint`): ``far_standoff`` 7 cm
+    from the surface (tolerance ``far_tolerance`` 3 cm, base and arm), ``near_standoff`` 2 cm (``near_tolerance``
+    1 cm, arm only), ``through_depth`` beyond the surface for VS's push through the hole at ``through_speed``;
+    ``angle_tolerance`` 5 deg on each of roll, pitch and yaw; the PID gains ``kp`` 0.7 (SPEC), ``kd``, ``ki`` (the
+    source gives none: 0); ``servo_speed`` / ``servo_speed_whole`` [m/s] and ``servo_turn`` [rad/s] the speed
+    limits of each servo step, ``servo_step_tolerance`` (distance [m], angle [rad]) and ``servo_step_timeout`` [s]
+    its move's; ``hold_time`` [s] without a usable reading before the servo stops the arm, ``lost_time`` [s] before
+    it fails; ``servo_timeout`` [s] for a whole servo.
+
+    Drive-up: ``park_distance`` [m] from the hole to the base's origin along the board's normal, ``readings``
+    averaged first (each averaging bounded by ``averaging_timeout`` [s]), ``park_tolerance`` (distance [m], angle
+    [rad]) beyond which the park is refined from near readings, ``drive_speed`` [m/s], ``drive_turn`` [rad/s],
+    ``drive_tolerance`` (distance [m], angle [rad]) of every base drive, timed out ``drive_timeout_margin`` [s]
+    after the path's own time at those peak speeds (1.875 L / v for a length or angle L: the quintic blend's peak,
+    :data:`wbc.moves.primitive.QUINTIC_PEAK`); ``face_within`` [rad]: the board
+    is faced first when it lies further off the heading; ``move_in`` [m] along the tool's axis at ``move_in_speed``
+    [m/s] after the deploy, under ``move_in_force`` [N] on |F| in every direction, tried ``move_in_tries`` times;
+    ``back_away`` [m]; ``deploy_arm`` / ``stow_arm`` the arm's joint postures [rad] (the executive reads them here
+    only), moved to at ``arm_speed`` [rad/s] within ``arm_timeout`` [s]; ``release_tries``: pulls at the release.
+
+    Head: the visual search's ``search_pans`` and ``search_tilts`` [rad], ``search_dwell`` [s] per stop once the head
+    is within ``search_arrival`` [rad] of it, each search bounded by ``search_timeout`` [s]; a recovery search
+    visits ``recovery_pans`` x ``recovery_tilts`` [rad] about the expected direction; ``lost_after`` [s] without a
+    pose before a watched tag counts as lost; ``view_zone`` (pan, tilt) [rad] half-widths about the optical axis
+    within which a tag is left where it is in the image (the cameras' half fields of view are about 33 and 26 deg);
+    the head is re-commanded only when its command moves by more than ``head_deadband`` [rad].
+
+    Faults: a skill asks again after ``ack_timeout`` [s] without its move starting (a lost request), and waits up to
+    ``halt_patience`` [s] for the arm's halt to clear; the context clears a halt every ``halt_retry`` [s] and counts
+    it recovered once the arm has stayed enabled ``halt_settle`` [s].
+    """
+
+    far_standoff: float = 0.07
+    far_tolerance: float = 0.03
+    near_standoff: float = 0.02
+    near_tolerance: float = 0.01
+    through_depth: float = 0.03
+    through_speed: float = 0.02
+    angle_tolerance: float = math.radians(5.0)
+    kp: float = 0.7
+    kd: float = 0.0
+    ki: float = 0.0
+    servo_speed: float = 0.10
+    servo_speed_whole: float = 0.15
+    servo_turn: float = 0.5
+    servo_step_tolerance: tuple[float, float] = (5e-4, math.radians(0.3))
+    servo_step_timeout: float = 5.0
+    hold_time: float = 0.5
+    lost_time: float = 4.0
+    servo_timeout: float = 20.0
+    park_distance: float = 1.13
+    park_tolerance: tuple[float, float] = (0.05, math.radians(3.0))
+    readings: int = 5
+    averaging_timeout: float = 10.0
+    drive_speed: float = 0.4
+    drive_turn: float = 0.6
+    drive_tolerance: tuple[float, float] = (0.03, math.radians(3.0))
+    drive_timeout_margin: float = 5.0
+    face_within: float = 0.35
+    move_in: float = 0.04
+    move_in_speed: float = 0.05
+    move_in_force: float = 20.0
+    move_in_tries: int = 3
+    back_away: float = 0.5
+    deploy_arm: tuple[float, ...] = (0.0, 0.70, 0.0, 1.91, 0.0, -1.04, 0.0)
+    stow_arm: tuple[float, ...] = (0.0, -1.4, 0.0, 2.9, 0.0, -1.4, 0.0)
+    arm_speed: float = 1.0
+    arm_timeout: float = 15.0
+    release_tries: int = 2
+    search_pans: tuple[float, ...] = tuple(0.25 * k for k in range(-11, 12))
+    search_tilts: tuple[float, ...] = (0.0, -0.35)
+    search_dwell: float = 0.3
+    search_arrival: float = 0.02
+    search_timeout: float = 60.0
+    recovery_pans: tuple[float, ...] = (0.0, 0.3, -0.3, 0.6, -0.6)
+    recovery_tilts: tuple[float, ...] = (0.0, 0.25, -0.25)
+    lost_after: float = 1.0
+    view_zone: tuple[float, float] = (0.35, 0.25)
+    head_deadband: float = 0.01
+    ack_timeout: float = 0.25
+    halt_patience: float = 8.0
+    halt_retry: float = 0.3
+    halt_settle: float = 0.2
+
+    def validate(self) -> None:
+        """Raise :class:`wbc.ConfigError` naming the first bad field."""
+        for name in ("far_standoff", "far_tolerance", "near_standoff", "near_tolerance", "through_depth",
+                     "through_speed", "angle_tolerance", "kp", "servo_speed", "servo_speed_whole", "servo_turn",
+                     "servo_step_timeout", "hold_time", "lost_time", "servo_timeout", "park_distance",
+                     "averaging_timeout", "drive_speed", "drive_turn", "drive_timeout_margin", "face_within",
+                     "move_in", "move_in_speed", "move_in_force", "back_away", "arm_speed", "arm_timeout",
+                     "search_dwell", "search_arrival", "search_timeout", "lost_after", "head_deadband",
+                     "ack_timeout", "halt_patience", "halt_retry", "halt_settle"):
+            v = getattr(self, name)
+            if not (_number(v) and v > 0):
+                raise ConfigError(f"StrategyParams.{name} must be a positive number; got {v!r}")
+        for name in ("kd", "ki"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"StrategyParams.{name} must be a non-negative gain; got {v!r}")
+        for name in ("readings", "move_in_tries", "release_tries"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ConfigError(f"StrategyParams.{name} must be a positive integer; got {v!r}")
+        if self.lost_time <= self.hold_time:
+            raise ConfigError("StrategyParams.lost_time must exceed hold_time")
+        if len(self.deploy_arm) != 7 or len(self.stow_arm) != 7:
+            raise ConfigError("deploy_arm and stow_arm need 7 joint angles")
+        for name in ("servo_step_tolerance", "drive_tolerance"):
+            v = getattr(self, name)
+            if len(v) != 2 or not all(_number(x) and x > 0 for x in v):
+                raise ConfigError(f"StrategyParams.{name} must be (distance [m], angle [rad]), both positive; "
+                                  f"got {v!r}")
+
+
+@dataclass(frozen=True)
+class InsertionConfig:
+    """Thresholds (SPEC 8's table; forces [N] in the gripper (ee) frame, pushing into the board reads F_z < 0) and
+    motion parameters (SI units) of the force insertion's skills (:mod:`wbc.executive.force_skills`)."""
+
+    touch_force: float = -12.0          # touch stops when F_z <= this
+    contact_force: float = -14.0        # F_z the regulator holds during the spiral
+    contact_gain: float = 0.0015        # [m/(N s)] the regulator's rate gain
+    contact_tolerance: float = 2.0      # [N] band the "=" regulator counts as met (it acts regardless)
+    hole_force: float = 20.0            # find-hole stops when |F_xy| > this
+    bottom_force: float = -40.0         # insert stops when F_z <= this
+    check_force: float = 20.0           # the check's pull stops (plug held) when F_z > this
+    safety_force: float = SAFETY_FORCE  # |F| hard limit on every move
+    standoff: float = 0.010             # [m] tip to surface at the end of the approach
+    approach_speed: float = 0.10        # [m/s]
+    approach_tolerance: float = 0.0005  # [m] (the angle: APPROACH_ANGLE_TOLERANCE)
+    touch_speed: float = 0.02           # [m/s]
+    touch_margin: float = 0.015         # [m] travel beyond the standoff before "board not found"
+    spiral_pitch: float = 0.003         # [m]
+    spiral_speed: float = 0.05          # [m/s]
+    spiral_radius: float = 0.025        # [m]
+    insert_speed: float = 0.02          # [m/s]
+    insert_travel: float = 0.035        # [m] at most (the plug's tip bottoms out 26 mm deep)
+    pull_speed: float = 0.02            # [m/s]
+    pull_distance: float = 0.03         # [m]
+    release_speed: float = 0.02         # [m/s]
+    release_distance: float = 0.02      # [m]
+    max_attempts: int = 3
+    alignment_frame: str = "base"       # frame of the robot model the rough alignment is given in
+
+    def validate(self) -> None:
+        """Raise :class:`wbc.ConfigError` naming the first bad field."""
+        for name in ("contact_gain", "contact_tolerance", "hole_force", "check_force", "safety_force", "standoff",
+                     "approach_speed", "approach_tolerance", "touch_speed", "touch_margin", "spiral_pitch",
+                     "spiral_speed", "spiral_radius", "insert_speed", "insert_travel", "pull_speed", "pull_distance",
+                     "release_speed", "release_distance"):
+            v = getattr(self, name)
+            if not (_number(v) and v > 0.0):
+                raise ConfigError(f"InsertionConfig.{name} must be a positive finite number; got {v!r}")
+        for name in ("touch_force", "contact_force", "bottom_force"):
+            v = getattr(self, name)
+            if not (_number(v) and v < 0.0):
+                raise ConfigError(f"InsertionConfig.{name} must be a negative force [N] (pushing into the board "
+                                  f"reads F_z < 0); got {v!r}")
+        if not (self.bottom_force < self.contact_force and -self.bottom_force < self.safety_force):
+            raise ConfigError(f"need safety_force > |bottom_force| and bottom_force < contact_force; got "
+                              f"{self.safety_force}, {self.bottom_force}, {self.contact_force}")
+        if isinstance(self.max_attempts, bool) or not isinstance(self.max_attempts, int) or self.max_attempts < 1:
+            raise ConfigError(f"InsertionConfig.max_attempts must be a positive integer; got {self.max_attempts!r}")
+        if not isinstance(self.alignment_frame, str) or not self.alignment_frame:
+            raise ConfigError(f"InsertionConfig.alignment_frame must name a frame; got {self.alignment_frame!r}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+__all__ = ["APPROACH_ANGLE_TOLERANCE", "APPROACH_TIMEOUT", "APPROACH_TURN", "ATTEMPT_TIME", "MOVE_TIMEOUT_MARGIN",
+           "RELEASE_FORCE", "RELEASE_TIME", "InsertionConfig", "StrategyParams"]
