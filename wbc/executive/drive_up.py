@@ -7,8 +7,8 @@ new reading, at the camera's rate) and keeps their mean on the blackboard's ``/w
 and the rotation nearest (in the Frobenius sense) to the mean of the rotation matrices (its polar factor, by SVD).
 
 The approach runs twice: from the start (a far, coarse estimate), then, once in front of the board, from readings
-taken there (about 1.2 m from the tag: millimetres instead of centimetres), driving again only when the base is more
-than ``park_tolerance`` away from the refined goal.
+taken there (near the tag, where they are far more precise), driving again only when the base is more than
+``park_tolerance`` away from the refined goal.
 
 The drive-up's goal: the target hole's estimate T_odom_hole = T_odom_board T_tag_hole; the base's origin
 ``park_distance`` [m] in front of it along the board's normal (its z axis projected on the floor), heading into the

@@ -9,19 +9,21 @@ insertion alone from a given rough alignment (:func:`force_insertion_tree`, whic
         keep in view: board                   monitor (never ends while the tag can be found)
         sequence: face the board (if far to a side) -> average readings -> drive up -> average near readings ->
                   refine the park (if off)
-      deploy (parallel): keep in view: board | deploy arm -> move in (retried after a guard trip, 3 tries)
+      deploy (parallel): keep in view: board | deploy arm -> move in (retried after a guard trip, move_in_tries)
       insert (parallel: succeeds with the sequence)
         keep in view: board + wrist           monitor, with a recovery search when a tag is lost
         sequence: [attempt clock] -> VS far waypoint (base + arm) ->
-                  attempts (<= 3) of the strategy's attempt -> release (a second pull if the first seems held)
+                  attempts (<= max_attempts) of the strategy's attempt -> release (pulled again if the first seems
+                  held, up to release_tries)
       stow arm -> back away
 
 Attempts (sequence, memory):
-* ``vs``: VS near waypoint (arm) -> push through the hole to the waypoint beyond it (stopped at -40 N) -> check;
+* ``vs``: VS near waypoint (arm) -> push through the hole to the waypoint beyond it (stopped at F_z <=
+  ``bottom_force``) -> check;
 * ``fi``: VS far waypoint (redone each attempt, here inside the attempt) -> touch the board -> find the hole ->
   insert -> check (vision only as the rough alignment);
-* ``vs-fi``: VS near waypoint -> push through (stopped at F_z <= -12 N: the board, or the fins in the hole, reached:
-  the force insertion's touch) -> find the hole -> insert -> check.
+* ``vs-fi``: VS near waypoint -> push through (stopped at F_z <= ``touch_force``: the board, or the fins in the hole,
+  reached: the force insertion's touch) -> find the hole -> insert -> check.
 Each alignment waypoint is shifted by the search plan of the attempt loop (:class:`wbc.executive.attempts.Attempts`)
 so that a retry explores a different part of the board; in FI the first search plan is the shifted far waypoint.
 Every behaviour that can wait is bounded by a :class:`SimTimeout` (the searches by ``params.search_timeout``, the

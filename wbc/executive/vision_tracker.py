@@ -1,12 +1,12 @@
 """The robot side's view of the tags: stereo readings at a stated rate, kept with the head angles they were taken at.
 
 :class:`VisionTracker` asks the robot for a stereo frame at ``rate`` [Hz] (the camera's 15 Hz while a visual servo
-needs it, :data:`MONITOR_RATE` otherwise: keeping tags in view needs no more, and a rendered frame costs about 0.1 s
-of computing), runs :class:`wbc.perception.StereoTagPipeline` on it (``mode`` "render": the images through the tag
-detector; "project": the robot's on-board corner detector, :meth:`RobotInterface.camera_tag_corners`) and keeps the
-latest reading, stamped with the robot's time of the request. The robot hands back the same frame object when no
-new frame came (a dropped frame): that gives no new reading. Poses are reported in the
-base frame through the head's kinematics at the head angles read with the frame: T_base_tag =
+needs it, :data:`MONITOR_RATE` otherwise: keeping tags in view needs no more, and a rendered frame is costly to
+compute: README, "Stereo vision"), runs :class:`wbc.perception.StereoTagPipeline` on it (``mode`` "render": the
+images through the tag detector; "project": the robot's on-board corner detector,
+:meth:`RobotInterface.camera_tag_corners`) and keeps the latest reading, stamped with the robot's time of the request.
+The robot hands back the same frame object when no new frame came (a dropped frame): that gives no new reading. Poses
+are reported in the base frame through the head's kinematics at the head angles read with the frame: T_base_tag =
 T_base_left(pan, tilt) T_left_tag.
 """
 

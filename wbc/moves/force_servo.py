@@ -118,9 +118,9 @@ def force_step(robot: RobotInterface, controller, model: RobotModel, gain: float
     ``duration`` [s], from wherever the ee is (arm only). Returns the move's result (status "completed" after the
     duration, unless a limit stopped it) and the :class:`StepMetrics` of the estimated force along the axis.
 
-    ``safety_force`` [N] is set high by default: a gain study must see the unstable gain's oscillation, which the
-    default 60 N limit of every move would stop (on the robot, keep the limit). ``on_tick`` as for
-    :func:`wbc.moves.run_move`.
+    ``safety_force`` [N] is set high by default (:data:`STUDY_SAFETY_FORCE`): a gain study must see the unstable
+    gain's oscillation, which the default limit of every move (:data:`wbc.moves.SAFETY_FORCE`) would stop (on the
+    robot, keep the limit). ``on_tick`` as for :func:`wbc.moves.run_move`.
     """
     reg = Regulator("force", axis, "=", target, gain=gain, tolerance=STEP_BAND, name="force_step")
     res = run_move(robot, controller, model, Velocity(np.zeros(6), duration=duration), [reg],
