@@ -70,7 +70,10 @@ def least_head_motion(current: tuple[float, float], wanted: list[tuple[float, fl
     for k in (0, 1):
         first, last = min(w[k] for w in wanted), max(w[k] for w in wanted)
         at_least, at_most = last - zone[k], first + zone[k]
-        if at_least > at_most:                         # the spread exceeds the zone: centre the spread
+        if max(abs(w[k] - current[k]) for w in wanted) <= zone[k]:
+            out.append(current[k])                     # every direction already in the zone: no motion (this test,
+            #                                            not the clip below, decides it, so rounding cannot move it)
+        elif at_least > at_most:                       # the spread exceeds the zone: centre the spread
             out.append(0.5 * (first + last))
         else:
             out.append(min(max(current[k], at_least), at_most))
