@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import py_trees
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from py_trees.common import Status
 
@@ -254,6 +254,7 @@ def test_every_executive_export_exists():
 @settings(max_examples=200, deadline=None)
 @given(st.tuples(st.floats(-2, 2), st.floats(-0.8, 0.8)),
        st.lists(st.tuples(st.floats(-2, 2), st.floats(-0.8, 0.8)), min_size=1, max_size=3))
+@example((0.0, -3.4e-210), [(0.0, 0.25)])       # in the zone only after rounding: no motion
 def test_least_head_motion_moves_only_as_far_as_the_view_needs(current, wanted):
     from wbc.executive import least_head_motion
 
