@@ -8,7 +8,8 @@ A constraint term looks at the current kinematics and returns rows over the cont
   cheaply), held sparsely: only the inputs a term bounds, on the side it bounds.
 
 Only active rows are returned: an inactive row is dropped, never written as an infinite bound. A term with nothing
-to say this tick returns a Constraint whose ``inactive`` is True.
+to say this tick returns a Constraint whose ``inactive`` is True. The controller intersects the terms' boxes in
+priority order (:func:`merge_bounds`; :func:`merge_box` for dense bounds).
 """
 
 from __future__ import annotations
@@ -17,8 +18,40 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from wbc.model.robot_model import Kinematics, RobotModel
+
+
+@njit(cache=True)
+def merge_box(lb: np.ndarray, ub: np.ndarray, clb: np.ndarray, cub: np.ndarray) -> None:
+    """Intersect [lb, ub] with [clb, cub], each new bound first clipped into the current box (priority order)."""
+    for i in range(lb.shape[0]):
+        lo, hi = clb[i], cub[i]
+        if lo < lb[i]:
+            lo = lb[i]
+        if lo > ub[i]:
+            lo = ub[i]
+        if hi > ub[i]:
+            hi = ub[i]
+        if hi < lb[i]:
+            hi = lb[i]
+        lb[i] = lo
+        ub[i] = hi
+
+
+@njit(cache=True)
+def merge_bounds(lb: np.ndarray, ub: np.ndarray, lo_idx: np.ndarray, lo_val: np.ndarray, hi_idx: np.ndarray,
+                 hi_val: np.ndarray) -> None:
+    """Intersect the box [lb, ub] with sparse bounds, each first clipped into the current box (priority order)."""
+    for k in range(lo_idx.shape[0]):
+        i = lo_idx[k]
+        lo = min(max(lo_val[k], lb[i]), ub[i])
+        lb[i] = lo
+    for k in range(hi_idx.shape[0]):
+        i = hi_idx[k]
+        hi = max(min(hi_val[k], ub[i]), lb[i])
+        ub[i] = hi
 
 
 def _empty(nv: int) -> np.ndarray:

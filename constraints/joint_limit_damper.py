@@ -3,13 +3,38 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
 
-from wbc.control import kernels
 from wbc.errors import ConfigError
 from wbc.geometry.validation import positive
-from wbc.model.robot_model import Kinematics, RobotModel, _joint_kind
+from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import Setting
+
+
+@njit(cache=True)
+def damper_bounds_sparse(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, rho_i: np.ndarray,
+                         rho_s: np.ndarray, eta: np.ndarray, offset: int, lo_idx: np.ndarray, lo_val: np.ndarray,
+                         hi_idx: np.ndarray, hi_val: np.ndarray, counts: np.ndarray) -> None:
+    """Velocity-damper bounds of the joints q (:class:`JointLimitDamper`), only for the joints within their
+    influence distance: input indices (offset + joint) and values of the active lower and upper bounds;
+    counts = (n_lower, n_upper). rho_i, rho_s, eta are per joint, in each joint's own units (rad or m)."""
+    n_lo = 0
+    n_hi = 0
+    for i in range(q.shape[0]):
+        k = eta[i] / (rho_i[i] - rho_s[i])
+        d_lo = q[i] - q_min[i]
+        d_hi = q_max[i] - q[i]
+        if d_lo <= rho_i[i]:
+            lo_idx[n_lo] = offset + i
+            lo_val[n_lo] = -k * (d_lo - rho_s[i])
+            n_lo += 1
+        if d_hi <= rho_i[i]:
+            hi_idx[n_hi] = offset + i
+            hi_val[n_hi] = k * (d_hi - rho_s[i])
+            n_hi += 1
+    counts[0] = n_lo
+    counts[1] = n_hi
 
 
 def _check(name: str, rho_i: float, rho_s: float, eta: float, unit: str) -> tuple[float, float, float]:
@@ -61,9 +86,7 @@ class JointLimitDamper(ConstraintTerm):
         if self._params is None or self._params[0] != key:
             _check("revolute", self.rho_i, self.rho_s, self.eta, "rad")     # the pairs, once they are all set
             _check("prismatic", self.rho_i_linear, self.rho_s_linear, self.eta_linear, "m")
-            model = robot.model
-            linear = np.array([_joint_kind(model.joints[model.getJointId(n)]) == "prismatic"
-                               for n in robot.arm_joints], dtype=bool)
+            linear = ~robot.revolute[robot.arm_idx]
             arrays = tuple(np.where(linear, lin, rot) for lin, rot in
                            ((self.rho_i_linear, self.rho_i), (self.rho_s_linear, self.rho_s),
                             (self.eta_linear, self.eta)))
@@ -85,7 +108,7 @@ class JointLimitDamper(ConstraintTerm):
                            np.zeros(2, dtype=np.int64))
         _, q_min, q_max, lo_i, lo_v, hi_i, hi_v, counts = self._cache
         q_arm = kin.q[robot.arm_idx]
-        kernels.damper_bounds_sparse(q_arm, q_min, q_max, rho_i, rho_s, eta, robot.n_base, lo_i, lo_v, hi_i, hi_v,
+        damper_bounds_sparse(q_arm, q_min, q_max, rho_i, rho_s, eta, robot.n_base, lo_i, lo_v, hi_i, hi_v,
                                      counts)
         n_lo, n_hi = int(counts[0]), int(counts[1])
         if n_lo == 0 and n_hi == 0:

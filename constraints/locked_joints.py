@@ -24,6 +24,7 @@ class LockedJoints(ConstraintTerm):
         self._cache: tuple[int, np.ndarray] | None = None
 
     def indices(self, robot: RobotModel) -> np.ndarray:
+        """Sorted indices of the named inputs in v, or :class:`wbc.ModelError` for an unknown name."""
         idx = []
         for n in self.names:
             if n == "base":
@@ -34,7 +35,8 @@ class LockedJoints(ConstraintTerm):
                 raise unknown_name("input", n, list(robot.input_names) + ["base"])
         return np.array(sorted(set(idx)), dtype=int)
 
-    def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
+    def box(self, robot: RobotModel) -> Constraint:
+        """The bounds 0 <= v_i <= 0 on the named inputs (they do not depend on the tick)."""
         if self._cache is None or self._cache[0] != id(robot):
             self._cache = (id(robot), self.indices(robot))
         idx = self._cache[1]
@@ -42,3 +44,6 @@ class LockedJoints(ConstraintTerm):
             return Constraint("locked_joints", robot.nv)
         zeros = np.zeros(len(idx))
         return Constraint.box("locked_joints", robot.nv, idx, zeros, zeros)
+
+    def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
+        return self.box(robot)

@@ -33,10 +33,19 @@ class VelocityLimit(ConstraintTerm):
         self.scale = scale
         self._cache: tuple[tuple, Constraint] | None = None
 
-    def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
+    def limits(self, robot: RobotModel) -> np.ndarray:
+        """(nv,) scale v_max [m/s, rad/s], the bound on each input's speed (inf: none)."""
+        return self.scale * robot.v_max
+
+    def box(self, robot: RobotModel) -> Constraint:
+        """The bounds -limit <= v_i <= limit on the inputs with a finite limit; the same object while neither the
+        robot nor the scale changes (they do not depend on the tick)."""
         key = (id(robot), self.scale)
-        if self._cache is None or self._cache[0] != key:  # the bounds change only with the robot or the scale
-            ub = self.scale * robot.v_max
+        if self._cache is None or self._cache[0] != key:
+            ub = self.limits(robot)
             idx = np.flatnonzero(np.isfinite(ub))
             self._cache = (key, Constraint.box("velocity_limit", robot.nv, idx, -ub[idx], ub[idx]))
         return self._cache[1]
+
+    def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
+        return self.box(robot)

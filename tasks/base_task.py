@@ -1,24 +1,121 @@
-"""BaseTask: the weight of base motion against arm motion in the controller's metric."""
+"""BaseTask: the weight of base motion against arm motion in the controller's metric, and its hold in the pose
+task's null space once the end-effector is on a still target.
+
+The arithmetic of both weights and the hold's rule are the compiled functions below, which the modular build
+(:class:`BaseTask`) and the compiled default build (wbc.control.fast_kernel) both call.
+"""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from numba import njit
 from wbc.tasks.frame_task import FrameTask
-from wbc.tasks.task import Task, as_nonnegative
+from wbc.tasks.task import Task
 
 from wbc.errors import ConfigError
-from wbc.geometry.validation import positive
+from wbc.geometry.linalg import cho_solve_vec, cholesky, sym_product
+from wbc.geometry.validation import nonnegative, positive
 from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import Setting
+
+
+@njit(cache=True)
+def position_error2(T: np.ndarray, Td: np.ndarray) -> float:
+    """d^2 = |p_d - p|^2 [m^2] between the positions of two (4, 4) poses."""
+    return (Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2
+
+
+@njit(cache=True)
+def metric_weight(d2: float, cost_near: float, cost_far: float, distance: float) -> float:
+    """The base's weight in the metric at squared position error d2 [m^2]:
+    cost_far + (cost_near - cost_far) exp(-d^2 / distance^2)."""
+    return cost_far + (cost_near - cost_far) * math.exp(-(d2 / (distance * distance)))
+
+
+@njit(cache=True)
+def hold_weight(d2: float, twist: np.ndarray, null_cost: float, hold_cost: float, hold_distance: float) -> float:
+    """The hold's share of the base's null-space weight at squared position error d2 [m^2]:
+    (hold_cost - null_cost) exp(-d^2 / hold_distance^2) while the target is still (``twist`` all zero), else 0.
+    Taken only where :func:`hold_keeps_manipulability` says so."""
+    for i in range(twist.shape[0]):
+        if twist[i] != 0.0:
+            return 0.0
+    return (hold_cost - null_cost) * math.exp(-d2 / (hold_distance * hold_distance))
+
+
+@njit(cache=True)
+def add_base_weight(weight: float, n_base: int, H: np.ndarray) -> None:
+    """H_ii += weight for the base inputs i < n_base; H is the (n, n) matrix or its diagonal (n,)."""
+    for i in range(n_base):
+        if H.ndim == 1:
+            H[i] += weight
+        else:
+            H[i, i] += weight
+
+
+@njit(cache=True)
+def held_metric_factors(J: np.ndarray, d: np.ndarray, c2: np.ndarray, X2: np.ndarray, dc: np.ndarray) -> None:
+    """For a diagonal held metric D = diag(d): X2 = D^-1 J^T (n, r) and dc = D^-1 c2 (n,), the inputs of
+    :func:`hold_keeps_manipulability`."""
+    r, n = J.shape
+    for j in range(n):
+        for a in range(r):
+            X2[j, a] = J[a, j] / d[j]
+    for j in range(n):
+        dc[j] = c2[j] / d[j]
+
+
+@njit(cache=True)
+def hold_keeps_manipulability(B: np.ndarray, g: np.ndarray, J: np.ndarray, X: np.ndarray, L: np.ndarray,
+                              r: np.ndarray, c2: np.ndarray, X2: np.ndarray, dc: np.ndarray, G2: np.ndarray,
+                              L2: np.ndarray, gi: np.ndarray, y: np.ndarray, u: np.ndarray) -> bool:
+    """The base hold's rule: whether a held command keeps the manipulability M from falling, g_v . (v_r + u) >= 0.
+
+    g_v = B^T g is the climbed gradient over the inputs (g over q); v_r = X (J X)^-1 r the pose rate r's share of
+    the command, with X = W^-1 J^T for the metric W and L the Cholesky factor of J X; u the null-space share under
+    the held metric D (the metric plus the secondary and hold weights), u = argmin 1/2 u^T D u + c2^T u subject to
+    J u = 0, i.e. u = -(D^-1 c2 - D^-1 J^T lam), lam = (J D^-1 J^T)^-1 J D^-1 c2, from X2 = D^-1 J^T and
+    dc = D^-1 c2 (:func:`held_metric_factors` for a diagonal D). Work arrays G2, L2 (r, r), gi, u (n,), y (r,).
+    False as well if J D^-1 J^T is not positive definite."""
+    r_, n = J.shape
+    for j in range(n):                                     # gi = B^T g
+        s = 0.0
+        for i in range(B.shape[0]):
+            s += B[i, j] * g[i]
+        gi[j] = s
+    cho_solve_vec(L, r, y)                                 # v_r = X y, (J X) y = r
+    rate = 0.0
+    for a in range(r_):
+        t = 0.0
+        for j in range(n):
+            t += X[j, a] * gi[j]
+        rate += t * y[a]
+    sym_product(J, X2, G2)
+    if not cholesky(G2, L2):
+        return False
+    for a in range(r_):                                    # y = J D^-1 c2
+        t = 0.0
+        for j in range(n):
+            t += X2[j, a] * c2[j]
+        y[a] = t
+    cho_solve_vec(L2, y, y)
+    for j in range(n):
+        t = dc[j]
+        for a in range(r_):
+            t -= X2[j, a] * y[a]
+        u[j] = -t
+        rate += gi[j] * u[j]
+    return rate >= 0.0
 
 
 class BaseTask(Task):
     """The base's two weights: in the metric (how the pose task shares the motion between base and arm), and inside
     the pose task's null space (how much the secondary tasks may move the base once the pose is held).
 
-    Metric: e = 0, J = the selection of the base inputs, with a cost that may fall as the target gets far:
+    Metric: e = 0, J = the selection of the base inputs, with a cost that may fall as the target gets far
+    (:func:`metric_weight`):
 
         cost = cost_far + (cost_near - cost_far) exp(-(d / distance)^2)
 
@@ -30,7 +127,7 @@ class BaseTask(Task):
 
     Null space: the base's weight inside the pose task's null space, 1/2 w_null |N v|_base^2 added to the projected
     secondary objective (N the pose task's null-space projector). It weighs the base's share of the self-motion the
-    manipulability climb asks for, not the share of the reach itself:
+    manipulability climb asks for, not the share of the reach itself (:func:`hold_weight`):
 
         w_null = null_cost + (hold_cost - null_cost) exp(-(d / hold_distance)^2)   while the target is still,
         w_null = null_cost                                                         while it moves (a twist is given).
@@ -40,19 +137,13 @@ class BaseTask(Task):
     damping) holds the base once the end-effector is on a still target (``hold_distance`` 0.2 mm): the pose is
     reached, and what would move the base from then on is only the climb, which the arm's own self-motion carries
     on with. The hold is taken only on ticks where the held command would not lower the climbed manipulability
-    (g . (v_r + u) >= 0, g its gradient over the inputs, v_r the pose rate's share of the command, u the null-space
-    share with the base held); on the other ticks the base climbs as RMRC's does. Without that condition, on a tenth
-    of the held-out Panda's far reaches the minimum fell 2e-6 to 1.6e-4 below RMRC's (the last 0.2 mm of the
-    approach lowered M while the base was held); with the pose share alone as the test (g . v_r >= 0) the hold
-    rarely engaged and saved little base travel. Measured with the condition (examples/compare_rmrc_qp.py's far
-    reaches and 64 more per robot): wherever RMRC's path stays inside the joint limits the base travels no further
-    than RMRC's (up to 16 % less; one Panda reach 21 um further over 0.34 m), at the same minimum arm manipulability
-    within 1e-6.
+    (:func:`hold_keeps_manipulability`: g . (v_r + u) >= 0, g its gradient over the inputs, v_r the pose rate's share
+    of the command, u the null-space share with the base held); on the other ticks the base climbs as RMRC's does.
+    What the rule costs and saves on the far reaches is measured in README ("The QP controller").
 
-    A heavy near-target cost (cost_near 0.5 over distance 0.15 m) makes fine corrections arm-only without locking
-    the base, but the arm then stretches through the last 15 cm (the minimum arm manipulability fell from about
-    RMRC's 0.10 to 0.065 on the far reaches); the package makes its fine moves arm-only by locking the base
-    instead (LockedJoints), as the source system did.
+    A heavy near-target cost (cost_near > 0) makes fine corrections arm-only without locking the base, but the arm
+    then stretches through the last ``distance`` of the approach; the package makes its fine moves arm-only by
+    locking the base instead (LockedJoints), as the source system did.
     """
 
     role = "regularizer"
@@ -94,18 +185,17 @@ class BaseTask(Task):
     @cost.setter
     def cost(self, value: float) -> None:
         """Setting ``cost`` sets a uniform weight: cost_near = cost_far = value."""
-        self.cost_near = self.cost_far = as_nonnegative("BaseTask.cost", float(np.max(value)) if np.ndim(value)
+        self.cost_near = self.cost_far = nonnegative("BaseTask.cost", float(np.max(value)) if np.ndim(value)
                                                         else value)
 
-    def current_cost(self, kin: Kinematics) -> float:
-        """The cost of this tick (see the class docstring); a pure function of the kinematics and the target."""
-        d = 0.0
+    def _d2(self, kin: Kinematics) -> float:
+        """|p_d - p|^2 [m^2] of the linked frame task at this tick (0 when none is linked or it has no target)."""
         ft = self.frame_task
-        if ft is not None and ft.target is not None:
-            Td, T = ft.target, kin.T
-            d = math.sqrt((Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2)
-        near = math.exp(-((d / self.distance) ** 2))
-        return self.cost_far + (self.cost_near - self.cost_far) * near
+        return 0.0 if ft is None or ft.target is None else position_error2(kin.T, ft.target)
+
+    def current_cost(self, kin: Kinematics) -> float:
+        """The cost of this tick (:func:`metric_weight`); a pure function of the kinematics and the target."""
+        return metric_weight(self._d2(kin), self.cost_near, self.cost_far, self.distance)
 
     def weights(self, kin: Kinematics) -> np.ndarray:
         """(n_base,) diagonal weights of this tick (the template's W, here all equal to :meth:`current_cost`)."""
@@ -115,13 +205,12 @@ class BaseTask(Task):
                     H2: np.ndarray | None = None, c2: np.ndarray | None = None, measure: str = "arm") -> float:
         """w_null of this tick (see the class docstring): a pure function of the kinematics, the target, the metric
         W (default: uniform) and the secondary objective so far (H2, c2; default: none). ``measure``: the
-        manipulability the climb climbs ("arm" or "whole_body")."""
+        manipulability the climb climbs ("arm" or "whole_body"). The rule is :func:`hold_keeps_manipulability`,
+        given the factors of W and of the held metric D = W + H2 + w_null on the base."""
         ft = self.frame_task
-        if ft is None or ft.target is None or np.any(ft.twist):
+        if ft is None or ft.target is None:
             return self.null_cost
-        Td, T = ft.target, kin.T
-        d2 = (Td[0, 3] - T[0, 3]) ** 2 + (Td[1, 3] - T[1, 3]) ** 2 + (Td[2, 3] - T[2, 3]) ** 2
-        hold = (self.hold_cost - self.null_cost) * math.exp(-d2 / self.hold_distance ** 2)
+        hold = hold_weight(self._d2(kin), ft.twist, self.null_cost, self.hold_cost, self.hold_distance)
         if hold == 0.0:
             return self.null_cost
         nv = robot.nv
@@ -131,29 +220,29 @@ class BaseTask(Task):
         c2 = np.zeros(nv) if c2 is None else c2
         J = ft.jacobian(robot, kin)
         try:
-            X = np.linalg.solve(W, J.T)                    # the pose rate's share of the command
-            v_r = X @ np.linalg.solve(J @ X, ft.rate(ft.error(robot, kin)))
-            Dc, DJ = np.linalg.solve(D, c2), np.linalg.solve(D, J.T)   # the held null-space share
-            u = -(Dc - DJ @ np.linalg.solve(J @ DJ, J @ Dc))
+            X = np.linalg.solve(W, J.T)                    # the pose rate's share of the command: X (J X)^-1 r
+            L = np.linalg.cholesky(J @ X)
+            X2, dc = np.linalg.solve(D, J.T), np.linalg.solve(D, c2)   # the held null-space share's factors
         except np.linalg.LinAlgError:
             return self.null_cost
+        r = np.ascontiguousarray(ft.rate(ft.error(robot, kin)))
         _, g = robot.manipulability_and_gradient(kin, measure == "arm")
-        return self.null_cost + (hold if float(g @ (kin.B @ (v_r + u))) >= 0.0 else 0.0)
+        m = J.shape[0]
+        keeps = hold_keeps_manipulability(kin.B, g, np.ascontiguousarray(J), X, L, r, np.ascontiguousarray(c2), X2,
+                                          dc, np.zeros((m, m)), np.zeros((m, m)), np.zeros(nv), np.zeros(m),
+                                          np.zeros(nv))
+        return self.null_cost + (hold if keeps else 0.0)
 
     def accumulate_null_space(self, robot: RobotModel, kin: Kinematics, H2: np.ndarray, c2: np.ndarray,
                               W: np.ndarray | None = None, measure: str = "arm") -> None:
         """H2[base, base] += w_null: a term of the secondary objective, which the controller projects into the
         pose task's null space (W: the controller's metric; H2, c2 hold the other secondary terms; measure: the
         climb's)."""
-        w = self.null_weight(robot, kin, W, H2, c2, measure)
-        for i in range(self.size):
-            H2[i, i] += w
+        add_base_weight(self.null_weight(robot, kin, W, H2, c2, measure), self.size, H2)
 
     def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
         """H[base, base] += cost (J is the base inputs' selection; the error is zero, so c is unchanged)."""
-        w = self.current_cost(kin)
-        for i in range(self.size):
-            H[i, i] += w
+        add_base_weight(self.current_cost(kin), self.size, H)
 
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
         return self._e

@@ -3,9 +3,21 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from wbc.tasks.task import Task
 
 from wbc.model.robot_model import Kinematics, RobotModel
+
+
+@njit(cache=True)
+def add_damping(cost: np.ndarray, H: np.ndarray) -> None:
+    """H_ii += cost_i for every input: the template's J^T W J with J = I, without the product. H is the (n, n)
+    matrix or its diagonal (n,) (the compiled build keeps the metric as its diagonal)."""
+    for i in range(cost.shape[0]):
+        if H.ndim == 1:
+            H[i] += cost[i]
+        else:
+            H[i, i] += cost[i]
 
 
 class DampingTask(Task):
@@ -20,8 +32,8 @@ class DampingTask(Task):
         self._e = np.zeros(robot.nv)
 
     def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
-        """H += diag(cost): the template's J^T W J with J = I, without the product (the tick's hot path)."""
-        H.flat[:: robot.nv + 1] += self.cost
+        """H += diag(cost) (:func:`add_damping`)."""
+        add_damping(self.cost, H)
 
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
         return self._e

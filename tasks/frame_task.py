@@ -5,14 +5,65 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from wbc.tasks.task import Task, as_cost
+from numba import njit
+from wbc.tasks.task import Task
 
-from wbc.control import kernels
 from wbc.errors import ConfigError
-from wbc.geometry.pose_error import check_target, check_twist
-from wbc.geometry.validation import positive
+from wbc.geometry.pose_error import check_target, check_twist, pose_error_into
+from wbc.geometry.validation import cost_vector, positive
+from wbc.model.manipulability import nh_damping, sqrt_det_gram_ws
 from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import Setting
+
+
+@njit(cache=True)
+def pose_rate(e: np.ndarray, k_lin: float, k_ang: float, max_lin: float, ff: np.ndarray, first: int,
+              r: np.ndarray) -> None:
+    """The pose law's desired rate r = K e + ff, over rows first .. first + len(e) - 1 of [linear; angular]:
+    K = k_lin [1/s] on the linear rows and k_ang [1/s] on the angular ones, the linear part of K e capped at
+    ``max_lin`` [m/s] (when the rows hold it: first == 0 and at least 3 rows), then the target's feed-forward twist
+    ff (the same rows) added. FrameTask, the compiled default build and RMRC all take their rate from here."""
+    m = e.shape[0]
+    for i in range(m):
+        r[i] = (k_lin if first + i < 3 else k_ang) * e[i]
+    if first == 0 and m >= 3:
+        speed = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+        if speed > max_lin:
+            for i in range(3):
+                r[i] *= max_lin / speed
+    for i in range(m):
+        r[i] += ff[i]
+
+
+@njit(cache=True)
+def singular_damping(J: np.ndarray, lam_max2: float, m0: float, G: np.ndarray, L: np.ndarray) -> float:
+    """The damping lambda^2 of the pose task's pseudo-inverse near its singularities, RMRC's rule:
+    lam_max2 (1 - (M_J / m0)^2) when M_J = sqrt(det(J J^T)) < m0, else 0
+    (:func:`wbc.model.manipulability.nh_damping`); 0 when lam_max2 or m0 is not positive. Work arrays G, L (r, r)."""
+    if lam_max2 <= 0.0 or m0 <= 0.0:
+        return 0.0
+    return nh_damping(sqrt_det_gram_ws(J, G, L), lam_max2, m0)
+
+
+@njit(cache=True)
+def singular_damping_bounded(J: np.ndarray, lam_max2: float, m0: float, factored: bool, Lw: np.ndarray,
+                             w: np.ndarray, G: np.ndarray, L: np.ndarray) -> float:
+    """:func:`singular_damping`, with M_J computed only when a lower bound of it does not already reach m0: with
+    ``factored``, Lw is the Cholesky factor of J W^-1 J^T for the diagonal metric W = diag(w), and
+    M_J >= det(Lw) min(w)^(r/2). Lw may be G or L (it is read before they are written)."""
+    if lam_max2 <= 0.0:
+        return 0.0
+    bound = 0.0
+    if factored:
+        bound = 1.0
+        wmin = w[0]
+        for i in range(w.shape[0]):
+            wmin = min(wmin, w[i])
+        for i in range(Lw.shape[0]):
+            bound *= Lw[i, i] * math.sqrt(wmin)
+    if bound < m0:
+        return singular_damping(J, lam_max2, m0, G, L)
+    return 0.0
 
 
 class FrameTask(Task):
@@ -42,8 +93,8 @@ class FrameTask(Task):
                  orientation_cost: float | np.ndarray = 1.0, gain: float = 4.0, max_lin_speed: float = 0.5,
                  lm_damping: float = 0.0, singular_damping: float = 0.05,
                  singular_threshold: float = 0.02) -> None:
-        cost = np.concatenate([as_cost("position_cost", position_cost, 3),
-                               as_cost("orientation_cost", orientation_cost, 3)])[self._rows]
+        cost = np.concatenate([cost_vector("position_cost", position_cost, 3),
+                               cost_vector("orientation_cost", orientation_cost, 3)])[self._rows]
         super().__init__(cost, gain, lm_damping)
         self.max_lin_speed = max_lin_speed
         self.singular_damping = singular_damping
@@ -63,7 +114,7 @@ class FrameTask(Task):
         """(6,) pose error of the frame to the target (position [m], orientation sin(angle) about a world axis)."""
         if self.target is None:
             raise ConfigError(f"{type(self).__name__} has no target: call set_target(T_world_ee) first")
-        kernels.pose_error(kin.T, self.target, self._e)
+        pose_error_into(kin.T, self.target, self._e)
         return self._e
 
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
@@ -73,10 +124,7 @@ class FrameTask(Task):
         return kin.J[self._rows]
 
     def rate(self, e: np.ndarray) -> np.ndarray:
-        r = np.multiply(e, self.gain, out=self._r[: len(e)])
-        if self._rows.start == 0:   # the linear part is capped at max_lin_speed
-            speed = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
-            if speed > self.max_lin_speed:
-                r[:3] *= self.max_lin_speed / speed
-        r += self.twist[self._rows]
+        """r = gain e with its linear part capped at max_lin_speed, plus the target's twist (:func:`pose_rate`)."""
+        r = self._r[: len(e)]
+        pose_rate(e, self.gain, self.gain, self.max_lin_speed, self.twist[self._rows], self._rows.start, r)
         return r

@@ -3,12 +3,23 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from wbc.tasks.task import Task
 
-from wbc.control import kernels
 from wbc.errors import ConfigError
 from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import Setting
+
+
+@njit(cache=True)
+def accumulate_linear(B: np.ndarray, g: np.ndarray, scale: float, out: np.ndarray) -> None:
+    """out = scale B^T g: the gradient g of a scalar over q mapped to the control inputs (qdot = B v), scaled."""
+    n, m = B.shape
+    for j in range(m):
+        s = 0.0
+        for i in range(n):
+            s += B[i, j] * g[i]
+        out[j] = scale * s
 
 
 def _at_least_one(name: str, value) -> int:
@@ -37,8 +48,8 @@ class ManipulabilityTask(Task):
     ``measure`` chooses which manipulability is climbed. "arm" (default) is that of the arm's own Jacobian, the
     quantity that says whether the arm is well-conditioned; it does not depend on the base pose. "whole_body" is
     that of the whole-body Jacobian [J_base J_arm]; its base columns grow with the lever arm from the base to the
-    end-effector, so it peaks with the arm more stretched (on the mobile WAM at 0.76-0.88 m of reach against
-    0.61-0.76 m for the arm's) and stays high at the arm's own singularities, which the base columns fill in.
+    end-effector, so it peaks with the arm more stretched than the arm's own measure does, and stays high at the
+    arm's own singularities, which the base columns fill in.
     With no quadratic term the climb's rate is the cost over the null-space curvature the other terms give (the
     damping, plus any posture or base null-space weight): with QPController's defaults 2e-5 / 1e-5 = 2, RMRC's
     k_null, so that the QP's climb is RMRC's.
@@ -48,7 +59,7 @@ class ManipulabilityTask(Task):
 
     For the template's error (desired minus current) the desired value is taken as 0, so error = -M and the
     Jacobian is dM/dv (1 row); the finite-difference test checks that pair. The objective itself is the linear
-    climb, not a least-squares fit.
+    climb, not a least-squares fit (:func:`accumulate_linear`, which the compiled default build calls too).
     """
 
     role = "secondary"
@@ -93,6 +104,6 @@ class ManipulabilityTask(Task):
         if self._tick % self.refresh == 0:
             M, g = robot.manipulability_and_gradient(kin, self.arm_only)
             self.value = M
-            kernels.accumulate_linear(kin.B, g, -self.cost[0], self._c)
+            accumulate_linear(kin.B, g, -self.cost[0], self._c)
         self._tick += 1
         c += self._c

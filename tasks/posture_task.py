@@ -3,11 +3,26 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from wbc.tasks.task import Task
 
-from wbc.control import kernels
 from wbc.errors import ConfigError
 from wbc.model.robot_model import Kinematics, RobotModel
+
+
+@njit(cache=True)
+def accumulate_selection(offset: int, cost: np.ndarray, gain: float, e: np.ndarray, H: np.ndarray,
+                         c: np.ndarray) -> None:
+    """The weighted least-squares sums for a selection Jacobian J = [0 I] (inputs offset .. offset + m - 1):
+    H_ii += cost_k and c_i -= cost_k gain e_k, i = offset + k. H is the (n, n) Hessian or its diagonal (n,) (the
+    compiled build keeps diagonal terms as vectors)."""
+    for k in range(e.shape[0]):
+        i = offset + k
+        if H.ndim == 1:
+            H[i] += cost[k]
+        else:
+            H[i, i] += cost[k]
+        c[i] -= cost[k] * gain * e[k]
 
 
 class PostureTask(Task):
@@ -40,7 +55,7 @@ class PostureTask(Task):
     def accumulate(self, robot: RobotModel, kin: Kinematics, H: np.ndarray, c: np.ndarray) -> None:
         """H[arm, arm] += diag(cost), c[arm] -= cost gain e: the template's sums for a selection Jacobian."""
         e = self.error(robot, kin)
-        kernels.accumulate_selection(robot.n_base, self.cost, self.gain, e, H, c)
+        accumulate_selection(robot.n_base, self.cost, self.gain, e, H, c)
 
     def error(self, robot: RobotModel, kin: Kinematics) -> np.ndarray:
         if self.q_ref is None:

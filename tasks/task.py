@@ -10,7 +10,7 @@ objective (template method)::
 
 W = diag(cost) weighs the task's rows; the Levenberg-Marquardt term mu (zero by default) regularises the task when
 its error is large and vanishes at convergence, so it never biases the fixed point. A satisfied task (e = 0)
-contributes no linear term, hence asks for no motion.
+contributes no linear term, hence asks for no motion. :func:`accumulate_weighted` is that sum, compiled.
 """
 
 from __future__ import annotations
@@ -18,35 +18,32 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
+from numba import njit
 from wbc.tasks.objective import Objective
 
-from wbc.control import kernels
-from wbc.errors import ConfigError
+from wbc.geometry.validation import cost_vector, nonnegative
 from wbc.model.robot_model import Kinematics, RobotModel
 from wbc.settings import bump
 
 
-def as_cost(name: str, value: float | np.ndarray, size: int) -> np.ndarray:
-    """A (size,) non-negative finite cost vector from a scalar or a vector, or :class:`ConfigError`."""
-    try:
-        arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy() if np.ndim(value) == 0 else \
-            np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a non-negative finite scalar or a vector of length {size}; "
-                          f"got {value!r}") from None
-    if arr.shape != (size,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise ConfigError(f"{name} must be a non-negative finite scalar or a vector of length {size}; got {value!r}")
-    return arr
-
-
-def as_nonnegative(name: str, value: float) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a finite non-negative number; got {value!r}") from None
-    if not (np.isfinite(value) and value >= 0.0):
-        raise ConfigError(f"{name} must be a finite non-negative number; got {value}")
-    return value
+@njit(cache=True)
+def accumulate_weighted(J: np.ndarray, cost: np.ndarray, r: np.ndarray, mu: float, H: np.ndarray,
+                        c: np.ndarray) -> None:
+    """H += J^T W J + mu I and c -= J^T W r, with W = diag(cost): a least-squares task added into the sums."""
+    m, n = J.shape
+    for a in range(n):
+        for b in range(a, n):
+            s = 0.0
+            for k in range(m):
+                s += J[k, a] * cost[k] * J[k, b]
+            H[a, b] += s
+            if b != a:
+                H[b, a] += s
+        H[a, a] += mu
+        s = 0.0
+        for k in range(m):
+            s += J[k, a] * cost[k] * r[k]
+        c[a] -= s
 
 
 class Task(ABC):
@@ -74,7 +71,7 @@ class Task(ABC):
 
     @cost.setter
     def cost(self, value: float | np.ndarray) -> None:
-        self._cost = as_cost(f"{type(self).__name__}.cost", value, self.size)
+        self._cost = cost_vector(f"{type(self).__name__}.cost", value, self.size)
         bump()
 
     @property
@@ -84,7 +81,7 @@ class Task(ABC):
 
     @gain.setter
     def gain(self, value: float) -> None:
-        self._gain = as_nonnegative(f"{type(self).__name__}.gain", value)
+        self._gain = nonnegative(f"{type(self).__name__}.gain", value)
         bump()
 
     @property
@@ -94,7 +91,7 @@ class Task(ABC):
 
     @lm_damping.setter
     def lm_damping(self, value: float) -> None:
-        self._lm_damping = as_nonnegative(f"{type(self).__name__}.lm_damping", value)
+        self._lm_damping = nonnegative(f"{type(self).__name__}.lm_damping", value)
         bump()
 
     @abstractmethod
@@ -114,7 +111,7 @@ class Task(ABC):
         e = self.error(robot, kin)
         J = self.jacobian(robot, kin)
         mu = self.lm_damping * float(e @ (self.cost * e)) if self.lm_damping > 0.0 else 0.0
-        kernels.accumulate_weighted(J, self.cost, self.rate(e) if self.gain > 0.0 else e, mu, H, c)
+        accumulate_weighted(J, self.cost, self.rate(e) if self.gain > 0.0 else e, mu, H, c)
 
     def objective(self, robot: RobotModel, kin: Kinematics) -> Objective:
         """The weighted, damped least-squares objective of this task at the current kinematics."""

@@ -27,22 +27,13 @@ from wbc.lazy_exports import lazy_exports
 from wbc.model.arm_ik import solve_arm
 from wbc.model.base_model import BASE_MODELS, BaseModel
 from wbc.model.manipulability import manipulability_gradient_of, manipulability_of
-from wbc.model.robot_model import Kinematics, RobotModel, set_mjcf_reference
+from wbc.model.robot_model import Kinematics, RobotModel, set_mjcf_reference  # noqa: F401 (set_mjcf_reference)
 from wbc.moves import GoToPose, JointPose, MoveResult, MoveStatus, Spiral, Velocity, make_controller, run_move
 from wbc.robot_interface import RobotInterface
 from wbc.trials.insertion_trial import run_insertion
 
 __version__ = "0.1.0"
 
-
-def _mjcf_reference(path: str):
-    """MuJoCo's reading of an MJCF file, for RobotModel.from_mjcf (imports mujoco on the first MJCF load only)."""
-    from wbc.sim.mjcf_reference import MjcfReference
-
-    return MjcfReference(path)
-
-
-set_mjcf_reference(_mjcf_reference)
 
 #: names loaded on first use (they pull in the executive, py_trees and OpenCV)
 _LAZY = {"run_trial": "trials.strategy_trial", "InsertionTrialResult": "trials.insertion_trial"}

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 from wbc.tasks import BaseTask, FrameTask
+from wbc.tasks.frame_task import singular_damping
 
 import wbc
-from wbc.control import kernels
 from wbc.geometry.rotations import exp_so3
 
 # an anthropomorphic 7-joint arm (alternating z / y axes), every joint in its own link, on a planar base
@@ -187,11 +187,11 @@ def test_singular_damping_is_rmrcs_rule():
     J = rng.normal(size=(6, 9))
     G, L = np.zeros((6, 6)), np.zeros((6, 6))
     m = math.sqrt(np.linalg.det(J @ J.T))
-    assert kernels.singular_damping(J, 0.05**2, 0.5 * m, G, L) == 0.0
-    assert kernels.singular_damping(J, 0.05**2, 2.0 * m, G, L) == pytest.approx(0.05**2 * 0.75)
-    assert kernels.singular_damping(J, 0.0, 2.0 * m, G, L) == 0.0
+    assert singular_damping(J, 0.05**2, 0.5 * m, G, L) == 0.0
+    assert singular_damping(J, 0.05**2, 2.0 * m, G, L) == pytest.approx(0.05**2 * 0.75)
+    assert singular_damping(J, 0.0, 2.0 * m, G, L) == 0.0
     J[5] = J[4]         # singular: the full damping
-    assert kernels.singular_damping(J, 0.05**2, 0.02, G, L) == pytest.approx(0.05**2)
+    assert singular_damping(J, 0.05**2, 0.02, G, L) == pytest.approx(0.05**2)
 
 
 @pytest.mark.parametrize("kw,says", [({"hold_cost": -1.0}, "hold_cost"), ({"hold_distance": 0.0}, "hold_distance"),

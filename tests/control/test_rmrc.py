@@ -9,6 +9,7 @@ import pytest
 from conftest import home, mobile_wam
 
 import wbc
+from wbc.control.rmrc import damped_pinv_step
 from wbc.geometry.rotations import rotation_angle
 from wbc.trials.demo import reach_demo
 
@@ -234,3 +235,14 @@ def test_converges_on_a_different_arm_from_a_urdf(tmp_path, kind):
         _, _, pos, ang, worst, _ = _reach(robot, wbc.RMRC(robot, DT), q0, T_d)
         assert pos < POS_TOL and ang < ANG_TOL
         assert worst <= 1.0 + 1e-12
+
+
+def test_damped_step_equals_the_pseudo_inverse_law():
+    rng = np.random.default_rng(9)
+    J = rng.normal(size=(6, 9))
+    xdot, g = rng.normal(size=6), rng.normal(size=9)
+    out = np.zeros(9)
+    damped_pinv_step(J, xdot, g, 0.7, 0.0, 1e-9, out)
+    Jp = np.linalg.pinv(J)
+    ref = Jp @ xdot + 0.7 * (np.eye(9) - Jp @ J) @ g
+    assert np.allclose(out, ref, atol=1e-9)

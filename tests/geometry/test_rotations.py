@@ -150,3 +150,33 @@ def test_rotation_angle_is_exact_for_tiny_and_large_angles():
     for angle in (1e-10, 1e-8, 1e-7, 1e-3, 1.0, 3.0, np.pi - 1e-9):
         R = exp_so3(np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81]) * angle)
         assert rotation_angle(np.eye(3), R) == pytest.approx(angle, rel=1e-6)
+
+
+def test_rotation_angle_of_one_rotation_is_that_of_the_pair():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        R_a, R_b = exp_so3(rng.normal(size=3)), exp_so3(rng.normal(size=3))
+        th = rotation_angle(R_a.T @ R_b)
+        assert th > 1e-3 and th == rotation_angle(R_a, R_b)
+        assert th == pytest.approx(np.linalg.norm(_log(R_a.T @ R_b)), abs=1e-9)
+
+
+def _log(R):
+    """Rotation vector of R (angle below pi), by the arccos formula, for the comparison above."""
+    th = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0)))
+    return th / (2.0 * math.sin(th)) * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+
+
+def test_rpy_is_urdfs_fixed_axis_convention():
+    """rpy_from_matrix inverts matrix_from_rpy, R = Rz(yaw) Ry(pitch) Rx(roll), away from gimbal lock."""
+    from wbc.geometry.rotations import rpy_from_matrix
+
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        rpy = rng.uniform([-math.pi, -1.5, -math.pi], [math.pi, 1.5, math.pi])
+        R = matrix_from_rpy(*rpy)
+        Rx = np.array([[1, 0, 0], [0, math.cos(rpy[0]), -math.sin(rpy[0])], [0, math.sin(rpy[0]), math.cos(rpy[0])]])
+        Ry = np.array([[math.cos(rpy[1]), 0, math.sin(rpy[1])], [0, 1, 0], [-math.sin(rpy[1]), 0, math.cos(rpy[1])]])
+        Rz = np.array([[math.cos(rpy[2]), -math.sin(rpy[2]), 0], [math.sin(rpy[2]), math.cos(rpy[2]), 0], [0, 0, 1]])
+        assert np.allclose(R, Rz @ Ry @ Rx, atol=1e-12)
+        assert np.allclose(rpy_from_matrix(R), rpy, atol=1e-9)

@@ -17,12 +17,13 @@ import pinocchio as pin
 import pytest
 from wbc.constraints import JointLimitDamper
 from wbc.constraints.constraint import TickContext
-from wbc.sim.mjcf_reference import MjcfReference
 from wbc.sim.paths import MOBILE_WAM_XML
 
 import wbc
-import wbc.model.robot_model as rm
+import wbc.model.description as desc
+import wbc.model.mjcf_check as mjcf_check
 from wbc.geometry.pose_error import check_target
+from wbc.model.mjcf_reference import MjcfReference
 
 BASE = ("base_x", "base_y", "base_yaw")
 
@@ -123,7 +124,7 @@ def test_load_time_check_refuses_and_names_the_frame(tmp_path, monkeypatch):
             super().__init__(p)
             self.root_placements = {}
 
-    monkeypatch.setattr(rm, "_MJCF_REFERENCE", Uncorrected)
+    monkeypatch.setattr(mjcf_check, "_MJCF_REFERENCE", Uncorrected)
     with pytest.raises(wbc.ModelError) as info:
         wbc.RobotModel.from_mjcf(path, ee_frame="tip")
     msg = str(info.value)
@@ -134,7 +135,7 @@ def test_load_time_check_refuses_and_names_the_frame(tmp_path, monkeypatch):
 
 def test_unchecked_load_warns(tmp_path, monkeypatch):
     path = _write(tmp_path, "arm.xml", _turned_arm(*TURNS["quat"]))
-    monkeypatch.setattr(rm, "_MJCF_REFERENCE", None)
+    monkeypatch.setattr(mjcf_check, "_MJCF_REFERENCE", None)
     with pytest.warns(wbc.ModelWarning, match="unchecked"):
         wbc.RobotModel.from_mjcf(path, ee_frame="tip")
 
@@ -182,7 +183,7 @@ def test_shipped_mobile_wam_loads_checked_and_without_warnings(base):
     model = pin.buildModelFromMJCF(MOBILE_WAM_XML)
     ref = MjcfReference(MOBILE_WAM_XML)
     assert len(ref.joint_names) == 12
-    assert rm._check_against_reference(model, ref, MOBILE_WAM_XML) < 1e-12
+    assert mjcf_check._check_against_reference(model, ref, MOBILE_WAM_XML) < 1e-12
 
 
 # ---------------------------------------------------------------- unbounded revolute joints
@@ -341,11 +342,11 @@ def test_a_composite_off_the_chain_is_locked_and_checked(tmp_path):
     assert robot.joint_names == ("j1", "j2")
     # the check compares the pan-tilt too: a wrong reading of it would be caught
     model, ref = pin.buildModelFromMJCF(path), MjcfReference(path)
-    assert rm._place_root_bodies(model, ref.root_placements) == ["cart"]
-    assert rm._check_against_reference(model, ref, path) < 1e-12
+    assert mjcf_check._place_root_bodies(model, ref.root_placements) == ["cart"]
+    assert mjcf_check._check_against_reference(model, ref, path) < 1e-12
     ref.body_joints = {**ref.body_joints, "ptu": ("tilt", "pan")}      # a wrong idea of which coordinate is which
     with pytest.raises(wbc.ModelError, match="'cam'"):
-        rm._check_against_reference(model, ref, path)
+        mjcf_check._check_against_reference(model, ref, path)
 
 
 # ---------------------------------------------------------------- base joints by meaning
@@ -483,7 +484,7 @@ def test_missing_velocity_limits_get_defaults_and_one_warning(tmp_path):
     assert len(record) == 1
     msg = str(record[0].message)
     assert "'ja'" in msg and "'jb'" in msg and "'jc'" not in msg and "1.0 rad/s" in msg
-    np.testing.assert_array_equal(robot.v_max, [rm.DEFAULT_REVOLUTE_VELOCITY, rm.DEFAULT_REVOLUTE_VELOCITY, 3.0])
+    np.testing.assert_array_equal(robot.v_max, [desc.DEFAULT_REVOLUTE_VELOCITY, desc.DEFAULT_REVOLUTE_VELOCITY, 3.0])
     assert np.all(np.isfinite(robot.v_max))
 
 
@@ -503,7 +504,7 @@ def test_prismatic_default_and_mjcf_without_numerics(tmp_path):
     with pytest.warns(wbc.ModelWarning, match="'base_x', 'base_yaw'"):
         robot = wbc.RobotModel.from_urdf(_write(tmp_path, "cart0.urdf", text), ee_frame="tool", base_joints=BASE,
                                          base="differential")
-    np.testing.assert_array_equal(robot.v_max[:2], [rm.DEFAULT_PRISMATIC_VELOCITY, rm.DEFAULT_REVOLUTE_VELOCITY])
+    np.testing.assert_array_equal(robot.v_max[:2], [desc.DEFAULT_PRISMATIC_VELOCITY, desc.DEFAULT_REVOLUTE_VELOCITY])
     mjcf = _turned_arm(*TURNS["quat"]).replace(_VEL, "")
     with pytest.warns(wbc.ModelWarning, match="'j1', 'j2', 'j3'"):
         wbc.RobotModel.from_mjcf(_write(tmp_path, "arm.xml", mjcf), ee_frame="tip")

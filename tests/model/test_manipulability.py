@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import wbc.sim as wbc_sim
 from conftest import home, mobile_wam
 
 import wbc
+from wbc.model.manipulability import manipulability_gradient_of
 
 
 def _fd_gradient(robot, q, arm_only, eps=1e-6):
@@ -60,3 +62,29 @@ def test_zero_at_a_singular_arm_pose():
     assert fixed.manipulability(q) < 1e-9
     assert mobile.manipulability(mobile.neutral(), arm_only=True) < 1e-9
     assert np.all(fixed.manipulability_gradient(q) == 0.0)  # documented: zero gradient at M = 0, never NaN
+
+
+def _dB(robot, q):
+    """{yaw index: dB/dyaw} for the NumPy reference gradient (None for a fixed base)."""
+    return None if robot.base is None else {robot.yaw_index: robot.manipulability_dB(q).copy()}
+
+
+@pytest.mark.parametrize("kind", ["differential", "holonomic", None])
+def test_manipulability_kernel_matches_numpy_reference(kind):
+    robot = wbc_sim.mobile_wam(kind)
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q = robot.random_configuration(rng, 0.05)
+        kin = robot.kinematics(q)
+        M, g = robot.manipulability_and_gradient(kin)
+        M0, g0 = manipulability_gradient_of(kin.Jq, kin.B, _dB(robot, q))
+        assert abs(M0) > 1e-3 and np.abs(g0).max() > 1e-3
+        assert M == pytest.approx(M0, rel=1e-12)
+        assert np.allclose(g, g0, atol=1e-12)
+
+
+def test_manipulability_kernel_at_a_singularity_is_zero_not_nan():
+    robot = wbc_sim.mobile_wam(None)
+    q = robot.neutral()        # arm straight up: elbow and wrist singular
+    M, g = robot.manipulability_and_gradient(robot.kinematics(q), arm_only=True)
+    assert M == 0.0 and np.all(g == 0.0)

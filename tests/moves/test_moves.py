@@ -378,11 +378,11 @@ def test_set_up_errors(robot, scene, q_board):
 
 
 class _NoTwist:
-    """A controller without the feed-forward input: the runner leads its reference instead."""
+    """A controller without the feed-forward input (not a wbc.control Controller): the runner leads its reference
+    instead, by the gain the caller gives."""
 
     def __init__(self, inner):
         self.inner = inner
-        self.k_lin = inner.k_lin
 
     def velocity(self, q, target):
         return self.inner.velocity(q, target)
@@ -394,7 +394,8 @@ def test_regulator_over_a_controller_without_feed_forward(robot, scene, q_board)
     assert not takes_twist(ctrl) and takes_twist(inner)
     plant = _plant(scene, q_board)
     hold = MoveConstraint("force", "z", "=", -14.0, mode="regulator", gain=0.0015, tolerance=2.0)
-    res = run_move(plant, ctrl, robot, Velocity(np.zeros(6), duration=1.0), [hold], timeout=2.0)
+    res = run_move(plant, ctrl, robot, Velocity(np.zeros(6), duration=1.0), [hold], timeout=2.0,
+                   tracking_gain=inner.tracking_gain)
     assert res.completed
     tr = res.trace.arrays()
     fz = tr["wrench"][:, 2]

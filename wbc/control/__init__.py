@@ -1,12 +1,12 @@
-"""wbc.control: the controllers (RMRC, the weighted-QP controller, the placo adapter), the QP problem object and
-its solver backends. The names load on first use."""
+"""wbc.control: the controller protocol and factory, the controllers (RMRC, the weighted-QP controller, the placo
+adapter), the QP problem object and its solver backends. The names load on first use."""
 
 from __future__ import annotations
 
 from wbc.lazy_exports import lazy_exports
 
 _LAZY = {"QP": "qp", "RMRC": "rmrc", "PlacoController": "placo_controller", "QPController": "qp_controller",
-         "available_backends": "qp_solvers"}
+         "available_backends": "qp_solvers", "Controller": "protocol", "make_controller": "factory"}
 
 __all__ = sorted(_LAZY)
 

@@ -6,7 +6,7 @@ joint of its model), minimising sum_i w_i |A_i dq - b_i|^2 of its soft tasks sub
 closed-loop behaviour as RMRC, each tick hands it an intermediate target a rate-limited step away from the current
 pose, so that its frame task asks for exactly the end-effector twist RMRC commands::
 
-    e      = [p_d - p; e_o]                                  (wbc.control.kernels.pose_error; world axes)
+    e      = [p_d - p; e_o]                                  (wbc.geometry.pose_error; world axes)
     dp     = k_lin dt (p_d - p), capped at max_lin_speed dt  [m]
     p_sub  = p + dp,   R_sub = exp(k_ang dt e_o) R           (placo's error is log(R_sub R^T) = k_ang dt e_o)
 
@@ -57,10 +57,9 @@ import tempfile
 import numpy as np
 import pinocchio as pin
 
-from wbc.control import kernels
 from wbc.control.rmrc import pose_law_gains, scale_to_limits
 from wbc.errors import ConfigError, ModelError, SolverError
-from wbc.geometry.pose_error import check_target, check_twist
+from wbc.geometry.pose_error import check_target, check_twist, pose_error_into
 from wbc.geometry.rotations import rotation_angle
 from wbc.geometry.validation import positive
 from wbc.model.robot_model import RobotModel
@@ -171,7 +170,7 @@ class PlacoController:
                 self._ix, self._iy = (int(pr.get_joint_offset(n)) for n in (x, y))
                 self._base_rows = solver.add_joint_space_half_spaces_constraint(self._A, self._b)
                 self._base_rows.configure("base", "hard", 1.0)  # placo's default for this constraint is soft
-        self._yaw_i = robot._yaw_i
+        self._yaw_i = robot.yaw_index
 
         self.frame_task = solver.add_frame_task(robot.ee_frame, np.eye(4))
         self.frame_task.configure("ee", "soft", 1.0, 1.0)
@@ -187,6 +186,11 @@ class PlacoController:
         self.last_error = np.zeros(6)
         self.last_manipulability = 0.0
         self.last_dq = np.zeros(pr.model.nv)
+
+    @property
+    def tracking_gain(self) -> float:
+        """The pose law's linear rate gain k_lin [1/s] (the controller protocol's)."""
+        return self.k_lin
 
     def _set_state(self, q: np.ndarray) -> None:
         """placo's configuration to q (floating base at identity) and its kinematics updated."""
@@ -243,7 +247,7 @@ class PlacoController:
         self._set_state(qc)
         T = pr.get_T_world_frame(robot.ee_frame)
         e = self._e
-        kernels.pose_error(np.ascontiguousarray(T), T_d, e)
+        pose_error_into(np.ascontiguousarray(T), T_d, e)
         dt = self.dt
         dp = self.k_lin * dt * e[:3]
         step = float(np.linalg.norm(dp))

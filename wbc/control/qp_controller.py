@@ -18,8 +18,8 @@ Three steps make the QP keep RMRC's virtues where the one-QP form would trade th
 
 * uniform scaling into the velocity limits (``scale_to_limits``, default on): when the unconstrained minimiser of the
   objective asks an input for more than its limit, the linear term is divided by the largest ratio, which scales
-  that minimiser down uniformly (RMRC scales its command the same way); clipping input by input instead lets the
-  arm stretch to make up for a saturated base, which cost the arm a fifth of its manipulability on far reaches;
+  that minimiser down uniformly (RMRC scales its command the same way; clipping input by input instead would let
+  the arm stretch to make up for a saturated base);
 * an exact hierarchy when a constraint is active: the null-space projection keeps the secondary tasks off the pose
   only while no bound or row is active, so when one is (a joint-limit damper, say) and it moves the solution off the
   objective's unconstrained minimiser, the tick is solved again in two stages, the pose task and the metric alone
@@ -30,9 +30,11 @@ Three steps make the QP keep RMRC's virtues where the one-QP form would trade th
 Building (:meth:`QPController.build`, returns an inspectable :class:`wbc.control.qp.QP`) is separate from solving
 (:meth:`QPController.solve`). The solver objects are kept across ticks and warm-started: DAQP's workspace (the
 default) or one proxsuite dense solver per problem shape, updated every tick; any qpsolvers backend can be chosen by
-name instead. A failed or infeasible solve never returns NaN: it
-returns a safe command (damped least squares on the pose task, clipped into the box; zero if the box is empty) and
-sets ``status``; with ``strict=True`` it raises :class:`wbc.SolverError` carrying the problem.
+name instead. A failed or infeasible solve never returns NaN: it returns a safe command (damped least squares on the
+pose task, clipped into the box; zero if the box is empty) and sets ``status``; with ``strict=True`` it raises
+:class:`wbc.SolverError` carrying the problem. QPController implements the controller protocol
+(:class:`wbc.control.protocol.Controller`). How its command compares with RMRC's and placo's on the mobile WAM and a
+held-out robot, and what a tick costs: README ("The QP controller").
 """
 
 from __future__ import annotations
@@ -42,14 +44,18 @@ from collections.abc import Sequence
 import numpy as np
 
 from wbc.constraints import Constraint, ConstraintTerm, JointLimitDamper, TickContext, VelocityLimit
-from wbc.control import fast_kernel, kernels
+from wbc.constraints.constraint import merge_bounds
 from wbc.control.fast_path import DefaultFastPath, default_terms
+from wbc.control.projected_hierarchy import add_projected
 from wbc.control.qp import QP
 from wbc.control.qp_solvers import make_backend
+from wbc.control.solve_checks import finalize, finalize_box
+from wbc.control.uniform_scale import uniform_scale
 from wbc.errors import ConfigError, SolverError
 from wbc.model.robot_model import RobotModel
 from wbc.settings import bump
 from wbc.tasks import BaseTask, DampingTask, FrameTask, ManipulabilityTask, PostureTask, Task
+from wbc.tasks.frame_task import singular_damping
 
 
 def default_tasks(robot: RobotModel) -> list[Task]:
@@ -62,8 +68,7 @@ def default_tasks(robot: RobotModel) -> list[Task]:
     once the end-effector is on a still target (BaseTask.hold_cost). So when no constraint is active the command
     is RMRC's (to 1e-7, tested) until the target is reached, after which the arm climbs alone where that keeps its
     manipulability rising; where RMRC would cross a joint limit the dampers hold the arm inside and the hierarchy
-    keeps the pose.
-    Measured on examples/compare_rmrc_qp.py (README)."""
+    keeps the pose (examples/compare_rmrc_qp.py, README)."""
     frame = FrameTask()
     tasks: list[Task] = [frame, ManipulabilityTask(cost=2e-5), PostureTask(robot, cost=0.0)]
     if robot.base is not None:
@@ -85,22 +90,19 @@ class QPController:
     * ``tasks`` and ``constraints`` replace the defaults (:func:`default_tasks`, :func:`default_constraints`);
     * ``solver``: "daqp" (default: DAQP's reusable workspace, warm working set), "proxsuite" (one dense ProxQP
       object updated and warm-started every tick) or "qpsolvers:<name>" for any qpsolvers backend
-      (wbc.available_backends()). On the mobile WAM's default QP, proxsuite's update-and-solve takes about 10 us,
-      DAQP's about 4 us, for the same solution within 6e-7 (examples/benchmark_controllers.py times whole ticks);
+      (wbc.available_backends()); their costs per solve are in README ("Speed");
     * ``strict``: raise :class:`wbc.SolverError` instead of falling back to a safe command;
     * ``hierarchy``: "projected" (default) adds the secondary tasks (posture, manipulability;
       ``Task.role == "secondary"``) and the regularisation metric W (the damping and base-weight tasks) through the
       null-space projector N = I - W^-1 J^T (J W^-1 J^T)^-1 J of the pose task's Jacobian J, as RMRC adds its
       null-space climb; then no secondary task can bias the pose at convergence (the argument is in
-      wbc.control.kernels.add_projected), and the metric does not damp the pseudo-inverse (W's range-space part would
-      slow every reach by w / sigma^2: measured, a 1e-5 damping left the arm's minimum manipulability 1e-5 to 7e-5 below
-      RMRC's on every far reach). The range space is damped only near the pose task's singularities, by RMRC's rule
-      (FrameTask.singular_damping). "weighted" sums every task as it is: a soft hierarchy set by the weights alone,
-      which leaves a steady pose error wherever a secondary task keeps the robot moving in the null space
-      (measured 0.2-0.6 mm on the mobile WAM at the edge of its reach);
-    * ``fast_path`` (default True): build the QP of the default terms in one compiled pass (wbc.control.fast_path; the
-    same
-      QP, about 15 us less per tick); False forces the modular build;
+      wbc.control.projected_hierarchy.add_projected), and the metric does not damp the pseudo-inverse (W's
+      range-space part would slow every reach by w / sigma^2). The range space is damped only near the pose task's
+      singularities, by RMRC's rule (FrameTask.singular_damping). "weighted" sums every task as it is: a soft
+      hierarchy set by the weights alone, which leaves a steady pose error wherever a secondary task keeps the robot
+      moving in the null space;
+    * ``fast_path`` (default True): build the QP of the default terms in one compiled pass (wbc.control.fast_path:
+      the same QP, without the per-term orchestration); False forces the modular build;
     * ``scale_to_limits`` (default True): the uniform scaling described in the module docstring (``last_ratio``
       holds the ratio of the last build, 0 when not computed).
     * ``interior_shortcut`` (default True; with uniform scaling): the scaling solves the objective's
@@ -110,7 +112,7 @@ class QPController:
       (a test checks they agree to 1e-9); False calls the solver every tick.
 
     After each call, ``status`` is "solved" or "fallback: <reason>", ``last_qp`` the problem just solved and
-    ``last_v`` the command returned.
+    ``last_v`` the command returned; ``tracking_gain`` is the pose task's rate gain [1/s].
     """
 
     HIERARCHIES = ("projected", "weighted")
@@ -206,6 +208,18 @@ class QPController:
         self._scale_to_limits = bool(value)
         bump()
 
+    @property
+    def loose_box(self) -> np.ndarray:
+        """(nv,) the box |v_i| <= loose_i every build starts from, before any constraint term: 10 times the rated
+        speed [m/s, rad/s] (1e3 where the robot states none), so that the box is always finite for the solver.
+        The controller's own array: do not write to it."""
+        return self._loose
+
+    @property
+    def tracking_gain(self) -> float:
+        """The pose task's rate gain [1/s] (FrameTask.gain; 0 without a FrameTask), the controller protocol's."""
+        return float(self.frame_task.gain) if self.frame_task is not None else 0.0
+
     # ------------------------------------------------------------------ build
     def build(self, q: np.ndarray) -> QP:
         """The QP of this tick at configuration q.
@@ -217,10 +231,10 @@ class QPController:
         if self._fast is not None and self.frame_task.target is not None:
             fast = self._fast
             self._kin = fast.build(robot.check_q(q, finite=False))     # the kernel checks finiteness
-            self._metric_diag = fast.wv[fast_kernel.V_W]     # the metric of this build (a view the kernel rewrites)
+            self._metric_diag = fast.metric     # the metric of this build (a view the kernel rewrites)
             qp = self._qp_fast
-            qp.rows = self._fast_rows_damper if fast.aux[fast_kernel.A_DAMPER] > 0 else self._fast_rows
-            self.last_ratio = float(fast.aux[fast_kernel.A_RATIO])
+            qp.rows = self._fast_rows_damper if fast.damper_active else self._fast_rows
+            self.last_ratio = fast.ratio
             self.last_qp = qp
             return qp
         kin = robot.kinematics(robot.check_q(q))
@@ -250,14 +264,14 @@ class QPController:
             # the range space is damped only near the pose task's singularities (RMRC's rule); the metric acts in
             # the null space, with the secondary terms
             r = J.shape[0]
-            lam2 = kernels.singular_damping(J, ft.singular_damping ** 2, ft.singular_threshold, self._G6[:r, :r],
+            lam2 = singular_damping(J, ft.singular_damping ** 2, ft.singular_threshold, self._G6[:r, :r],
                                             self._L6[:r, :r])
             Hp = self._Hp
             Hp[:] = H
             self._cp[:] = c
             H2 += W
-            if (kernels.add_projected(J, W, H2, c2, H, c)
-                    and kernels.add_projected(J, W, W, self._zero_c, Hp, self._zero_c2)):
+            if (add_projected(J, W, H2, c2, H, c)
+                    and add_projected(J, W, W, self._zero_c, Hp, self._zero_c2)):
                 if lam2 > 0.0:      # the range-space damping lam2 P^T P, P = I - N = W^-1 J^T (J W^-1 J^T)^-1 J
                     X = np.linalg.solve(W, J.T)
                     P = X @ np.linalg.solve(J @ X, J)
@@ -284,7 +298,7 @@ class QPController:
             if con.inactive:
                 continue
             if con.has_bounds:
-                kernels.merge_bounds(lb, ub, con.lb_idx, con.lb_val, con.ub_idx, con.ub_val)
+                merge_bounds(lb, ub, con.lb_idx, con.lb_val, con.ub_idx, con.ub_val)
             ni, ne = len(con.h), len(con.b)
             if ni:
                 Gs = [] if Gs is None else Gs
@@ -308,7 +322,7 @@ class QPController:
         self._interior = False
         if self.scale_to_limits:
             v_max = robot.v_max if self._vlim is None else self._vlim.scale * robot.v_max
-            self.last_ratio = kernels.uniform_scale(H, c, lb, ub, v_max, *self._scale_work)
+            self.last_ratio = uniform_scale(H, c, lb, ub, v_max, *self._scale_work)
             if self.last_ratio > 1.0:
                 self._cp /= self.last_ratio
             if self.last_ratio > 0.0:       # the scaled unconstrained minimiser, on the free inputs
@@ -328,7 +342,7 @@ class QPController:
         The object :meth:`build` returned is solved as it was built (the interior shortcut reuses the build's own
         minimiser); to solve a changed problem, change and pass a copy (``qp.copy()``), which goes to the solver."""
         fast = self._fast
-        if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.aux[fast_kernel.A_INTERIOR]:
+        if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.interior:
             # the unconstrained minimiser is in the box (finite, checked by the kernel): it is the solution, and
             # nothing is left to check or clip
             v = fast.sol.copy()
@@ -347,16 +361,16 @@ class QPController:
         if status == "solved":
             # one compiled pass: the largest violation, whether a bound or row is active, and the clip into the box
             if fast is not None and qp is self._qp_fast:      # a box and no rows, always
-                worst, active = kernels.finalize_box(qp.lb, qp.ub, v, self.last_v, 1e-9)
+                worst, active = finalize_box(qp.lb, qp.ub, v, self.last_v, 1e-9)
             else:
-                worst, active = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
+                worst, active = finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
             # a constraint at its bound that did not move the solution off the objective's unconstrained minimiser
             # (the uniform scaling puts the fastest input exactly at its limit) leaves the projection exact
             if self.last_shortcut:
                 active = False
             elif active:
                 minimiser = None
-                if fast is not None and qp is self._qp_fast and fast.aux[fast_kernel.A_INTERIOR]:
+                if fast is not None and qp is self._qp_fast and fast.interior:
                     minimiser = fast.sol
                 elif qp is self._qp and self.last_ratio > 0.0:
                     minimiser = self._minimiser
@@ -364,7 +378,7 @@ class QPController:
             if active and qp.Hp is not None and self._kin is not None:
                 v = self._two_stage(qp, v)
                 if self.last_stages > 1:
-                    worst, _ = kernels.finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
+                    worst, _ = finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
             if worst > 1e-5:
                 status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
         if status != "solved":
@@ -409,13 +423,11 @@ class QPController:
     def _held_base(self, qp: QP, J: np.ndarray, A2: np.ndarray, b2: np.ndarray, v2: np.ndarray) -> np.ndarray | None:
         """Stage 2 again with the base's share of the null-space motion weighed BaseTask.hold_cost, while a
         joint-limit damper binds: the arm, held off a limit, cannot move as the pose asks, and the least-norm answer
-        lets the base make up much of it (on the held-out Panda's far reaches where RMRC's own path crosses a limit,
-        up to 1.16 times RMRC's base travel). The command is v2 + beta (v_held - v2) with the largest beta in [0, 1]
+        lets the base make up much of it. The command is v2 + beta (v_held - v2) with the largest beta in [0, 1]
         that keeps the rate of the climbed manipulability at or above min(0, g . v2) (g its gradient over the
         inputs): the base held where M then falls no faster, and the mix continuous in the data (both answers are
-        feasible, so is the mix); None when beta is 0 (``last_base_held`` says whether it was used). Measured on
-        those reaches: the base travel excess fell from up to 1.16x to up to 1.04x at the same minimum
-        manipulability."""
+        feasible, so is the mix); None when beta is 0 (``last_base_held`` says whether it was used). What it saves
+        on the far reaches where RMRC's own path crosses a limit: README ("The QP controller")."""
         self.last_base_held = False
         base, robot, kin = self._base_task, self.robot, self._kin
         if base is None or base.hold_cost <= 0.0 or not any(r[0] == "joint_limit_damper" for r in qp.rows):

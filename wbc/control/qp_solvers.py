@@ -74,9 +74,8 @@ class ProxsuiteDense:
 class DaqpDirect:
     """DAQP's dual active-set solver through its own reusable workspace (``daqp.Model``), one per problem shape.
 
-    The workspace keeps the last working set, so consecutive ticks warm-start. On the mobile WAM's default QP
-    (9 inputs, box constraints) it solves a figure-eight's ticks in a median 3.7 us against proxsuite's 10 us,
-    to the same solution within 6e-7 (measured with both on one recorded sequence of QPs).
+    The workspace keeps the last working set, so consecutive ticks warm-start (its cost against proxsuite's on
+    the default QP: README, "Speed").
     """
 
     name = "daqp"

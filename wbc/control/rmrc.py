@@ -10,7 +10,7 @@ Each tick (SPEC 4)::
 with J the whole-body Jacobian over the control inputs (base inputs, then arm joints) and B^T grad_q M the
 manipulability gradient in input space. By default M is the arm's own manipulability (``manipulability="arm"``):
 the base columns of the whole-body Jacobian grow with the lever arm from base to end-effector, so the whole-body
-measure (``"whole_body"``) rewards a more stretched arm; see wbc.tasks.ManipulabilityTask for the figures.
+measure (``"whole_body"``) rewards a more stretched arm (see wbc.tasks.ManipulabilityTask).
 The damping grows only near singularities of the Jacobian being inverted (Nakamura-Hanafusa):
 lambda^2 = lambda_max^2 (1 - (M_J / M_0)^2) when M_J < M_0, else 0, with M_J = sqrt(det(J J^T)). The command is
 scaled down uniformly (direction kept) so that every input respects its velocity limit. ``lock_base=True`` removes
@@ -20,12 +20,16 @@ the base columns (arm-only fine moves): the base inputs are then exactly zero.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from wbc.control import kernels
 from wbc.errors import ConfigError
-from wbc.geometry.pose_error import check_target, check_twist
+from wbc.geometry.linalg import cho_solve, cholesky, gram
+from wbc.geometry.pose_error import check_target, check_twist, pose_error_into
 from wbc.geometry.validation import positive
+from wbc.model.manipulability import nh_damping, sqrt_det_gram
 from wbc.model.robot_model import RobotModel
+from wbc.tasks.frame_task import pose_rate
+from wbc.tasks.manipulability_task import accumulate_linear
 
 
 def pose_law_gains(dt: float, k_lin: float, k_ang: float, max_lin_speed: float, k_null: float
@@ -43,12 +47,73 @@ def scale_to_limits(v: np.ndarray, v_max: np.ndarray) -> np.ndarray:
     return v
 
 
+@njit(cache=True)
+def damped_pinv_step(J: np.ndarray, xdot: np.ndarray, g: np.ndarray, k_null: float, lam_max2: float, m0: float,
+                     out: np.ndarray) -> float:
+    """RMRC's damped solve; returns M_J = sqrt(det(J J^T)) of the Jacobian being inverted.
+
+    out = J^T A^-1 xdot + k_null (g - J^T A^-1 J g),  A = J J^T + lam2 I,
+    lam2 = lam_max2 (1 - (M_J / m0)^2) when M_J < m0, else 0 (damping only near singularities).
+    """
+    r, n = J.shape
+    L = np.zeros((r, r))
+    M = sqrt_det_gram(J, L)
+    lam2 = nh_damping(M, lam_max2, m0)
+    A = gram(J)
+    for i in range(r):
+        A[i, i] += lam2 + 1e-12
+    rhs = np.empty((r, 2))
+    for i in range(r):
+        s = 0.0
+        for k in range(n):
+            s += J[i, k] * g[k]
+        rhs[i, 0] = xdot[i]
+        rhs[i, 1] = s
+    X = np.empty((r, 2))
+    if not cholesky(A, L):
+        out[:] = 0.0
+        return M
+    cho_solve(L, rhs, X)
+    for i in range(n):
+        s0 = 0.0
+        s1 = 0.0
+        for k in range(r):
+            s0 += J[k, i] * X[k, 0]
+            s1 += J[k, i] * X[k, 1]
+        out[i] = s0 + k_null * (g[i] - s1)
+    return M
+
+
+@njit(cache=True)
+def rmrc_command(T: np.ndarray, Td: np.ndarray, ff: np.ndarray, J: np.ndarray, g: np.ndarray, k_lin: float,
+                 k_ang: float, max_lin: float, k_null: float, lam_max2: float, m0: float, v_max: np.ndarray,
+                 e: np.ndarray, out: np.ndarray) -> float:
+    """One RMRC command over the columns of J: pose error, capped rate K e plus the feed-forward twist ff
+    (:func:`wbc.tasks.frame_task.pose_rate`), damped pseudo-inverse with the null-space climb k_null g, then a
+    uniform scale into the velocity limits v_max. Writes the error into e and the command into out; returns M_J.
+    The compiled form of the module docstring's law."""
+    pose_error_into(T, Td, e)
+    xdot = np.empty(6)
+    pose_rate(e, k_lin, k_ang, max_lin, ff, 0, xdot)
+    M = damped_pinv_step(J, xdot, g, k_null, lam_max2, m0, out)
+    ratio = 0.0
+    for i in range(out.shape[0]):
+        ratio = max(ratio, abs(out[i]) / v_max[i])
+    if ratio > 1.0:
+        for i in range(out.shape[0]):
+            out[i] /= ratio
+    return M
+
+
 class RMRC:
     """Damped pseudo-inverse RMRC with null-space manipulability climbing (see the module docstring).
 
     Parameters: ``k_lin`` [1/s] and ``k_ang`` [1/s] task gains, ``max_lin_speed`` [m/s] cap on the commanded linear
     speed, ``k_null`` gain of the manipulability climb, ``damping`` lambda_max, ``m_threshold`` M_0 below which damping
     starts, ``lock_base`` for arm-only moves.
+
+    After each call: ``status`` ("ok"; "not run" before the first), ``last_error`` (6,) pose error,
+    ``last_manipulability`` the climbed manipulability at q.
     """
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, k_lin: float = 4.0, k_ang: float = 4.0,
@@ -69,11 +134,16 @@ class RMRC:
         self._cols = slice(n0, robot.nv)
         self._v_cols = np.zeros(robot.nv - n0)
         self._ff = np.zeros(6)
-        self._gains = np.array([self.k_lin] * 3 + [self.k_ang] * 3)
         self._g = np.zeros(robot.nv)
         self._v_max_cols = np.ascontiguousarray(robot.v_max[self._cols])
         self.last_manipulability = 0.0
         self.last_error = np.zeros(6)
+        self.status = "not run"
+
+    @property
+    def tracking_gain(self) -> float:
+        """The pose law's linear rate gain k_lin [1/s] (the controller protocol's)."""
+        return self.k_lin
 
     def velocity(self, q: np.ndarray, target: np.ndarray, twist: np.ndarray | None = None) -> np.ndarray:
         """Command v (nv,) for world target pose ``target`` (4, 4) at configuration q; finite and within limits.
@@ -88,11 +158,12 @@ class RMRC:
         g = self._g
         if self.k_null > 0.0:
             M, g_q = robot.manipulability_and_gradient(kin, self.manipulability == "arm")
-            kernels.accumulate_linear(kin.B, g_q, 1.0, g)
+            accumulate_linear(kin.B, g_q, 1.0, g)
             self.last_manipulability = M
         cols = self._cols
-        kernels.rmrc_command(kin.T, T_d, ff, kin.J[:, cols], g[cols], self._gains, self.max_lin_speed, self.k_null,
-                             self.damping**2, self.m_threshold, self._v_max_cols, self.last_error, self._v_cols)
+        rmrc_command(kin.T, T_d, ff, kin.J[:, cols], g[cols], self.k_lin, self.k_ang, self.max_lin_speed, self.k_null,
+                     self.damping**2, self.m_threshold, self._v_max_cols, self.last_error, self._v_cols)
         v = np.zeros(robot.nv)
         v[cols] = self._v_cols
+        self.status = "ok"
         return v

@@ -1,4 +1,5 @@
-"""Rotations, unit quaternions (w, x, y, z, scalar first) and the quaternion orientation error of SPEC section 4.
+"""Rotations: unit quaternions (w, x, y, z, scalar first), roll-pitch-yaw, the angle of a rotation, and the quaternion
+orientation error of SPEC section 4.
 
 Orientation error (Yuan's form, as the source system writes it). With the current unit quaternion (eta_c, q_c) and the
 desired one (eta_d, q_d)::
@@ -82,20 +83,23 @@ def orientation_error(R_c: np.ndarray, R_d: np.ndarray) -> np.ndarray:
     return -(R_d @ (2.0 * d_eta * d_q))
 
 
-def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
-    """Angle [rad] of the rotation between two orientations, in [0, pi].
+def rotation_angle(R_a: np.ndarray, R_b: np.ndarray | None = None) -> float:
+    """Angle [rad] in [0, pi] of the rotation R_a (one argument) or of the rotation R_a^T R_b between two
+    orientations (two arguments).
 
-    atan2(|vee(R)|, (tr R - 1) / 2) of R = R_a^T R_b: exact at every angle (acos of the trace alone loses all
-    precision below about 1e-8 rad).
+    atan2(|vee(R)|, (tr R - 1) / 2), with vee(R) = (R - R^T)^vee / 2 of norm sin(angle): exact at every angle, where
+    arccos((tr R - 1) / 2) alone loses all precision below about 1e-8 rad (and near pi).
     """
-    R = R_a.T @ R_b
+    R = R_a if R_b is None else R_a.T @ R_b
     s = 0.5 * math.sqrt((R[2, 1] - R[1, 2]) ** 2 + (R[0, 2] - R[2, 0]) ** 2 + (R[1, 0] - R[0, 1]) ** 2)
     c = (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0
     return float(math.atan2(s, c))
 
 
 def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
-    """Roll, pitch, yaw [rad] with R = Rz(yaw) Ry(pitch) Rx(roll); singular at pitch = +-pi/2 (gimbal lock)."""
+    """Roll, pitch, yaw [rad] (URDF's rpy, fixed axes x then y then z) with R = Rz(yaw) Ry(pitch) Rx(roll):
+    roll = atan2(R_21, R_22), pitch = asin(-R_20) (clipped into [-1, 1]), yaw = atan2(R_10, R_00). Singular at
+    pitch = +-pi/2 (gimbal lock), where roll and yaw are not separately defined."""
     pitch = math.asin(max(-1.0, min(1.0, -R[2, 0])))
     roll = math.atan2(R[2, 1], R[2, 2])
     yaw = math.atan2(R[1, 0], R[0, 0])

@@ -6,6 +6,8 @@ A move is a primitive (:class:`GoToPose`, :class:`Velocity`, :class:`Spiral`, :c
 which returns a :class:`MoveResult`.
 """
 
+from wbc.control.factory import make_controller
+from wbc.control.protocol import takes_twist, tracking_gain_of
 from wbc.moves.condition_row import MoveConstraintRow
 from wbc.moves.conditions import MoveConstraint
 from wbc.moves.drive_path import DrivePath, planar_pose
@@ -17,11 +19,8 @@ from wbc.moves.result import ConstraintEvent, MoveResult, MoveStatus, MoveTrace
 from wbc.moves.runner import (
            SAFETY_FORCE,
            MoveExecution,
-           make_controller,
            run_move,
            safety_constraint,
-           takes_twist,
-           tracking_gain_of,
 )
 from wbc.moves.sample import MoveSample
 from wbc.moves.spiral import Spiral

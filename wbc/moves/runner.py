@@ -26,14 +26,11 @@ terms (``spec.row()``; :func:`make_controller` puts them there); the runner arms
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from wbc.constraints import LockedJoints
-from wbc.control.qp_controller import QPController, default_constraints
-from wbc.control.rmrc import RMRC
+from wbc.control.protocol import Controller
 from wbc.errors import ConfigError, SolverError, TargetError
 from wbc.model.robot_model import RobotModel
 from wbc.moves.conditions import MoveConstraint, MoveSample
@@ -53,53 +50,6 @@ def safety_constraint(limit: float = SAFETY_FORCE) -> MoveConstraint:
     return MoveConstraint("force", "xyz", "<", limit, mode="hard", frame="ee", name="safety_force")
 
 
-def make_controller(model: RobotModel, kind: str = "qp", *, arm_only: bool = True, lock_arm: bool = False,
-                    rows: Sequence[MoveConstraint] = (), dt: float = 0.002, **kwargs):
-    """A controller for :func:`run_move`: ``kind`` "qp" (wbc.QPController with its default constraint rows, plus
-    LockedJoints(["base"]) when ``arm_only`` and the model has a base, plus the rows of the ``rows`` constraints)
-    or "rmrc" (wbc.RMRC with ``lock_base=arm_only``; it cannot take rows). ``lock_arm=True`` (QP only, with
-    ``arm_only=False``): the arm's joints locked, the base alone moves (:class:`wbc.moves.DrivePath`).
-    ``kwargs`` go to the constructor."""
-    rows = list(rows)
-    for r in rows:
-        if not isinstance(r, MoveConstraint) or r.mode != "row":
-            raise ConfigError(f"rows must be MoveConstraints with mode 'row'; got {r!r}")
-    if kind == "qp":
-        cons = list(kwargs.pop("constraints", default_constraints(model)))
-        if arm_only and model.base is not None:
-            cons.append(LockedJoints(["base"]))
-        if lock_arm:
-            if arm_only or model.base is None:
-                raise ConfigError("lock_arm=True needs a model with a base and arm_only=False (the base must move)")
-            cons.append(LockedJoints([model.input_names[i] for i in range(model.n_base, model.nv)]))
-        cons.extend(r.row() for r in rows)
-        return QPController(model, dt=dt, constraints=cons, **kwargs)
-    if kind == "rmrc":
-        if lock_arm:
-            raise ConfigError("RMRC cannot lock the arm; use kind='qp' for a base-only drive")
-        if rows:
-            raise ConfigError("RMRC has no constraint rows; use kind='qp' for row constraints")
-        return RMRC(model, dt=dt, lock_base=arm_only, **kwargs)
-    raise ConfigError(f"unknown controller kind {kind!r}; valid: qp, rmrc")
-
-
-def takes_twist(controller) -> bool:
-    """Whether ``controller.velocity`` accepts a feed-forward ``twist``."""
-    try:
-        return "twist" in inspect.signature(controller.velocity).parameters
-    except (TypeError, ValueError):
-        return False
-
-
-def tracking_gain_of(controller) -> float | None:
-    """The linear tracking gain [1/s] of a controller's pose law (QPController's FrameTask gain, RMRC's or
-    PlacoController's k_lin), or None if it has none that can be read."""
-    if isinstance(controller, QPController) and controller.frame_task is not None:
-        return float(controller.frame_task.gain)
-    k = getattr(controller, "k_lin", None)
-    return float(k) if isinstance(k, (int, float)) else None
-
-
 def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Primitive,
              constraints: Sequence[MoveConstraint] = (), *, timeout: float = 30.0,
              safety_force: float = SAFETY_FORCE, arm_only: bool = True, tracking_gain: float | None = None,
@@ -108,8 +58,8 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
     robot's time passes, or the robot halts the arm (see the module docstring). Returns a :class:`MoveResult`.
 
     ``controller``: anything with ``velocity(q, T_world_ee[, twist]) -> v`` over ``model``'s inputs; ``model``: the
-    controller's :class:`wbc.RobotModel`; ``tracking_gain`` [1/s]: only for regulators over a controller without a
-    feed-forward twist whose gain cannot be read (:func:`tracking_gain_of`); ``record``: keep a trace;
+    controller's :class:`wbc.RobotModel`; ``tracking_gain`` [1/s]: only for regulators over a controller that is not
+    a :class:`wbc.control.protocol.Controller` (it takes no feed-forward twist); ``record``: keep a trace;
     ``on_tick``: called with each tick's sample after the step (e.g. to log ground truth in a simulation).
     Raises :class:`wbc.ConfigError` for an unusable set-up (before anything is commanded, or after commanding zero
     velocity if an arm-only move's controller turns out to move the base) and :class:`wbc.ConstraintSpecError` for
@@ -174,9 +124,7 @@ class MoveExecution:
         if not arm_only and (model.base is None or nb != 2):
             raise ConfigError("a whole-body move needs a differential-drive base model (the robot takes (v, omega)); "
                               "use arm_only=True")
-        self.feed_forward = takes_twist(controller) if not self.joint_space else False
-        if regs and not self.feed_forward and tracking_gain is None:
-            tracking_gain = tracking_gain_of(controller)
+        self.feed_forward = isinstance(controller, Controller) if not self.joint_space else False
         self.regset = RegulatorSet(regs, self.feed_forward, tracking_gain)
         self.named = sorted({c.frame for c in cons if c.frame not in ("ee", "world")})
         self.need_twist = any(c.quantity == "velocity" for c in cons)

@@ -425,7 +425,7 @@ class TeleopSession:
         k = int(np.argmin(margins))
         F = self.plant.ee_wrench("ee")[:3]
         ctrl = self.ctx.controllers["whole" if not self.base_locked and "whole" in self.ctx.controllers else "arm"]
-        status = getattr(ctrl, "status", "pseudo-inverse (no QP)")
+        status = ctrl.status
         return {"manipulability": float(m.manipulability(q, arm_only=True)),
                 "joint_margin_deg": math.degrees(float(margins[k])),
                 "joint_margin_joint": m.input_names[m.n_base + k] if m.base is not None else str(k),

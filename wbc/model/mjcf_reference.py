@@ -1,8 +1,8 @@
 """MuJoCo's own reading of an MJCF file, by which the controller's Pinocchio model of it is corrected and checked.
 
 :meth:`wbc.RobotModel.from_mjcf` builds its kinematics with Pinocchio's MJCF reader, which gets some files wrong
-without a word. The core may not import MuJoCo, so ``wbc`` registers :class:`MjcfReference` as the factory the core
-calls (:func:`wbc.model.robot_model.set_mjcf_reference`); this class compiles the file with MuJoCo and answers:
+without a word; wbc.model.mjcf_check corrects and checks that model with this class, which compiles the file with
+MuJoCo (only to read it: the plant's MuJoCo state is wbc.sim's) and answers:
 
 * :attr:`root_placements`: the pose in the world of each body hung directly under ``<worldbody>`` without a joint,
   read from the compiled ``body_pos``/``body_quat``, so whatever the file wrote (``quat``, ``euler``, ``axisangle``,
