@@ -70,7 +70,7 @@ def test_the_kernels_views_are_the_packers():
 def test_the_fast_path_allocates_its_buffers_from_the_table():
     robot = wbc.sim.mobile_wam("differential")
     ctrl = wbc.QPController(robot)
-    fast = ctrl._fast
+    fast = ctrl.fast_path
     table, n_float, n_int = layout(robot.nq, robot.nv, len(robot.arm_idx))
     assert fast.F.shape == (n_float,) and fast.I.shape == (n_int,)
     assert np.array_equal(table_of(fast.I), table)

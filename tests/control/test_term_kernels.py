@@ -97,7 +97,7 @@ def test_the_fast_path_packs_the_boxes_the_terms_return():
     q[robot.arm_idx] = [0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0]
     ctrl.frame_task.set_target(robot.fk(q))
     ctrl.build(q)
-    fast = ctrl._fast
+    fast = ctrl.fast_path
     vbox = ctrl.constraints[1].box(robot)
     n = int(fast.p[Param.N_VEL])
     assert n == len(vbox.lb_idx) and np.array_equal(fast.lim[Lim.VEL_HI, :n], vbox.ub_val)

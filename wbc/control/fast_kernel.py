@@ -16,7 +16,7 @@ from numba import njit
 from wbc.constraints.constraint import merge_bounds
 from wbc.constraints.joint_limit_damper import damper_bounds_sparse
 from wbc.control.fast_layout import Aux, Field, Lim, Param, WorkM, WorkV, table_of, view1, view2, view3
-from wbc.control.projected_hierarchy import add_projected_rows, projector_factors
+from wbc.control.projected_hierarchy import add_projected_rows, floor_metric, projector_factors
 from wbc.control.uniform_scale import uniform_scale
 from wbc.geometry.pose_error import pose_error_into
 from wbc.model.kinematics import RobotInfo, kin_views, whole_body
@@ -122,9 +122,7 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
         aux[Aux.BASE_COST] = wb
         add_base_weight(wb, nb, w)
     add_damping(damping_cost, w)
-    for i in range(nv):
-        if w[i] <= 0.0:
-            w[i] = 1e-9         # an input nothing else weighs: keeps the metric positive definite
+    floor_metric(w)             # an input nothing else weighs: keeps the metric positive definite
     # the metric acts in the null space, with the secondary terms, not in the range: Hp = pose + N^T W N (the
     # primary-only objective), H = Hp + N^T H2 N (S, in a Cholesky scratch matrix free until the scaling)
     S = wm[WorkM.HF]

@@ -16,6 +16,21 @@ from numba import njit
 
 from wbc.geometry.linalg import cho_solve, cholesky, matmul_into, sym_product
 
+#: the metric's weight of an input that no regularisation term weighs (keeps the metric positive definite)
+BARE_WEIGHT = 1e-9
+
+
+@njit(cache=True)
+def floor_metric(W: np.ndarray) -> None:
+    """W_ii = BARE_WEIGHT wherever W_ii <= 0: an input nothing else weighs keeps the metric positive definite. W is
+    the (n, n) metric or its diagonal (n,)."""
+    for i in range(W.shape[0]):
+        if W.ndim == 1:
+            if W[i] <= 0.0:
+                W[i] = BARE_WEIGHT
+        elif W[i, i] <= 0.0:
+            W[i, i] = BARE_WEIGHT
+
 
 @njit(cache=True)
 def add_projected_ws(J: np.ndarray, W: np.ndarray, H2: np.ndarray, c2: np.ndarray, H: np.ndarray, c: np.ndarray,

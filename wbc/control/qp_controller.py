@@ -46,7 +46,7 @@ import numpy as np
 from wbc.constraints import Constraint, ConstraintTerm, JointLimitDamper, TickContext, VelocityLimit
 from wbc.constraints.constraint import merge_bounds
 from wbc.control.fast_path import DefaultFastPath, default_terms
-from wbc.control.projected_hierarchy import add_projected
+from wbc.control.projected_hierarchy import add_projected, floor_metric
 from wbc.control.qp import QP
 from wbc.control.qp_solvers import make_backend
 from wbc.control.solve_checks import finalize, finalize_box
@@ -199,6 +199,12 @@ class QPController:
         self.last_qp: QP | None = None
 
     @property
+    def fast_path(self) -> DefaultFastPath | None:
+        """The compiled build of the default terms (wbc.control.fast_path) when it applies to this controller's
+        terms and was not turned off, else None (the modular build)."""
+        return self._fast
+
+    @property
     def scale_to_limits(self) -> bool:
         """Whether the objective is scaled uniformly into the velocity limits (see the module docstring)."""
         return self._scale_to_limits
@@ -254,8 +260,7 @@ class QPController:
                 task.accumulate(robot, kin, H2, c2)
             for task in self._regularizers:
                 task.accumulate(robot, kin, W, c)
-            bare = np.flatnonzero(np.diag(W) <= 0.0)
-            W[bare, bare] = 1e-9    # an input nothing else weighs: keeps the metric positive definite
+            floor_metric(W)
             measure = "arm" if self._climb is None else self._climb.measure
             for task in self._null_space_terms:  # a regulariser's own null-space part (BaseTask's null weight)
                 task.accumulate_null_space(robot, kin, H2, c2, W, measure)
