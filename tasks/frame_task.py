@@ -78,8 +78,9 @@ class FrameTask(Task):
 
     ``singular_damping`` (lambda_max, default 0.05) and ``singular_threshold`` (M_0, default 0.02) damp the pose
     task's pseudo-inverse near its singularities as RMRC does (lambda^2 = lambda_max^2 (1 - (M_J / M_0)^2) when
-    M_J = sqrt(det(J J^T)) < M_0, else 0): the QPController's projected hierarchy adds lambda^2 I to the objective;
-    elsewhere the pose task is undamped, as RMRC's is.
+    M_J = sqrt(det(J J^T)) < M_0, else 0, :func:`singular_damping`): the QPController's projected hierarchy adds
+    lambda^2 P^T P to the objective (P = I - N, the pose task's range-space projector); elsewhere the pose task is
+    undamped, as RMRC's is. The desired rate is :func:`pose_rate`, which RMRC and the compiled default build use too.
     """
 
     size = 6

@@ -102,6 +102,7 @@ class PlacoController:
 
     After each call: ``status`` ("ok" or "failed"), ``last_error`` (6,) pose error, ``last_manipulability`` the arm's
     manipulability M_arm at q (the climbed quantity, as RMRC's), ``last_dq`` placo's displacement over its own DoFs.
+    Implements :class:`wbc.control.protocol.Controller`.
     """
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, k_lin: float = 4.0, k_ang: float = 4.0,

@@ -113,7 +113,7 @@ class RMRC:
     starts, ``lock_base`` for arm-only moves.
 
     After each call: ``status`` ("ok"; "not run" before the first), ``last_error`` (6,) pose error,
-    ``last_manipulability`` the climbed manipulability at q.
+    ``last_manipulability`` the climbed manipulability at q. Implements :class:`wbc.control.protocol.Controller`.
     """
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, k_lin: float = 4.0, k_ang: float = 4.0,
