@@ -8,6 +8,8 @@ use: a :class:`HardStop` (halt the move and report), a :class:`Regulator` (adjus
 :func:`run_move` runs a move on a robot and returns a :class:`MoveResult`.
 """
 
+from wbc.control.factory import make_controller
+from wbc.control.protocol import takes_twist, tracking_gain_of
 from wbc.moves.condition import Condition
 from wbc.moves.drive_path import DrivePath, planar_pose
 from wbc.moves.go_to_pose import GoToPose
@@ -20,10 +22,7 @@ from wbc.moves.regulator import ForceRegulator, Regulator, RegulatorSet
 from wbc.moves.result import ConstraintEvent, MoveResult, MoveStatus, MoveTrace
 from wbc.moves.runner import (
            MoveExecution,
-           make_controller,
            run_move,
-           takes_twist,
-           tracking_gain_of,
 )
 from wbc.moves.sample import MoveSample
 from wbc.moves.spiral import Spiral
