@@ -39,7 +39,6 @@ from wbc.geometry.validation import positive
 from wbc.model.robot_model import RobotModel
 from wbc.moves.condition import Condition
 from wbc.moves.hard_stop import SAFETY_FORCE, HardStop, safety_constraint
-from wbc.moves.move_constraint import MoveConstraint
 from wbc.moves.primitive import MoveStart, Primitive
 from wbc.moves.qp_row import QpRow
 from wbc.moves.regulator import Regulator, RegulatorSet
