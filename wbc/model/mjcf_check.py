@@ -216,10 +216,11 @@ def _join_values(values: Mapping[str, float]) -> str:
     return ", ".join(f"{k}={v:.3f}" for k, v in values.items())
 
 
-def read_mjcf(path: str) -> tuple[pin.Model, Mapping[str, tuple[str, ...]] | None]:
+def read_mjcf(path: str) -> tuple[pin.Model, Mapping[str, tuple[str, ...]] | None, dict[str, dict[str, float]]]:
     """Pinocchio's model of an MJCF file, corrected and checked against the registered reference (MuJoCo's
     reading; :func:`set_mjcf_reference`), with the velocity limits of its ``velocity_limit:<joint>`` custom
-    numerics; and {body: its joints} from the reference (None when unchecked).
+    numerics; {body: its joints} from the reference (None when unchecked); and the file's named keyframes,
+    {name: {joint: value}} (empty when unchecked).
 
     Continuous joints become one-angle joints; jointless bodies under ``<worldbody>`` get back the placement
     Pinocchio 3.8 drops; then a :class:`ModelError` refuses a model that lacks joints MuJoCo has or whose bodies and
@@ -233,6 +234,7 @@ def read_mjcf(path: str) -> tuple[pin.Model, Mapping[str, tuple[str, ...]] | Non
         raise ModelError(f"cannot read MJCF {path!r}: {e}") from e
     model = angle_joints(model)
     body_joints = None
+    keyframes: dict[str, dict[str, float]] = {}
     if _MJCF_REFERENCE is None:
         warnings.warn(ModelWarning(f"MJCF {path!r} is loaded unchecked: no MuJoCo reference is registered "
                                    "(wbc.model.description.set_mjcf_reference)"), stacklevel=3)
@@ -241,7 +243,8 @@ def read_mjcf(path: str) -> tuple[pin.Model, Mapping[str, tuple[str, ...]] | Non
         _place_root_bodies(model, ref.root_placements)
         _check_against_reference(model, ref, path)
         body_joints = ref.body_joints
+        keyframes = dict(ref.keyframes)
     for name, limit in _mjcf_velocity_limits(path).items():
         if model.existJointName(name) and model.joints[model.getJointId(name)].nv == 1:
             model.velocityLimit[model.idx_vs[model.getJointId(name)]] = limit
-    return model, body_joints
+    return model, body_joints, keyframes

@@ -12,7 +12,9 @@ MuJoCo (only to read it: the plant's MuJoCo state is wbc.sim's) and answers:
   several becomes one composite joint in Pinocchio);
 * :attr:`framed_joints` and :attr:`first_root`: what explains a joint Pinocchio left out (it reads nothing below a
   ``<frame>`` element and only the first body tree under ``<worldbody>``);
-* :meth:`poses`: the world poses of the named bodies and sites for a configuration given by joint name.
+* :meth:`poses`: the world poses of the named bodies and sites for a configuration given by joint name;
+* :attr:`keyframes`: the file's named keyframes (``<keyframe><key name=... qpos=...>``), each as {joint: value}
+  over the named hinge and slide joints: the description's named postures.
 
 Joint positions mean what they mean in MuJoCo's ``qpos``: a value ``x`` for a hinge with ``ref="r"`` is ``qpos = x``.
 """
@@ -93,6 +95,9 @@ class MjcfReference:
         self.site_names: tuple[str, ...] = tuple(m.site(s).name for s in range(m.nsite) if m.site(s).name)
         self._qposadr = {m.joint(j).name: int(m.jnt_qposadr[j]) for j in range(m.njnt)
                          if int(m.jnt_type[j]) in _HINGE_SLIDE and m.joint(j).name}
+        self.keyframes: dict[str, dict[str, float]] = {
+            m.key(k).name: {name: float(m.key_qpos[k, adr]) for name, adr in self._qposadr.items()}
+            for k in range(m.nkey) if m.key(k).name}
 
     def poses(self, q: Mapping[str, float]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         """World poses (4, 4) of the named bodies and of the named sites, ``({body: T_world_body}, {site: ...})``,

@@ -21,7 +21,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import TargetError, unknown_name
+from wbc.errors import ModelError, TargetError, unknown_name
 from wbc.geometry.linalg import all_finite
 from wbc.model import description
 from wbc.model.base_model import BaseModel, base_model
@@ -40,7 +40,8 @@ class RobotModel:
     def __init__(self, full_model: pin.Model, ee_frame: str, base_joints: Sequence[str] | None = None,
                  base: str | None = None, arm_joints: Sequence[str] | None = None,
                  velocity_limits: dict[str, float] | None = None, source: str = "", *,
-                 body_joints: Mapping[str, Sequence[str]] | None = None) -> None:
+                 body_joints: Mapping[str, Sequence[str]] | None = None,
+                 keyframes: Mapping[str, Mapping[str, float]] | None = None) -> None:
         """The controller's model over ``full_model`` (every joint of the description).
 
         ``ee_frame``: the controlled frame; where a link and a joint share the name, the link's. ``base_joints``: the
@@ -50,8 +51,10 @@ class RobotModel:
         ``velocity_limits``: {joint: limit [rad/s or m/s]} overriding the description's; a used joint with neither
         gets DEFAULT_REVOLUTE_VELOCITY or DEFAULT_PRISMATIC_VELOCITY and one :class:`ModelWarning` names them all.
         ``body_joints``: {body: its joints} from the description, to name the joints Pinocchio merged into a
-        composite joint in errors. URDF ``continuous`` joints become one-angle revolute joints with limits +-inf;
-        limits of magnitude >= 1e300 are held as +-inf. Raises :class:`ModelError` for what cannot be used.
+        composite joint in errors. ``keyframes``: the description's named configurations, {name: {joint: value}}; those
+        that give every arm joint become the arm's named postures (:attr:`postures`). URDF ``continuous`` joints become
+        one-angle revolute joints with limits +-inf; limits of magnitude >= 1e300 are held as +-inf. Raises
+        :class:`ModelError` for what cannot be used.
         """
         self.source = source
         self.base: BaseModel | None = base_model(base)
@@ -73,6 +76,10 @@ class RobotModel:
         self.n_base = self.base.n_inputs if self.base else 0
         self.nv = self.n_base + len(self.arm_idx)
         self.input_names: tuple[str, ...] = (self.base.input_names if self.base else ()) + self.arm_joints
+        #: the arm's named postures from the description (MJCF keyframes): {name: (n_arm,) joint positions}
+        self.postures: dict[str, np.ndarray] = {
+            name: np.array([values[j] for j in self.arm_joints], dtype=float)
+            for name, values in (keyframes or {}).items() if all(j in values for j in self.arm_joints)}
         self._yaw_i = int(self.base_idx[2]) if self.base else -1
         # limits: base positions are unbounded; |limit| >= 1e300 means none; velocity limits per input
         self.q_min = description.held_limits(model.lowerPositionLimit)
@@ -176,9 +183,17 @@ class RobotModel:
         and sites are more than 1e-6 m or 1e-6 rad from MuJoCo's at the neutral and three seeded configurations.
         """
         path = str(path)
-        model, body_joints = read_mjcf(path)
+        model, body_joints, keyframes = read_mjcf(path)
         return cls(model, ee_frame, base_joints, base, arm_joints, velocity_limits, source=path,
-                   body_joints=body_joints)
+                   body_joints=body_joints, keyframes=keyframes)
+
+    def posture(self, name: str) -> np.ndarray:
+        """The arm's named posture ``name`` from the description's keyframes, (n_arm,) joint positions [rad or m] in
+        :attr:`arm_joints` order (a copy), or :class:`ModelError` naming the postures the description has."""
+        if name not in self.postures:
+            raise ModelError(f"the description has no arm posture {name!r}; it names "
+                             f"{', '.join(sorted(self.postures)) or 'none (no MJCF keyframe gives every arm joint)'}")
+        return self.postures[name].copy()
 
     # ---------------------------------------------------------------- checks
     def check_q(self, q: np.ndarray, finite: bool = True) -> np.ndarray:
