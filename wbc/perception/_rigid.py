@@ -59,12 +59,6 @@ def rigid(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     return out
 
 
-def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
-    """Angle of the rotation R_a^T R_b [rad]: arccos((trace - 1) / 2), clipped to [0, pi]."""
-    c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0
-    return float(np.arccos(np.clip(c, -1.0, 1.0)))
-
-
 def frozen(a, dtype=np.float64) -> np.ndarray:
     """A read-only float64 copy of ``a`` (values at the public surface, never shared buffers)."""
     out = np.array(a, dtype=dtype)

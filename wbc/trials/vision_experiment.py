@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wbc.errors import ConfigError
+from wbc.geometry.rotations import rotation_angle
 from wbc.perception import Fiducial, StereoCalibration, StereoReading, StereoTagPipeline
 from wbc.sim.cameras import DEFAULT_DEGRADATION
 
@@ -55,12 +56,6 @@ def _checked(distance, angle_deg, samples, mode) -> tuple[float, float, int]:
     if mode not in MODES:
         raise ConfigError(f"unknown mode {mode!r}; valid modes: {', '.join(MODES)}")
     return d, a, int(samples)
-
-
-def _rotation_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
-    """Angle of the rotation R_a^T R_b [deg]."""
-    c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0
-    return math.degrees(math.acos(min(1.0, max(-1.0, c))))
 
 
 def _opt(x: float) -> float | None:
@@ -248,7 +243,7 @@ def measure_vision(distance: float, angle_deg: float = 0.0, samples: int = 20, m
             if obs.has_pose:
                 detected[k] = True
                 pos_err[k] = obs.T_left_tag[:3, 3] - T_true[:3, 3]
-                rot_err[k] = _rotation_deg(obs.T_left_tag[:3, :3], T_true[:3, :3])
+                rot_err[k] = math.degrees(rotation_angle(obs.T_left_tag[:3, :3], T_true[:3, :3]))
     finally:
         rig.close()
     return VisionResult(distance_m=d, angle_deg=a, mode=mode, seed=s,
