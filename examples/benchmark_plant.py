@@ -41,7 +41,7 @@ import sys
 import time
 
 import numpy as np
-from wbc.sim import Plant, approach_pose, build_scene, mobile_wam, solve_arm
+from wbc.sim import GroundTruth, Plant, approach_pose, build_scene, mobile_wam, solve_arm
 from wbc.sim.exercise import push_and_pull
 
 import wbc
@@ -127,11 +127,11 @@ def run_cycle(plant: Plant, robot: wbc.RobotModel, ctrl, rng: np.random.Generato
         t2 = clock()
         tick_t.append(t2 - t0)
         step_t.append(t2 - t1)
-    s = plant.truth.plug_state()
+    s = GroundTruth(plant).plug_state()
     return {"tick_s": tick_t, "step_s": step_t, "ctrl_s": ctrl_t, "sim_s": len(tick_t) * dt, "inserted": s.inserted,
             "hole": s.inserted_hole, "held_at_end": s.held, "hole_reached_at_s": t_found,
-            "bottomed_out_at_s": t_bottom, "max_penetration_m": plant.truth.max_penetration,
-            "max_plug_speed_m_s": plant.truth.max_plug_speed}
+            "bottomed_out_at_s": t_bottom, "max_penetration_m": GroundTruth(plant).max_penetration,
+            "max_plug_speed_m_s": GroundTruth(plant).max_plug_speed}
 
 
 def benchmark(args) -> dict:
@@ -217,7 +217,7 @@ def campaign(args) -> dict:
         plant = Plant.from_scene(scene, seed=seed, arm_q=solve_arm(robot, T0))
         ctrl = wbc.RMRC(robot, dt=plant.control_period, lock_base=True, k_null=0.0)
         tr = push_and_pull(plant, robot, ctrl).arrays()
-        s = plant.truth.plug_state()
+        s = GroundTruth(plant).plug_state()
         # estimation error against the truth passed through the estimator's own low-pass filter (what is left is the
         # estimate's error, not the filter's lag), and the raw difference (lag included)
         f_true = tr["f_true"][:, 2]
@@ -233,8 +233,8 @@ def campaign(args) -> dict:
         pulled = (tr["phase"] == "pull") & tr["held"]
         runs.append({"seed": seed, "offset_mm": r * 1e3, "tilt_deg": np.degrees(tilt).tolist(),
                      "inserted": bool(s.inserted), "hole": s.inserted_hole, "held_at_end": bool(s.held),
-                     "max_penetration_um": plant.truth.max_penetration * 1e6,
-                     "max_plug_speed_m_s": plant.truth.max_plug_speed,
+                     "max_penetration_um": GroundTruth(plant).max_penetration * 1e6,
+                     "max_plug_speed_m_s": GroundTruth(plant).max_plug_speed,
                      "max_pull_estimate_N": float(tr["f_est"][pulled, 2].max()) if pulled.any() else None,
                      "force_error_contact_N": {"mean": float(err.mean()), "p95": float(np.percentile(err, 95)),
                                                "max": float(err.max())} if err.size else None,
@@ -242,7 +242,7 @@ def campaign(args) -> dict:
                                                         "p95": float(np.percentile(err_raw, 95))} if err.size else None,
                      "min_push_estimate_N": float(tr["f_est"][:, 2].min())})
         print(f"seed {seed:3d} offset {r * 1e3:4.1f} mm inserted {s.inserted!s:5} "
-              f"pen {plant.truth.max_penetration * 1e6:5.1f} um", flush=True)
+              f"pen {GroundTruth(plant).max_penetration * 1e6:5.1f} um", flush=True)
     ins = [r for r in runs if r["inserted"]]
     loose = [r for r in runs if not r["inserted"]]
     return {

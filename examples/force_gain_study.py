@@ -27,7 +27,7 @@ import sys
 import time
 
 import numpy as np
-from wbc.sim import Plant, approach_pose, build_scene, mobile_wam, solve_arm
+from wbc.sim import GroundTruth, Plant, approach_pose, build_scene, mobile_wam, solve_arm
 
 from wbc.moves import make_controller
 from wbc.moves.force_servo import SOURCE_GAINS, force_step
@@ -52,12 +52,12 @@ def run_study(scale: float = SCALE, duration: float = 2.0, seed: int = 0, contro
         true_fz = []
         wall = time.perf_counter()
         res, m = force_step(plant, ctrl, model, gain=scale * g, target=TARGET, duration=duration,
-                            on_tick=lambda s, p=plant, out=true_fz: out.append(p.truth.wrench()[2]))
+                            on_tick=lambda s, p=plant, out=true_fz: out.append(GroundTruth(p).wrench()[2]))
         wall = time.perf_counter() - wall
         tr = res.trace.arrays()
         results.append({"source_gain": g, "gain": scale * g, "status": res.status.value, "metrics": m,
                         "t": tr["t"] - tr["t"][0], "f": tr["wrench"][:, 2], "f_true": np.asarray(true_fz),
-                        "true_peak": float(np.min(true_fz)), "plug_held": plant.truth.plug_state().held,
+                        "true_peak": float(np.min(true_fz)), "plug_held": GroundTruth(plant).plug_state().held,
                         "wall_s": wall})
     return {"scale": scale, "target": TARGET, "gap": gap, "seed": seed, "controller": controller,
             "duration": duration, "results": results}

@@ -17,7 +17,7 @@ import pathlib
 import sys
 
 import numpy as np
-from wbc.sim import Plant
+from wbc.sim import GroundTruth, Plant
 
 from wbc.executive import Executive, StrategyParams, build_tree
 from wbc.trials.insertion_trial import default_scene
@@ -39,14 +39,14 @@ def record_trial(start, seed: int, vision: str) -> dict:
 
     def recorded_step() -> None:
         step()
-        x, y, yaw = plant.truth.base_pose()
+        x, y, yaw = GroundTruth(plant).base_pose()
         ox, oy, _, _ = plant.base_odometry()
         f = plant.ee_wrench("ee")
         rows.append((plant.time(), x, y, yaw, ox, oy, f[2], math.hypot(f[0], f[1]), ctx.phase))
 
     plant.step = recorded_step                      # the plant's own step, with a recorder behind it
     res = Executive(ctx, build_tree("vs-fi", ctx)).run()
-    hole = plant.truth.plug_state().inserted_hole
+    hole = GroundTruth(plant).plug_state().inserted_hole
     plant.close()
     return {"rows": rows, "result": res, "hole": hole, "scene": scene,
             "phases": [(p.name, p.t_start, p.t_end, p.label) for p in ctx.log.phases]}

@@ -14,9 +14,9 @@ from wbc.sim.paths import ASSETS_DIR, MOBILE_WAM_XML
 from wbc.lazy_exports import lazy_exports
 
 _LAZY = {
-    "Plant": "plant", "PlantConfig": "plant", "Faults": "plant",
+    "Plant": "plant", "PlantConfig": "plant_config", "Faults": "plant_faults", "SENSORS": "plant_sensors",
+    "PlantIndex": "plant_index", "PlugStatus": "plug",
     "PlugState": "ground_truth", "GroundTruth": "ground_truth",
-    "SENSORS": "plant",
     "Scene": "scene", "SceneConfig": "scene", "ContactParams": "scene", "build_scene": "scene", "build_spec": "scene",
     "default_board_pose": "scene", "HOLES": "scene", "SCENE_XML": "scene",
     "approach_pose": "poses", "solve_arm": "poses",

@@ -378,6 +378,12 @@ class CameraRenderer:
     def closed(self) -> bool:
         return self._renderer is None
 
+    @property
+    def context(self):
+        """The renderer over this camera's own GL context (``mujoco.Renderer`` or its EGL / OSMesa stand-in), or None
+        once closed."""
+        return self._renderer
+
     def __enter__(self) -> CameraRenderer:
         return self
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from wbc.sim.ground_truth import GroundTruth
 from wbc.sim.plant import Plant
 
 from wbc.model.robot_model import RobotModel
@@ -23,7 +24,7 @@ class PushTrace:
     t: list[float] = field(default_factory=list)
     phase: list[str] = field(default_factory=list)
     f_est: list[np.ndarray] = field(default_factory=list)      # ee_wrench(), ee axes
-    f_true: list[np.ndarray] = field(default_factory=list)     # truth.wrench(), ee axes
+    f_true: list[np.ndarray] = field(default_factory=list)     # GroundTruth.wrench(), ee axes
     depth: list[float] = field(default_factory=list)           # plug tip depth beyond the board surface
     held: list[bool] = field(default_factory=list)
     inserted: list[bool] = field(default_factory=list)
@@ -45,6 +46,7 @@ def push_and_pull(plant: Plant, robot: RobotModel, controller, *, base_pose=(0.0
     import time as _time
 
     trace = PushTrace()
+    truth = GroundTruth(plant)
     q = robot.neutral()
     if robot.base is not None:
         q[robot.base_idx] = base_pose
@@ -88,11 +90,11 @@ def push_and_pull(plant: Plant, robot: RobotModel, controller, *, base_pose=(0.0
             trace.step_time.append(now - t_step)
             trace.tick_time.append(now - t_tick)
         if record:
-            st = plant.truth.plug_state()
+            st = truth.plug_state()
             trace.t.append(t)
             trace.phase.append(phase)
             trace.f_est.append(F)
-            trace.f_true.append(plant.truth.wrench())
+            trace.f_true.append(truth.wrench())
             trace.depth.append(st.depth)
             trace.held.append(st.held)
             trace.inserted.append(st.inserted)

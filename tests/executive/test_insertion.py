@@ -174,7 +174,9 @@ def test_a_spurious_force_reading_is_caught_by_the_check_and_the_next_attempt_su
     assert "did not hold" in second.spiral["reason"] and second.spiral["phase"] == pytest.approx(math.pi)
     assert second.spiral["start_radius"] == pytest.approx(first.spiral["radius_end"] - 0.003, abs=1e-6)
     assert res.attempts == 2 and res.check_passed and second.outcome == "plug held"
-    assert plant.truth.plug_state().inserted_hole == "target"
+    from wbc.sim import GroundTruth
+
+    assert GroundTruth(plant).plug_state().inserted_hole == "target"
 
 
 def test_a_plug_in_the_neighbouring_hole_is_a_failure():

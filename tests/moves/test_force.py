@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from wbc.sim import Plant, PlantConfig, approach_pose, solve_arm
+from wbc.sim import GroundTruth, Plant, PlantConfig, approach_pose, solve_arm
 
 import wbc
 
@@ -32,7 +32,7 @@ def _static_push(robot, scene, seed, force, offset=(0.015, 0.0)):
                 break
             if p.time() > t_hold + 0.3:
                 est.append(p.ee_wrench())
-                true.append(p.truth.wrench())
+                true.append(GroundTruth(p).wrench())
         p.command_arm_velocity(v)
         p.step()
     assert t_hold is not None, "never reached the push force"
@@ -51,7 +51,7 @@ def test_static_push_estimate_matches_the_wrist_sensor(robot, scene, seed, force
     assert np.abs(f_est[3:] - f_true[3:]).max() < 0.3
     # tick by tick, the filtered estimate stays within a few newtons of the truth
     assert np.abs(est[:, 2] - true[:, 2]).max() < 3.0
-    assert p.truth.max_penetration < 1e-3
+    assert GroundTruth(p).max_penetration < 1e-3
 
 
 def test_free_arm_reads_no_force(robot, scene):
@@ -67,7 +67,7 @@ def test_free_arm_reads_no_force(robot, scene):
     w = np.array(w)
     assert np.abs(w.mean(axis=0)[:3]).max() < 0.15
     assert 0.02 < w[:, 2].std() < 1.0
-    np.testing.assert_allclose(p.truth.wrench(), 0.0, atol=0.05)
+    np.testing.assert_allclose(GroundTruth(p).wrench(), 0.0, atol=0.05)
 
 
 def _noise_free_push(robot, scene, offset):
@@ -90,7 +90,7 @@ def test_noise_free_estimate_is_exact_in_any_frame(robot, scene):
     world-frame estimate is the base-frame one turned by the odometry's yaw."""
     p = _noise_free_push(robot, scene, offset=(0.0, 0.02))
     for frame in ("ee", "base"):
-        est, true = p.ee_wrench(frame), p.truth.wrench(frame)
+        est, true = p.ee_wrench(frame), GroundTruth(p).wrench(frame)
         assert np.abs(true[:3]).max() > 5.0
         np.testing.assert_allclose(est, true, atol=0.05 + 0.01 * np.abs(true).max())
     yaw = p.base_odometry()[2]
@@ -103,13 +103,13 @@ def test_noise_free_estimate_is_exact_in_any_frame(robot, scene):
 def test_external_torques_are_the_arm_jacobian_transpose_of_the_wrench(robot, scene):
     """tau_ext (noise-free) = J_arm^T F for the true contact wrench F at the ee (world axes), the WAM's relation."""
     p = _noise_free_push(robot, scene, offset=(0.02, 0.0))
-    q = np.concatenate([[0, 0, 0], p.truth.arm_positions()])
+    q = np.concatenate([[0, 0, 0], GroundTruth(p).arm_positions()])
     J = robot.arm_jacobian(q)
-    F = p.truth.wrench("world")
+    F = GroundTruth(p).wrench("world")
     # the held plug's weight also loads the joints: add it as a wrench about the ee
-    w = p._m_plug * p._gravity
-    c = p.data.xipos[p.model.body("plug").id] - p.truth.ee_pose()[:3, 3]
+    w = p.plug_weight
+    c = p.data.xipos[p.model.body("plug").id] - GroundTruth(p).ee_pose()[:3, 3]
     F_total = F + np.concatenate([w, np.cross(c, w)])
-    tau = p.truth.external_torques()
+    tau = GroundTruth(p).external_torques()
     assert np.abs(tau).max() > 1.0
     np.testing.assert_allclose(tau, J.T @ F_total, atol=0.05 * np.abs(tau).max())

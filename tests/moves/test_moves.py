@@ -201,7 +201,7 @@ def test_joint_pose_quintic_reference_peaks_at_the_speed_limit():
 
 
 # ================================================================================ the runner on the plant
-from wbc.sim import Plant, approach_pose, solve_arm  # noqa: E402
+from wbc.sim import GroundTruth, Plant, approach_pose, solve_arm  # noqa: E402
 
 #: board (x, y) [m] of the contact point: between the target and the right hole, above the row (no hole under it)
 CLEAR = (0.025, 0.02)
@@ -251,10 +251,10 @@ def test_touch_stops_in_the_tick_the_threshold_is_crossed(robot, scene, q_board,
     assert 0.3 < res.duration < 1.0                          # 5 mm at 10 mm/s, plus the build-up
     assert math.isnan(res.progress) and res.distance > 0.004
     # the zero command went out with the stop: the servo reference no longer moves
-    q_ref = plant.truth.arm_reference()
+    q_ref = GroundTruth(plant).arm_reference()
     for _ in range(25):
         plant.step()
-    np.testing.assert_allclose(plant.truth.arm_reference(), q_ref, atol=1e-12)
+    np.testing.assert_allclose(GroundTruth(plant).arm_reference(), q_ref, atol=1e-12)
     assert abs(plant.ee_wrench()[2]) < 30.0
     json.dumps(res.to_dict(trace=True))
 
@@ -268,7 +268,7 @@ def test_go_to_pose_completes_with_progress_one(robot, scene, q_board, rmrc):
     assert res.distance == pytest.approx(0.03, abs=1e-3)
     assert res.displacement @ res.T_start[:3, 2] == pytest.approx(-0.03, abs=1e-3)
     assert res.duration == pytest.approx(1.0, abs=0.2)      # 30 mm at 30 mm/s with the feed-forward
-    true_move = plant.truth.ee_pose()[:3, 3] - (approach_pose(scene, standoff=0.005, offset=CLEAR))[:3, 3]
+    true_move = GroundTruth(plant).ee_pose()[:3, 3] - (approach_pose(scene, standoff=0.005, offset=CLEAR))[:3, 3]
     assert np.linalg.norm(true_move - res.displacement) < 1e-3
 
 
@@ -299,7 +299,7 @@ def test_regulator_holds_minus_14N_while_sliding(robot, scene, q_board, rmrc):
     steady = tr["t"] - tr["t"][0] > 0.2
     assert abs(fz[steady].mean() + 14.0) < 1.0 and fz[steady].std() < 1.0
     assert np.abs(fz[steady] + 14.0).max() < 3.5
-    assert plant.truth.plug_state().held and not plant.truth.plug_state().inserted
+    assert GroundTruth(plant).plug_state().held and not GroundTruth(plant).plug_state().inserted
 
 
 def test_safety_force_limit_halts_a_collision(robot, scene, q_board, rmrc):
@@ -332,7 +332,7 @@ def test_joint_pose_deploys_the_arm(robot, scene, q_board, rmrc):
     assert res.status is MoveStatus.COMPLETED and res.progress == 1.0
     assert res.duration == pytest.approx(prim.duration, abs=0.3)
     assert np.abs(plant.arm_positions() - HOME_ARM).max() < prim.tolerance
-    np.testing.assert_allclose(plant.truth.base_pose(), 0.0, atol=1e-4)            # the base held still
+    np.testing.assert_allclose(GroundTruth(plant).base_pose(), 0.0, atol=1e-4)            # the base held still
 
 
 def test_lost_heartbeat_halts_the_move(robot, scene, q_board, rmrc):
@@ -409,7 +409,7 @@ def test_whole_body_move_drives_base_and_arm(robot, scene, q_board):
     back[2, 3] = -0.05
     res = run_move(plant, ctrl, robot, GoToPose(back, max_lin_speed=0.05, frame="ee"), timeout=3.0, arm_only=False)
     assert res.completed
-    true_move = plant.truth.ee_pose()[:3, 3] - approach_pose(scene, standoff=0.005, offset=CLEAR)[:3, 3]
+    true_move = GroundTruth(plant).ee_pose()[:3, 3] - approach_pose(scene, standoff=0.005, offset=CLEAR)[:3, 3]
     assert np.linalg.norm(true_move - res.displacement) < 2e-3
     with pytest.raises(wbc.ConfigError, match="differential-drive"):
         run_move(plant, make_controller(mobile_wam(None), "rmrc"), mobile_wam(None), Velocity(np.zeros(6)),
@@ -433,10 +433,10 @@ def test_a_failing_controller_faults_the_move_and_stops_the_arm(robot, scene, q_
     plant = _plant(scene, q_board)
     res = run_move(plant, _FailsAfter(rmrc, 50), robot, Velocity([0, 0, -0.02, 0, 0, 0]), timeout=2.0)
     assert res.status is MoveStatus.FAULTED and "infeasible (test)" in res.message and res.ticks == 50
-    q_ref = plant.truth.arm_reference()
+    q_ref = GroundTruth(plant).arm_reference()
     for _ in range(10):
         plant.step()
-    np.testing.assert_allclose(plant.truth.arm_reference(), q_ref, atol=1e-12)
+    np.testing.assert_allclose(GroundTruth(plant).arm_reference(), q_ref, atol=1e-12)
 
 
 def test_hard_limits_on_a_named_frame_position_and_on_the_ee_speed(robot, scene, q_board, rmrc):

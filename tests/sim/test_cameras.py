@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 import pytest
 import wbc.sim
-from wbc.sim import MOBILE_WAM_XML, Plant, PlantConfig
+from wbc.sim import MOBILE_WAM_XML, GroundTruth, Plant, PlantConfig
 from wbc.sim import cameras as C
 from wbc.sim.tags import BOARD_TAG, tag_corners
 
@@ -57,7 +57,7 @@ def test_camera_model_numbers_and_pose_against_the_plant_truth():
     assert cm.baseline == pytest.approx(0.12, abs=1e-12)
     # the nominal relative pose is the true one, at a panned and tilted head (a rigid mount): right is 12 cm to the
     # left camera's right (+x), same axes
-    T_true = np.linalg.inv(plant.truth.camera_pose("left")) @ plant.truth.camera_pose("right")
+    T_true = np.linalg.inv(GroundTruth(plant).camera_pose("left")) @ GroundTruth(plant).camera_pose("right")
     assert np.abs(T_true - np.eye(4)).max() > 0.1                      # not trivially the identity
     np.testing.assert_allclose(cm.T_left_right, T_true, atol=1e-12)
     np.testing.assert_allclose(cm.T_left_right[:3, 3], [0.12, 0.0, 0.0], atol=1e-12)
@@ -181,7 +181,7 @@ def test_one_renderer_per_camera_kept_and_reused():
         left, right = rendered(plant.camera_images)
         renderers = plant.cameras.renderers
         assert len(renderers) == 2 and renderers[0] is not renderers[1]
-        assert renderers[0]._renderer is not renderers[1]._renderer        # a GL context each
+        assert renderers[0].context is not renderers[1].context            # a GL context each
         assert [r.camera for r in renderers] == ["left", "right"] and all(r.trimmed for r in renderers)
         stamp = plant.camera_stamp
         for _ in range(40):                                                 # 80 ms: past one frame period
@@ -247,8 +247,8 @@ def test_trimmed_drawing_draws_what_a_camera_sees_and_the_tag_the_same():
     params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
     params.cornerRefinementWinSize = 3
     det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11), params)
-    T_cw = np.linalg.inv(plant.truth.camera_pose("left"))
-    T_wt = plant.truth.site_pose(BOARD_TAG.name)
+    T_cw = np.linalg.inv(GroundTruth(plant).camera_pose("left"))
+    T_wt = GroundTruth(plant).site_pose(BOARD_TAG.name)
     P = (T_cw @ T_wt)[:3] @ np.c_[tag_corners(BOARD_TAG.black_size), np.ones(4)].T
     uv = (plant.camera_model.K @ P).T
     uv = uv[:, :2] / uv[:, 2:]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import wbc.sim
-from wbc.sim import Faults, Plant, PlantConfig
+from wbc.sim import Faults, GroundTruth, Plant, PlantConfig
 
 import wbc
 from wbc.robot_interface import RobotInterface
@@ -68,14 +68,14 @@ def test_arm_tracks_a_velocity_command_within_torque_limits():
     p = Plant(seed=1, arm_q=READY)
     qdot = np.zeros(7)
     qdot[0] = 0.3
-    q0 = p.truth.arm_positions()
+    q0 = GroundTruth(p).arm_positions()
     servo_max = np.zeros(7)
     for _ in range(500):
         p.command_arm_velocity(qdot)
         p.step()
-        servo_max = np.maximum(servo_max, np.abs(p.truth.servo_torques()))
-    q1 = p.truth.arm_positions()
-    v = p.truth.arm_velocities()
+        servo_max = np.maximum(servo_max, np.abs(GroundTruth(p).servo_torques()))
+    q1 = GroundTruth(p).arm_positions()
+    v = GroundTruth(p).arm_velocities()
     assert v[0] == pytest.approx(0.3, rel=0.02)
     assert q1[0] - q0[0] == pytest.approx(0.3 * 1.0, abs=0.01)
     assert np.abs(q1[1:] - q0[1:]).max() < 2e-3
@@ -84,7 +84,7 @@ def test_arm_tracks_a_velocity_command_within_torque_limits():
     p.command_arm_velocity(np.array([10.0, 0, 0, 0, 0, 0, 0]))
     for _ in range(200):
         p.step()
-    assert p.truth.arm_velocities()[0] == pytest.approx(p.qdot_max[0], rel=0.03)
+    assert GroundTruth(p).arm_velocities()[0] == pytest.approx(p.qdot_max[0], rel=0.03)
 
 
 def test_torque_limits_hold_against_an_immovable_board():
@@ -100,10 +100,10 @@ def test_torque_limits_hold_against_an_immovable_board():
     for _ in range(1000):
         p.command_arm_velocity(qdot)
         p.step()
-        worst = np.maximum(worst, np.abs(p.truth.servo_torques()) / p.tau_max)
+        worst = np.maximum(worst, np.abs(GroundTruth(p).servo_torques()) / p.tau_max)
     assert worst.max() == pytest.approx(1.0, abs=1e-9)      # some joint saturated ...
     assert np.all(worst <= 1.0 + 1e-9)                        # ... and none went past its limit
-    assert p.truth.max_penetration < 1e-3
+    assert GroundTruth(p).max_penetration < 1e-3
 
 
 def test_base_honours_the_non_holonomic_constraint():
@@ -113,18 +113,18 @@ def test_base_honours_the_non_holonomic_constraint():
     lateral = []
     for _ in range(1500):
         p.step()
-        lateral.append(p.truth.base_velocity_body()[1])
-    fwd, lat, wz = p.truth.base_velocity_body()
+        lateral.append(GroundTruth(p).base_velocity_body()[1])
+    fwd, lat, wz = GroundTruth(p).base_velocity_body()
     assert fwd == pytest.approx(0.4, rel=1e-3) and wz == pytest.approx(0.5, rel=1e-3)
     assert np.abs(lateral).max() < 5e-4
     assert abs(np.sum(lateral) * p.control_period) < 2e-3       # sideways drift [m] over the 3 s arc
     # commands above the limits are clipped; a stop command stops it
     p.command_base(5.0, 0.0)
     p.run(1.0)
-    assert p.truth.base_velocity_body()[0] == pytest.approx(p.base_limits[0], rel=1e-3)
+    assert GroundTruth(p).base_velocity_body()[0] == pytest.approx(p.base_limits[0], rel=1e-3)
     p.command_base(0.0, 0.0)
     p.run(1.0)
-    assert np.abs(p.truth.base_velocity_body()).max() < 1e-6
+    assert np.abs(GroundTruth(p).base_velocity_body()).max() < 1e-6
 
 
 def test_odometry_rate_and_noise():
@@ -137,7 +137,7 @@ def test_odometry_rate_and_noise():
         x, y, yaw, stamp = p.base_odometry()
         if stamp != last:
             stamps.append(stamp)
-            res.append(np.array([x, y, yaw]) - p.truth.base_pose())
+            res.append(np.array([x, y, yaw]) - GroundTruth(p).base_pose())
             last = stamp
     stamps, res = np.array(stamps), np.array(res)
     np.testing.assert_allclose(np.diff(stamps), 0.1, atol=1e-9)          # 10 Hz
@@ -166,7 +166,7 @@ def _run_scripted(seed, faults=None, ticks=400):
         p.command_base(0.2, 0.1)
         p.step()
         out.append(np.concatenate([p.arm_positions(), p.arm_velocities(), p.external_torques(), p.ee_wrench(),
-                                   p.base_odometry(), p.truth.arm_positions(), p.truth.base_pose()]))
+                                   p.base_odometry(), GroundTruth(p).arm_positions(), GroundTruth(p).base_pose()]))
     return np.array(out)
 
 
@@ -201,20 +201,20 @@ def test_heartbeat_stop_halts_the_arm_and_clear_halt_resumes():
         p.step()
         assert p.time() < t_stop + 0.06
     assert p.time() - t_stop == pytest.approx(0.05, abs=0.0045)
-    q_halt = p.truth.arm_positions()
+    q_halt = GroundTruth(p).arm_positions()
     for _ in range(250):
         p.command_arm_velocity(qdot)
         p.step()
     assert p.arm_halted()
-    assert abs(p.truth.arm_positions()[0] - q_halt[0]) < 0.01       # held (a few mrad of coasting, no more)
-    assert abs(p.truth.arm_velocities()[0]) < 1e-3
+    assert abs(GroundTruth(p).arm_positions()[0] - q_halt[0]) < 0.01       # held (a few mrad of coasting, no more)
+    assert abs(GroundTruth(p).arm_velocities()[0]) < 1e-3
     assert any(name == "arm_halted" for _, name, _ in p.events)
     p.clear_halt()
     for _ in range(100):
         p.heartbeat()
         p.command_arm_velocity(qdot)
         p.step()
-    assert not p.arm_halted() and p.truth.arm_velocities()[0] == pytest.approx(0.3, rel=0.05)
+    assert not p.arm_halted() and GroundTruth(p).arm_velocities()[0] == pytest.approx(0.3, rel=0.05)
 
 
 def test_heartbeat_loss_window():
@@ -241,12 +241,12 @@ def test_dropped_samples_return_the_previous_sample():
     p.run(0.5)
     np.testing.assert_array_equal(p.arm_positions(), q_before)     # stale, not None
     assert p.base_odometry() == odom_before                         # stamp unchanged tells the client
-    assert p.truth.arm_positions()[0] - q_before[0] > 0.2
+    assert GroundTruth(p).arm_positions()[0] - q_before[0] > 0.2
     p.faults.sensor_drop_prob = 0.5
     p.run(2.0)
     n_ok, n_drop = p.sample_counts["joints"], p.drop_counts["joints"]
     assert 0.4 < n_drop / (n_ok + n_drop) < 0.8
-    assert abs(p.arm_positions()[0] - p.truth.arm_positions()[0]) < 0.01
+    assert abs(p.arm_positions()[0] - GroundTruth(p).arm_positions()[0]) < 0.01
 
 
 def test_command_delay_and_loss():
@@ -255,7 +255,7 @@ def test_command_delay_and_loss():
         p.command_arm_velocity(np.array([0.5, 0, 0, 0, 0, 0, 0]))
         for k in range(50):
             p.step()
-            if p.truth.arm_reference()[0] != READY[0]:
+            if GroundTruth(p).arm_reference()[0] != READY[0]:
                 return k
         return None
 
@@ -268,12 +268,12 @@ def test_released_plug_falls_to_the_floor_and_rests():
     p = Plant(seed=0, arm_q=READY)
     p.release_gripper()
     p.run(1.5)
-    s = p.truth.plug_state()
+    s = GroundTruth(p).plug_state()
     assert s.dropped and not s.held and not s.inserted
     z = p.data.xpos[p.model.body("plug").id][2]
     assert 0.0 < z < 0.035            # lying or standing on its head (the plug is 29 mm long)
-    assert np.abs(p.data.qvel[p._plug_dof:p._plug_dof + 3]).max() < 0.01
-    x0 = p.truth.ee_pose()[0, 3]
+    assert np.abs(GroundTruth(p).plug_velocity()).max() < 0.01
+    x0 = GroundTruth(p).ee_pose()[0, 3]
     assert abs(p.data.xpos[p.model.body("plug").id][0] - x0) < 0.2      # not thrown across the room
-    assert p.truth.max_floor_penetration < 0.02                          # a 1 m fall: transient, see wbc.sim.scene
+    assert GroundTruth(p).max_floor_penetration < 0.02              # a 1 m fall: transient, see wbc.sim.scene
     assert any(name == "gripper_released" and why == "commanded" for _, name, why in p.events)

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from wbc.sim import Plant, approach_pose, solve_arm
+from wbc.sim import GroundTruth, Plant, approach_pose, solve_arm
 from wbc.sim.exercise import push_and_pull
 
 import wbc
@@ -38,7 +38,7 @@ def _pull_held_rows(tr):
 
 def test_aligned_push_inserts_through_the_fins_and_bottoms_out(robot, scene):
     plant, tr = _run(robot, scene)
-    s = plant.truth.plug_state()
+    s = GroundTruth(plant).plug_state()
     assert s.inserted and s.inserted_hole == "target"
     assert s.depth > plant.config.fin_band[1]                         # past the fin band: bottomed out on its head
     assert s.depth == pytest.approx(scene.plug_head_depth, abs=5e-4)
@@ -49,7 +49,7 @@ def test_aligned_push_inserts_through_the_fins_and_bottoms_out(robot, scene):
     # and no false bottom-out inside the band: the -40 N stop came at the head
     stop = np.argmax(tr["phase"] == "dwell")
     assert tr["depth"][stop] > 0.025
-    assert plant.truth.max_penetration < 1e-3
+    assert GroundTruth(plant).max_penetration < 1e-3
 
 
 @pytest.mark.parametrize("offset", [(0.004, 0.0), (0.0, -0.005), (0.0035, 0.0035)])
@@ -57,22 +57,22 @@ def test_push_offset_beyond_the_capture_range_does_not_insert(robot, scene, offs
     """The rounded, tapered nose centres the plug from up to about the hole's radius (3 mm) off the axis (see the next
     test); from 4 mm or more it stops on the panel's surface at the -40 N bound."""
     plant, tr = _run(robot, scene, offset=offset)
-    s = plant.truth.plug_state()
+    s = GroundTruth(plant).plug_state()
     assert not s.inserted and s.held
     push = _push_rows(tr)
     assert tr["depth"][push].max() < 0.001                             # the tip stays on the surface
     assert tr["f_est"][push, 2].min() <= -40.0                          # it pressed on the panel instead
-    assert plant.truth.max_penetration < 1e-3
+    assert GroundTruth(plant).max_penetration < 1e-3
 
 
 def test_tapered_nose_centres_a_2mm_offset(robot, scene):
     plant, _ = _run(robot, scene, offset=(0.0, 0.002))
-    assert plant.truth.plug_state().inserted_hole == "target"
+    assert GroundTruth(plant).plug_state().inserted_hole == "target"
 
 
 def test_the_plant_knows_which_hole(robot, scene):
     plant, _ = _run(robot, scene, hole="left")
-    s = plant.truth.plug_state()
+    s = GroundTruth(plant).plug_state()
     assert s.inserted and s.inserted_hole == "left"
 
 
@@ -81,7 +81,7 @@ def test_pulling_an_inserted_plug_reads_above_20N_before_the_gripper_lets_go(rob
     pulled = _pull_held_rows(tr)
     assert pulled.any()
     assert tr["f_est"][pulled, 2].max() > 20.0
-    s = plant.truth.plug_state()
+    s = GroundTruth(plant).plug_state()
     assert not s.held and s.inserted and not s.dropped
     why = [w for _, name, w in plant.events if name == "gripper_released"]
     assert why and why[0].startswith("pulled")
@@ -101,7 +101,7 @@ def test_pulling_a_loose_plug_reads_under_5N(robot, scene, case):
     pulled = _pull_held_rows(tr)
     assert pulled.sum() > 100
     assert tr["f_est"][pulled, 2].max() < 5.0
-    s = plant.truth.plug_state()
+    s = GroundTruth(plant).plug_state()
     assert s.held and not s.inserted and s.depth < 0.0                  # the plug came back out with the gripper
 
 
@@ -114,10 +114,10 @@ def test_seeded_runs_stay_bounded(robot, scene):
         r, a = 0.006 * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
         tilt = rng.uniform(-1, 1, 2) * math.radians(2.0)
         plant, tr = _run(robot, scene, seed=seed, offset=(r * math.cos(a), r * math.sin(a)), tilt=tuple(tilt))
-        s = plant.truth.plug_state()
-        assert plant.truth.max_penetration < 1e-3, seed
-        assert plant.truth.max_plug_speed < 0.5, seed
+        s = GroundTruth(plant).plug_state()
+        assert GroundTruth(plant).max_penetration < 1e-3, seed
+        assert GroundTruth(plant).max_plug_speed < 0.5, seed
         assert np.all(np.isfinite(tr["f_true"])), seed
         assert s.inserted_hole in (None, "target"), seed
         assert s.held or s.inserted, seed
-        assert np.linalg.norm(plant.truth.ee_pose()[:3, 3] - plant.truth.hole_pose()[:3, 3]) < 0.1, seed
+        assert np.linalg.norm(GroundTruth(plant).ee_pose()[:3, 3] - GroundTruth(plant).hole_pose()[:3, 3]) < 0.1, seed

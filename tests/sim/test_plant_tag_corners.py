@@ -5,7 +5,7 @@ stamps and dropped frames, it is seeded, and a tag hidden behind other geometry 
 import numpy as np
 import pytest
 import wbc.sim
-from wbc.sim import Plant, approach_pose, build_scene, solve_arm
+from wbc.sim import Plant, approach_pose, build_scene, plant_sensors, solve_arm
 from wbc.sim.tags import BOARD_TAG, WRIST_TAG
 
 import wbc
@@ -75,17 +75,17 @@ def test_a_hidden_tag_is_not_seen(monkeypatch):
     plant = _parked()
     seen = plant.camera_tag_corners()
     assert BOARD_TAG.tag_id in seen[0] and BOARD_TAG.tag_id in seen[1]
-    truth_site = plant.truth.site_pose
+    true_site = plant_sensors.site_pose
 
-    def behind_the_board(name):
-        T = truth_site(name)
+    def behind_the_board(model, data, name):
+        T = true_site(model, data, name)
         if name == BOARD_TAG.name:
             T = T.copy()
             T[:3, 3] -= 0.05 * T[:3, 2]          # 5 cm behind the printed face, inside / behind the panel
         return T
 
-    monkeypatch.setattr(plant.truth, "site_pose", behind_the_board)
-    plant._corners = None                          # a new frame
+    monkeypatch.setattr(plant_sensors, "site_pose", behind_the_board)
+    plant.discard_camera_frames()                  # a new frame
     hidden = plant.camera_tag_corners()
     assert BOARD_TAG.tag_id not in hidden[0] and BOARD_TAG.tag_id not in hidden[1]
 

@@ -159,7 +159,7 @@ def test_tag_images_decode_as_36h11():
 def test_rendered_tags_decode_with_the_projected_corner_order():
     """Both cameras see the board tag as id 0 with OpenCV's corner order at the projected true corners; with the
     arm deployed the left camera sees the wrist tag (id 1). Clean images (no degradation)."""
-    from wbc.sim import Plant, PlantConfig, approach_pose, solve_arm
+    from wbc.sim import GroundTruth, Plant, PlantConfig, approach_pose, solve_arm
 
     det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11))
     clean = PlantConfig(camera_degradation=None)
@@ -172,8 +172,8 @@ def test_rendered_tags_decode_with_the_projected_corner_order():
             corners, ids, _ = det.detectMarkers(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY))
             assert ids is not None and tag.tag_id in ids.ravel(), (cam, ids)
             found = corners[list(ids.ravel()).index(tag.tag_id)][0]
-            T_wc = plant.truth.camera_pose(cam)
-            T_wt = plant.truth.site_pose(tag.name)
+            T_wc = GroundTruth(plant).camera_pose(cam)
+            T_wt = GroundTruth(plant).site_pose(tag.name)
             P = tag_corners(tag.black_size) @ T_wt[:3, :3].T + T_wt[:3, 3]
             Pc = (P - T_wc[:3, 3]) @ T_wc[:3, :3]
             uv = Pc @ plant.camera_intrinsics(cam).T

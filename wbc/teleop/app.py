@@ -60,11 +60,13 @@ class TeleopApp(Page):
 
     # ------------------------------------------------------------------ page
     def _build(self) -> None:
+        from wbc.sim import GroundTruth
+
         s, gui, session = self.server, self.server.gui, self.session
         s.scene.set_up_direction("+z")
         self.view = SceneView(s, session.meshes)
         f = session.frame
-        frame_camera(s, session.plant.truth.base_pose(), session.scene.hole_pose("target")[:3, 3])
+        frame_camera(s, GroundTruth(session.plant).base_pose(), session.scene.hole_pose("target")[:3, 3])
         self.gizmo = s.scene.add_transform_controls("/target", scale=0.2, position=tuple(f.target[:3, 3]),
                                                     wxyz=tuple(wxyz_of(f.target)))
         self.gizmo.on_update(self._on_gizmo)

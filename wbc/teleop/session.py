@@ -307,7 +307,9 @@ class TeleopSession:
             self._begin_strategy(action[1])
 
     def _begin_strategy(self, name: str) -> None:
-        if not self.plant.truth.plug_state().held:
+        from wbc.sim import GroundTruth
+
+        if not GroundTruth(self.plant).plug_state().held:
             raise ConfigError("the gripper holds no plug: press Reset to start again")
         self.ctx.halt_motion()
         self.ctx = self._context(self.controller)
@@ -319,11 +321,13 @@ class TeleopSession:
         self.message = f"{name.upper()} running"
 
     def _end_strategy(self, stopped: bool = False) -> None:
+        from wbc.sim import GroundTruth
+
         ex = self._executive
         if stopped:
             ex.stop("stopped by the user")
         res = ex.finish()
-        hole = self.plant.truth.plug_state().inserted_hole
+        hole = GroundTruth(self.plant).plug_state().inserted_hole
         ok = res.success and hole == "target" and not stopped
         reason = res.reason
         if res.success and hole != "target":

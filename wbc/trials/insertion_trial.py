@@ -105,12 +105,15 @@ def rough_alignment(plant, model: RobotModel, offset: tuple[float, float] = (0.0
     """T_<frame>_hole: the true pose of ``hole`` in the robot's ``frame`` (ground truth: the base's true planar pose
     and the arm's true joints in ``model``), its origin moved by ``offset`` (hole x, hole y) [m] in the board's
     plane. The stand-in for the visual servo's alignment."""
+    from wbc.sim import GroundTruth
+
+    truth = GroundTruth(plant)
     q = model.neutral()
     if model.base is not None:
-        q[model.base_idx] = plant.truth.base_pose()
-    q[model.arm_idx] = plant.truth.arm_positions()
+        q[model.base_idx] = truth.base_pose()
+    q[model.arm_idx] = truth.arm_positions()
     T_world_frame = model.fk(q, frame) if frame != "world" else np.eye(4)
-    T = np.linalg.inv(T_world_frame) @ plant.truth.hole_pose(hole)
+    T = np.linalg.inv(T_world_frame) @ truth.hole_pose(hole)
     T[:3, 3] += T[:3, :3] @ np.array([offset[0], offset[1], 0.0])
     return T
 
@@ -134,7 +137,7 @@ def run_insertion(seed: int = 0, *, controller: str = "qp", max_offset: float = 
     ``record``: keep the force trace, with the wrist sensor's ``true_force`` alongside; ``scene``/``plant_config``:
     a non-default :class:`wbc.sim.Scene` / :class:`wbc.sim.PlantConfig`.
     """
-    from wbc.sim import HOLES, Plant
+    from wbc.sim import HOLES, GroundTruth, Plant
 
     seed = _check_seed(seed)
     if controller not in CONTROLLERS:
@@ -160,6 +163,7 @@ def run_insertion(seed: int = 0, *, controller: str = "qp", max_offset: float = 
     scene = scene if scene is not None else default_scene()
     model = default_model()
     plant = Plant.from_scene(scene, seed=seed, arm_q=np.array(STOW_ARM), config=plant_config)
+    truth = GroundTruth(plant)
     ctrl = make_controller(model, controller, dt=plant.control_period)
     deploy = run_move(plant, ctrl, model, JointPose(DEPLOY_ARM, max_speed=1.0), timeout=10.0, record=False)
     if not deploy.completed:
@@ -168,11 +172,11 @@ def run_insertion(seed: int = 0, *, controller: str = "qp", max_offset: float = 
     truth_f: list = []
 
     def log_truth(_sample) -> None:
-        truth_f.append(plant.truth.wrench()[:3])
+        truth_f.append(truth.wrench()[:3])
 
     fi = ForceInsertion(model, ctrl, cfg)
     res = fi.run(plant, T_align, record=record, on_tick=log_truth if (record and true_force) else None)
-    st = plant.truth.plug_state()
+    st = truth.plug_state()
     trace = res.trace
     if trace is not None and truth_f:
         trace = replace(trace, true_force=np.array(truth_f))
@@ -181,7 +185,7 @@ def run_insertion(seed: int = 0, *, controller: str = "qp", max_offset: float = 
     return InsertionTrialResult(
         success=bool(res.check_passed and st.inserted_hole == "target"), trace=trace, **fields,
         hole=st.inserted_hole, seed=seed, offset=drawn, controller=controller, deploy_time_s=deploy.duration,
-        max_penetration_m=float(plant.truth.max_penetration), max_plug_speed_m_s=float(plant.truth.max_plug_speed),
+        max_penetration_m=float(truth.max_penetration), max_plug_speed_m_s=float(truth.max_plug_speed),
         wall_time_s=time.perf_counter() - wall0,
         extra={"aligned_on": hole, "max_offset_m": max_offset, "plug_held_at_end": bool(st.held),
                "plug_dropped": bool(st.dropped)})

@@ -77,13 +77,13 @@ def start_base_pose(scene, start) -> tuple[float, float, float]:
 def board_tag_visible(start, scene=None) -> bool:
     """Whether the board tag can be seen from ``start`` (some head angle shows it whole to both cameras, nothing in
     the way: :meth:`wbc.sim.GroundTruth.board_tag_view`), with the arm stowed. Ground truth, for choosing starts."""
-    from wbc.sim import Plant
+    from wbc.sim import GroundTruth, Plant
 
     scene = scene if scene is not None else default_scene()
     plant = Plant.from_scene(scene, seed=0, base_pose=start_base_pose(scene, start),
                              arm_q=np.array(StrategyParams().stow_arm))
     try:
-        return plant.truth.board_tag_view() is not None
+        return GroundTruth(plant).board_tag_view() is not None
     finally:
         plant.close()
 
@@ -139,7 +139,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     (:class:`wbc.campaign.faults.FaultRates` or a dict of its fields; None: none), scheduled from the seed; the record's
     ``faults`` then counts each fault injected and recovered. ``on_step`` (if given) is called as
     ``on_step(plant, ctx)`` after every control period (e.g. to record the run for a replay)."""
-    from wbc.sim import Plant
+    from wbc.sim import GroundTruth, Plant
 
     if strategy not in STRATEGIES:
         raise ConfigError(f"unknown strategy {strategy!r}; valid: {', '.join(STRATEGIES)}")
@@ -163,7 +163,8 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     def watch(text: str) -> None:
         # ground truth for the record only: where the base really parked, relative to the hole
         if "drive up:" in text or "refine the park:" in text:
-            truth["park" if "refine" in text else "park_first"] = _base_in_hole_frame(plant.truth.base_pose(), T_hole)
+            park = _base_in_hole_frame(GroundTruth(plant).base_pose(), T_hole)
+            truth["park" if "refine" in text else "park_first"] = park
         if say is not None:
             say(text)
 
@@ -182,7 +183,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
                     on_step(plant, ctx)
             finally:
                 res = ex.finish()
-        st = plant.truth.plug_state()
+        st = GroundTruth(plant).plug_state()
         hole = st.inserted_hole
         success = res.success and hole == "target"
         reason = res.reason
