@@ -16,10 +16,12 @@ Drawing is trimmed to what a camera sees: no shadows, reflections, skybox, haze 
 decor, only geom groups 0 and 1 (all the scene's geoms: group 0 the collision bodies, board, floor and plug, group 1
 the visual and tag geoms), and no multisampling. With the scene's 4x MSAA kept, the plant's view of the board is
 pixel-identical to MuJoCo's default drawing; without it only polygon silhouettes change (under 1 % of the pixels),
-not the tags' corners, which are texture features (the same to 0.01 px). Measured per 1024x768 image on software EGL
-(llvmpipe, 2 cores shared with other jobs; low to high load): default drawing 40-90 ms, trimmed with 4x MSAA
-24-57 ms (most of that saving is the floor's reflection pass), trimmed 11-22 ms. :func:`degrade` takes 9-13 ms per
-image (the plant's former version 29-36 ms, 22 ms of it in ``Generator.standard_normal``, now a table lookup).
+not the tags' corners, which are texture features (the same to 0.01 px). The trimmed drawing is several times faster
+than the default one (see README).
+
+Degradation (:func:`degrade`): out = round(clip(contrast (G * img - 127.5) + 127.5 + noise_sigma n, 0, 255)), G a
+Gaussian blur, n per-pixel standard normal noise (:func:`gaussian_noise`: a quantile table indexed by 16-bit uniform
+draws).
 """
 
 from __future__ import annotations
@@ -38,17 +40,15 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 
 from wbc.errors import ConfigError  # noqa: E402
-from wbc.geometry.validation import positive  # noqa: E402
+from wbc.geometry.validation import finite, positive  # noqa: E402
 
 #: the scene flags (``MjvScene.flags``) the trimmed drawing turns off
 TRIMMED_RENDER_FLAGS = ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_HAZE", "mjRND_POST_PROCESSING")
 #: the geom groups the cameras draw (0: collision bodies, board, floor, plug; 1: visual and tag geoms)
 CAMERA_GEOM_GROUPS = (0, 1)
 #: the default image degradation (contrast [-], blur sigma [px], noise sigma [grey levels]) of :func:`degrade`, used by
-#: the plant and the vision rig: chosen by examples/calibrate_vision_realism.py (examples/results/vision_realism.md)
-#: so that the rendered pipeline reproduces SPEC 5's sensor (3.6 mm spread at 1.5 m, mean error under 2 cm to 3 m,
-#: detection falling past 3 m). NOTES' (0.4, 1.5, 5.0) suited a cornerSubPix pipeline; the edge-line refinement
-#: averages noise along whole edges and needs more of it
+#: the plant and the vision rig: chosen by examples/calibrate_vision_realism.py so that the rendered pipeline
+#: reproduces SPEC 5's sensor (examples/results/vision_realism.md)
 DEFAULT_DEGRADATION: tuple[float, float, float] = (0.2, 0.8, 17.0)
 
 _OPENCV_FROM_MUJOCO = np.diag([1.0, -1.0, -1.0])
@@ -85,10 +85,7 @@ class StereoCameraModel:
         if not 0.0 < self.fovy_deg < 180.0:
             raise ConfigError(f"fovy_deg must lie in (0, 180) deg; got {self.fovy_deg}")
         for name in ("cx", "cy"):
-            v = float(getattr(self, name))
-            if not math.isfinite(v):
-                raise ConfigError(f"{name} must be finite; got {v}")
-            object.__setattr__(self, name, v)
+            object.__setattr__(self, name, finite(name, getattr(self, name)))
         T = np.array(self.T_left_right, dtype=float)
         if T.shape != (4, 4) or not np.all(np.isfinite(T)):
             raise ConfigError(f"T_left_right must be a finite (4, 4) transform; got shape {T.shape}")

@@ -1,7 +1,13 @@
-"""World poses and rotations of MuJoCo frames read from an ``MjData`` whose kinematics are current.
+"""World poses and rotations of MuJoCo frames read from an ``MjData`` whose kinematics are current, and MuJoCo's own
+quaternion conversions.
 
 A pose is the (4, 4) homogeneous T_world_frame = [[R, p], [0, 1]] with R the frame's ``xmat`` (row-major 3x3) and p
 its ``xpos`` [m]. Named frames for wrenches: "world" (R = I), "base" (the ``base_center`` site) or any site by name.
+
+:func:`mj_quat_from_matrix` and :func:`mj_matrix_from_quat` are ``mju_mat2Quat`` and ``mju_quat2Mat``: what the sim
+writes back into a model (spec quaternions, mocap poses) or reads out of one stays bit for bit MuJoCo's. They are not
+:func:`wbc.geometry.rotations.quat_from_matrix` / ``matrix_from_quat``: MuJoCo's quaternion may have w < 0 (the
+same rotation), and its arithmetic differs in the last bits (MuJoCo does not normalise the quaternion first).
 """
 
 from __future__ import annotations
@@ -10,6 +16,20 @@ import mujoco
 import numpy as np
 
 from wbc.errors import ConfigError
+
+
+def mj_quat_from_matrix(R: np.ndarray) -> np.ndarray:
+    """(4,) unit quaternion (w, x, y, z) of a rotation matrix by MuJoCo's ``mju_mat2Quat``."""
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
+    return q
+
+
+def mj_matrix_from_quat(quat: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation matrix of a unit quaternion (w, x, y, z) by MuJoCo's ``mju_quat2Mat``."""
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
+    return R.reshape(3, 3)
 
 
 def pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:

@@ -59,6 +59,7 @@ from wbc.sim.scene import (  # noqa: E402
 )
 
 from wbc.errors import ConfigError, TargetError  # noqa: E402
+from wbc.geometry.validation import finite_vector  # noqa: E402
 from wbc.robot_interface import RobotInterface  # noqa: E402
 
 __all__ = ["SENSORS", "Faults", "Plant", "PlantConfig"]
@@ -156,12 +157,8 @@ class Plant(RobotInterface):
         self._plug.restore_model()
         mujoco.mj_resetData(m, d)
         self._faults.restore_model()
-        base = np.asarray(base_pose, dtype=float)
-        if base.shape != (3,) or not np.all(np.isfinite(base)):
-            raise TargetError(f"base_pose must be finite (x, y, yaw); got {base_pose}")
-        q_arm = np.zeros(7) if arm_q is None else np.asarray(arm_q, dtype=float)
-        if q_arm.shape != (7,) or not np.all(np.isfinite(q_arm)):
-            raise TargetError(f"arm_q must be 7 finite joint angles; got {arm_q}")
+        base = finite_vector("base_pose (x, y, yaw)", base_pose, 3, TargetError)
+        q_arm = np.zeros(7) if arm_q is None else finite_vector("arm_q (joint angles)", arm_q, 7, TargetError)
         if np.any(q_arm < self._q_lo) or np.any(q_arm > self._q_hi):
             raise TargetError(f"arm_q {np.round(q_arm, 3)} is outside the joint ranges {self._q_lo} .. {self._q_hi}")
         d.qpos[ix.base_q] = base
@@ -323,15 +320,11 @@ class Plant(RobotInterface):
         self._faults.send(self._tick, "arm", qdot)
 
     def command_base(self, v: float, omega: float) -> None:
-        cmd = np.array([v, omega], dtype=float)
-        if not np.all(np.isfinite(cmd)):
-            raise TargetError(f"base command must be finite (v, omega); got {(v, omega)}")
+        cmd = finite_vector("base command (v, omega)", (v, omega), 2, TargetError)
         self._faults.send(self._tick, "base", np.clip(cmd, -self.base_limits, self.base_limits))
 
     def command_pan_tilt(self, pan: float, tilt: float) -> None:
-        cmd = np.array([pan, tilt], dtype=float)
-        if not np.all(np.isfinite(cmd)):
-            raise TargetError(f"pan-tilt command must be finite; got {(pan, tilt)}")
+        cmd = finite_vector("pan-tilt command (pan, tilt)", (pan, tilt), 2, TargetError)
         ix = self._index
         self._faults.send(self._tick, "pan_tilt", np.clip(cmd, ix.ptu_lo, ix.ptu_hi))
 

@@ -1,10 +1,10 @@
-"""Compiled (numba) kernels of the plant's per-tick bookkeeping: the joint servo's reference, the sensor samples, and
-the force estimate's wrench map. Same arithmetic, in the same order, as the NumPy code they replace (the plant's
-docstring states the model); compiled on first use and cached on disk (``cache=True``).
+"""Compiled (numba) kernels of the plant's per-period bookkeeping: the joint servo's reference, the sensor samples, and
+the force estimate's wrench map. Same arithmetic, in the same order, as the NumPy code they replace (the model is
+stated in :mod:`wbc.sim.plant` and :mod:`wbc.sim.plant_sensors`); compiled on first use and cached on disk
+(``cache=True``).
 
-They exist for speed only (issue 4 item 8): each one replaces 4-15 small NumPy calls, whose call overheads (about
-0.3 us each) were most of the plant's Python cost per 2 ms tick, with one call of about 0.2 us plus 0.05 us per
-argument.
+They exist for speed only: each one replaces several small NumPy calls, whose call overheads dominate the plant's
+Python cost per control period, with one compiled call (examples/benchmark_plant.py measures the loop).
 """
 
 from __future__ import annotations

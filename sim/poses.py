@@ -18,7 +18,7 @@ def approach_pose(scene: Scene, hole: str = "target", standoff: float = 0.02,
                   offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """T_world_ee with the plug's axis along the hole's (ee z into the board), ee x pointing down the board (-y of the
     board), the tip ``standoff`` [m] in front of the surface and ``offset`` (board x, board y) [m] from the hole's
-    centre. A negative stand-off puts the tip behind the surface. (:func:`wbc.executive.insertion.tool_pose_at` on the
+    centre. A negative stand-off puts the tip behind the surface. (:func:`wbc.geometry.tool_pose.tool_pose_at` on the
     hole's true pose.)"""
     from wbc.geometry.tool_pose import tool_pose_at
 

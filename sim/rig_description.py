@@ -11,17 +11,11 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+from wbc.sim.frames import pose
 from wbc.sim.scene import Scene
 from wbc.sim.tags import BOARD_TAG, WRIST_TAG
 
 _FLIP = np.diag([1.0, -1.0, -1.0])
-
-
-def _pose(xpos, xmat) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = np.asarray(xmat).reshape(3, 3)
-    T[:3, 3] = xpos
-    return T
 
 
 def nominal_mounts(scene: Scene, camera: str = "left", tilt_body: str = "ptu_tilt", ee_site: str = "ee") -> dict:
@@ -29,13 +23,13 @@ def nominal_mounts(scene: Scene, camera: str = "left", tilt_body: str = "ptu_til
     m = scene.model
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    T_tilt = _pose(d.xpos[m.body(tilt_body).id], d.xmat[m.body(tilt_body).id])
+    T_tilt = pose(d.xpos[m.body(tilt_body).id], d.xmat[m.body(tilt_body).id])
     cam = m.camera(camera).id
-    T_cam = _pose(d.cam_xpos[cam], d.cam_xmat[cam].reshape(3, 3) @ _FLIP)
+    T_cam = pose(d.cam_xpos[cam], d.cam_xmat[cam].reshape(3, 3) @ _FLIP)
     ee, wrist, tag = (m.site(n).id for n in (ee_site, WRIST_TAG.name, BOARD_TAG.name))
-    T_ee = _pose(d.site_xpos[ee], d.site_xmat[ee])
-    T_wrist = _pose(d.site_xpos[wrist], d.site_xmat[wrist])
-    T_tag = _pose(d.site_xpos[tag], d.site_xmat[tag])
+    T_ee = pose(d.site_xpos[ee], d.site_xmat[ee])
+    T_wrist = pose(d.site_xpos[wrist], d.site_xmat[wrist])
+    T_tag = pose(d.site_xpos[tag], d.site_xmat[tag])
     inv = np.linalg.inv
     return {"T_tilt_left": inv(T_tilt) @ T_cam, "T_ee_wrist": inv(T_ee) @ T_wrist,
             "T_tag_hole": inv(T_tag) @ scene.hole_pose("target")}

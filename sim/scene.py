@@ -14,23 +14,20 @@
 * **Plug** (scene.xml): tapered nose of two capsules (a 2.0 mm radius tip leading the 2.8 mm shank's rounded end;
   0.2 mm radial clearance in the hole), a head 16 mm across whose front face bottoms out at 26 mm of tip depth. Its
   mass is ``plug_mass`` (50 g, against about 9 g for the real plug): MuJoCo's constraint stiffness is set per unit of
-  acceleration, so the weld and contact compliance scale with 1/mass (NOTES); at 50 g the gripper weld gives way by
-  under 0.05 mm at 40 N. The fins that need force to pass are a detent force law the plant applies (see
-  :mod:`wbc.sim.plant`), not geoms. Measured capture range: the rounded nose centres itself and inserts from up to
-  about the hole's radius off the axis (2.7-3.6 mm over 100 seeded pushes, by direction and tilt); from 4 mm on it
-  stops on the surface. Sliding over the hole under the -14 N contact hold is another matter: the nose drops in
-  and catches only where it passes within about 1.5-2 mm of the axis, so SPEC 8's spiral needs a pitch of about
-  3 mm (:mod:`wbc.executive.insertion` has the measurements).
+  acceleration, so the weld and contact compliance scale with 1/mass (NOTES), and the heavier plug keeps the gripper
+  weld stiff. The fins that need force to pass are a detent force law the plant applies (:mod:`wbc.sim.plug`), not
+  geoms. The rounded nose centres itself and inserts from up to about the hole's radius off the axis; sliding over
+  the hole under the contact hold, it catches only nearer the axis, which sets the search spiral's pitch (see
+  README).
 * **Contact** (NOTES' measured settings): plug-vs-board and plug-vs-floor only through explicit ``<pair>`` elements,
   ``solref`` 0.002 1, ``solimp`` 0.95 0.99 0.0005 0.5 2, friction 0.3, ``condim`` 3, ``solreffriction`` 0.02 1,
   margin 0; physics at 1 ms, implicitfast, elliptic cone, Newton, 100 iterations. Nose and shank are paired with
-  every board geom, the head only with the rings (it can reach the panel only through a hole). Measured: contact
-  penetration under 0.1 mm in 100 seeded pushes to 40 N; held against the surface the plug creeps tangentially by
-  a fraction of a millimetre per second (MuJoCo's soft friction), so a static push relaxes slowly unless a regulator
-  holds it. The floor only catches a dropped
-  plug: a 1 m fall meets it at about 4 m/s, which no contact stops within a millimetre at 1 ms steps, and NOTES'
-  stiff setting bounces the light plug away (2.5 m/s sideways); ``floor_contact`` is softer (``solref`` 0.005 1,
-  ``solimp`` 0.9 0.95 0.001: about 9 mm of transient penetration, the plug settles within 0.1 m of where it fell).
+  every board geom, the head only with the rings (it can reach the panel only through a hole). Held against the
+  surface the plug creeps tangentially (MuJoCo's soft friction), so a static push relaxes slowly unless a regulator
+  holds it. The floor only catches a dropped plug: a 1 m fall meets it at about 4 m/s, which no contact stops within
+  a millimetre at 1 ms steps and which the board's stiff setting would bounce away, so ``floor_contact`` is softer
+  (``solref`` 0.005 1, ``solimp`` 0.9 0.95 0.001): the plug sinks in for a moment (centimetres at most) and settles
+  near where it fell.
 * **Welds**: ``gripper_hold`` (gripper -> plug, tip on the ee site, active at start: the spring gripper) and
   ``retention`` (board -> plug, inactive; the plant writes the current relative pose into its ``eq_data`` and switches
   it on at bottom-out). Both stiff (``weld_solref`` 0.002 1, ``weld_solimp`` 0.99 0.999 0.001).
@@ -38,8 +35,8 @@
   velocity actuator (``arm_kd`` [Nm s/rad]) forming the 500 Hz joint servo tau = kp (q_ref - q) + kd (qd_ref - qd),
   clamped by the joints' ``actuatorfrcrange`` (SPEC 2's 25, 20, 15, 15, 5, 5, 5 Nm). Gravity compensation is MuJoCo's
   body ``gravcomp`` on the arm bodies, outside that clamp: with this description's masses the gravity load alone on
-  j2 is 17-25 Nm at the deployed poses against 20 Nm, so counting it against the limit leaves an arm that sags
-  (the plant's docstring has the numbers). The base: three velocity actuators at the ``base_center`` site in the
+  j2 is 17-25 Nm at the deployed poses against 20 Nm, so counting it against the limit leaves an arm that sags.
+  The base: three velocity actuators at the ``base_center`` site in the
   base's own frame, forward (``base_kv`` [N s/m], fed v), lateral (``base_kv_lateral``, fed 0: the wheels' no-slip
   constraint as a stiff damper) and yaw (``base_kv_yaw`` [Nm s/rad], fed omega). Pan and tilt: position servos
   (``ptu_kp``, ``ptu_kv``).
@@ -65,10 +62,12 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
+from wbc.sim.frames import mj_quat_from_matrix  # noqa: E402
 from wbc.sim.paths import ASSETS_DIR  # noqa: E402
 from wbc.sim.tags import BOARD_TAG, WRIST_TAG  # noqa: E402
 
 from wbc.errors import ConfigError  # noqa: E402
+from wbc.geometry.validation import positive  # noqa: E402
 
 SCENE_XML = str(ASSETS_DIR / "scene.xml")
 
@@ -149,13 +148,12 @@ class SceneConfig:
         R = T[:3, :3]
         if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0.0:
             raise ConfigError("board_pose's rotation block is not a proper rotation matrix")
-        positive = {"hole_radius": self.hole_radius, "hole_spacing": self.hole_spacing, "hole_tile": self.hole_tile,
+        positives = {"hole_radius": self.hole_radius, "hole_spacing": self.hole_spacing, "hole_tile": self.hole_tile,
                     "panel_thickness": self.panel_thickness, "plug_mass": self.plug_mass, "timestep": self.timestep,
                     "base_kv": self.base_kv, "base_kv_yaw": self.base_kv_yaw,
                     "base_kv_lateral": self.base_kv_lateral, "ptu_kp": self.ptu_kp}
-        for name, value in positive.items():
-            if not (np.isfinite(value) and value > 0.0):
-                raise ConfigError(f"{name} must be a positive number; got {value}")
+        for name, value in positives.items():
+            positive(name, value)
         if self.hole_boxes < 6:
             raise ConfigError(f"hole_boxes must be at least 6 to make a round hole; got {self.hole_boxes}")
         if not self.hole_radius < self.hole_tile < self.hole_spacing / 2.0:
@@ -192,12 +190,6 @@ class Scene:
         T = self.T_world_board.copy()
         T[:3, 3] = self.hole_centers_world[HOLES.index(name)]
         return T
-
-
-def _quat_from_matrix(R: np.ndarray) -> np.ndarray:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
-    return q
 
 
 def _add_box(body, name: str, center_xy, half_xy, yaw: float, cfg: SceneConfig):
@@ -257,7 +249,10 @@ def _add_pair(spec, g1: str, g2: str, c: ContactParams) -> None:
     p.margin = 0.0
 
 
-def _add_tag_geom(body, name: str, material: str, size: float, pos, quat) -> None:
+def add_tag_geom(body, name: str, material: str, size: float, pos, quat) -> None:
+    """Add to spec body ``body`` a tag plate: a box geom ``name`` (``size`` [m] square, 0.4 mm thick, drawn with
+    ``material``, group 1, no contact, massless) at ``pos`` / ``quat`` (body frame), and a site ``name`` on its
+    printed face (+z side): the tag frame."""
     g = body.add_geom()
     g.name = name
     g.type = mujoco.mjtGeom.mjGEOM_BOX
@@ -291,7 +286,7 @@ def build_spec(config: SceneConfig | None = None) -> mujoco.MjSpec:
     # ---- board
     board = spec.body("board")
     board.pos = list(T[:3, 3])
-    board.quat = list(_quat_from_matrix(T[:3, :3]))
+    board.quat = list(mj_quat_from_matrix(T[:3, :3]))
     board_geoms = _board_geoms(board, cfg)
     for hole_name, cx in zip(HOLES, (-cfg.hole_spacing, 0.0, cfg.hole_spacing), strict=True):
         site = board.add_site()
@@ -300,7 +295,7 @@ def build_spec(config: SceneConfig | None = None) -> mujoco.MjSpec:
         site.size = [cfg.hole_radius, 0.0005, 0.0005]
         site.rgba = [1, 0, 0, 0]
     tx, ty = cfg.board_tag_offset
-    _add_tag_geom(board, BOARD_TAG.name, "board_tag", BOARD_TAG.total_size, (tx, ty, 0.0003), (1, 0, 0, 0))
+    add_tag_geom(board, BOARD_TAG.name, "board_tag", BOARD_TAG.total_size, (tx, ty, 0.0003), (1, 0, 0, 0))
 
     # ---- wrist: F/T site, wrist tag on a plate beside the gripper (tag faces back-left: seen by the stereo pair)
     gripper = spec.body("gripper")
@@ -312,8 +307,8 @@ def build_spec(config: SceneConfig | None = None) -> mujoco.MjSpec:
     z_t = np.array([0.0, 1.0, -1.0]) / math.sqrt(2.0)
     x_t = np.array([1.0, 0.0, 0.0])
     y_t = np.cross(z_t, x_t)
-    q_tag = _quat_from_matrix(np.column_stack([x_t, y_t, z_t]))
-    _add_tag_geom(gripper, WRIST_TAG.name, "wrist_tag", WRIST_TAG.total_size, (0.0, 0.045, 0.05), q_tag)
+    q_tag = mj_quat_from_matrix(np.column_stack([x_t, y_t, z_t]))
+    add_tag_geom(gripper, WRIST_TAG.name, "wrist_tag", WRIST_TAG.total_size, (0.0, 0.045, 0.05), q_tag)
     bracket = gripper.add_geom()
     bracket.type = mujoco.mjtGeom.mjGEOM_BOX
     bracket.size = [WRIST_TAG.total_size / 2.0 + 0.003, WRIST_TAG.total_size / 2.0 + 0.003, 0.002]

@@ -40,6 +40,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 
 from wbc.errors import ConfigError  # noqa: E402
+from wbc.geometry.rotations import matrix_from_quat  # noqa: E402
 
 __all__ = ["MeshPart", "BodyMeshes", "SceneMeshes"]
 
@@ -81,13 +82,6 @@ class BodyMeshes:
 
 
 # ---------------------------------------------------------------------------------------------------- primitives
-def _quat_to_mat(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-
-
 def _lathe(profile: list[tuple[float, float]], n: int = _SEGMENTS) -> tuple[np.ndarray, np.ndarray]:
     """Surface of revolution about z of a (radius, z) profile running from bottom to top; a point of radius 0 is a
     pole (one vertex). Repeated points split the surface (sharp edges: separate vertices, no band between)."""
@@ -253,7 +247,7 @@ class SceneMeshes:
             self.skipped.append(name)
             return None
         v, f = mesh
-        R, p = _quat_to_mat(model.geom_quat[g]), np.asarray(model.geom_pos[g], dtype=float)
+        R, p = matrix_from_quat(model.geom_quat[g]), np.asarray(model.geom_pos[g], dtype=float)
         texture = tex_pose = tex_size = None
         if mat >= 0:
             img, once = _texture(model, mat)

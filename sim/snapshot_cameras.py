@@ -5,18 +5,16 @@ preallocated buffer under a lock). The render side is a :class:`StateRenderer`: 
 ``MjData`` and GL contexts; it computes the kinematics of a snapshot and renders both cameras. It runs either in one
 render thread of the same process (:meth:`SnapshotCameras.render`) or in another process, fed with
 :meth:`SnapshotCameras.state` (a picklable copy of the latest snapshot) and built there from
-:meth:`SnapshotCameras.renderer_spec`. The GL contexts (0.3-0.7 s to make on software EGL) are made once, on the
-first render or by ``warm_up``.
+:meth:`SnapshotCameras.renderer_spec`. The GL contexts (slow to make on software EGL) are made once, on the first
+render or by ``warm_up``.
 
-Measured (software EGL, llvmpipe, 2 shared cores): snapshot 1.6 us median (2 us p99); render of two 1024 x 768
-images 22-35 ms; warm-up 0.5 s. A render thread in the simulation's own process is not free for the simulation: a
-500 Hz loop pausing 0.5 ms between steps saw gaps up to 150-400 ms between steps while another thread rendered (the
-drawing holds the GIL for parts of the frame, and llvmpipe's rasterizer threads compete for the cores), so a
-real-time loop should render in another process (what the teleop viewer does).
+A snapshot costs microseconds, a render of two images tens of milliseconds. A render thread in the simulation's own
+process is not free for the simulation: the drawing holds the GIL for parts of the frame and a software rasterizer's
+threads compete for the cores, so a real-time loop should render in another process (what the teleop viewer does).
 
 What a snapshot holds: ``qpos``, the mocap bodies' poses, ``time``, and the model's ``geom_pos``. The last one
 because the plant edits its model at run time where that changes the view: the tag-occlusion fault moves the board
-tag's geom into the panel (``Plant._update_occlusion``). The render side therefore works on a private copy of the
+tag's geom into the panel (:mod:`wbc.sim.plant_faults`). The render side therefore works on a private copy of the
 plant's model (taken at construction), into which each snapshot's ``geom_pos`` is written, so that it never reads a
 model the simulation thread writes (making a render context also writes ``vis.quality.offsamples`` for a moment).
 Nothing else the plant changes at run time (equality data, the contact switch, controls, applied forces) is drawn.

@@ -1,6 +1,6 @@
 """Projection mode of the stereo vision: the tags' true corners through the camera model, then what the detector
-would have made of them, for campaigns that cannot afford rendering (a fifth of a millisecond per stereo frame with
-two tags instead of about 100 ms: examples/results/benchmark_vision.md).
+would have made of them, for campaigns that cannot afford rendering (the cost of both modes:
+examples/results/benchmark_vision.md).
 
 :class:`TagProjector` projects each tag's four black-square corners into the left and right cameras of a
 :class:`~wbc.sim.cameras.StereoCameraModel` (OpenCV pinhole, no distortion), decides whether each camera sees the tag
@@ -48,6 +48,7 @@ from wbc.sim.paths import ASSETS_DIR
 from wbc.sim.tags import tag_corners
 
 from wbc.errors import ConfigError
+from wbc.geometry.validation import nonnegative, positive
 
 #: where :meth:`ProjectionNoise.load` reads the fitted model by default
 DEFAULT_NOISE_PATH = ASSETS_DIR / "projection_noise.json"
@@ -431,13 +432,7 @@ class TagProjector:
             raise ConfigError(f"noise must be a ProjectionNoise or None; got {type(noise).__name__}")
         #: the noise model in use
         self.noise = noise
-        try:
-            m = float(margin_px)
-        except (TypeError, ValueError):
-            m = math.nan
-        if not (math.isfinite(m) and m >= 0.0):
-            raise ConfigError(f"margin_px must be a finite non-negative number of pixels; got {margin_px!r}")
-        self.margin_px = m
+        self.margin_px = m = nonnegative("margin_px", margin_px)       # [px]
         self._far = np.array([self.width - 1 - m, self.height - 1 - m])  # farthest corner pixel (u, v) in view
 
     # ------------------------------------------------------------------ geometry
@@ -454,13 +449,7 @@ class TagProjector:
             if tag_id not in black_size:
                 raise ConfigError(f"no black_size for tag id {tag_id!r}: black_size knows ids "
                                   f"{sorted(black_size) or 'none'}")
-            size = black_size[tag_id]
-            try:
-                sizes[n] = float(size)
-            except (TypeError, ValueError):
-                sizes[n] = math.nan
-            if not (math.isfinite(sizes[n]) and sizes[n] > 0.0):
-                raise ConfigError(f"black_size[{tag_id!r}] must be a finite positive edge [m]; got {size!r}")
+            sizes[n] = positive(f"black_size[{tag_id!r}] [m]", black_size[tag_id])
         try:
             T = np.array([T_left_tag[i] for i in ids], dtype=np.float64).reshape(len(ids), 4, 4)
             ok = bool(np.isfinite(T).all()) and _all_rigid(T)

@@ -33,6 +33,7 @@ import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
+from wbc.sim.frames import mj_matrix_from_quat, pose
 from wbc.sim.paths import ASSETS_DIR, MOBILE_WAM_XML
 
 from wbc.errors import ModelError
@@ -52,12 +53,6 @@ def _vec(v) -> str:
     return " ".join(_num(x) for x in v)
 
 
-def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    R = np.zeros(9)
-    mujoco.mju_quat2Mat(R, np.asarray(q, dtype=float))
-    return R.reshape(3, 3)
-
-
 def _rpy(R: np.ndarray) -> tuple[float, float, float]:
     """URDF roll-pitch-yaw of R = Rz(yaw) Ry(pitch) Rx(roll)."""
     sp = -R[2, 0]
@@ -66,13 +61,6 @@ def _rpy(R: np.ndarray) -> tuple[float, float, float]:
     # gimbal lock: pitch = +-pi/2, only roll -+ yaw is defined; put it all in yaw
     pitch = math.copysign(math.pi / 2, sp)
     return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
-
-
-def _transform(pos, R) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = pos
-    return T
 
 
 def _origin(parent: ET.Element, T: np.ndarray) -> None:
@@ -92,7 +80,7 @@ def _add_inertial(link: ET.Element, m: mujoco.MjModel, b: int, T_link_body: np.n
     mass = float(m.body_mass[b])
     if mass <= 0.0:
         return
-    R_i = _quat_to_matrix(m.body_iquat[b])
+    R_i = mj_matrix_from_quat(m.body_iquat[b])
     R_lb = T_link_body[:3, :3]
     inertia = R_lb @ R_i @ np.diag(m.body_inertia[b]) @ R_i.T @ R_lb.T
     com = T_link_body[:3, :3] @ m.body_ipos[b] + T_link_body[:3, 3]
@@ -120,7 +108,7 @@ def _add_visuals(link: ET.Element, m: mujoco.MjModel, b: int, T_link_body: np.nd
         vis = ET.SubElement(link, "visual")
         if m.geom(g).name:
             vis.set("name", m.geom(g).name)
-        _origin(vis, T_link_body @ _transform(m.geom_pos[g], _quat_to_matrix(m.geom_quat[g])))
+        _origin(vis, T_link_body @ pose(m.geom_pos[g], mj_matrix_from_quat(m.geom_quat[g])))
         geometry = ET.SubElement(vis, "geometry")
         ET.SubElement(geometry, shape, **attrs)
 
@@ -156,7 +144,7 @@ def urdf_from_mjcf(mjcf_path: str | pathlib.Path, robot_name: str | None = None)
         body = m.body(b).name or f"body{b}"
         parent_b = int(m.body_parentid[b])
         # pose of body b in its parent's URDF link frame
-        T_parent = T_link_body[parent_b] @ _transform(m.body_pos[b], _quat_to_matrix(m.body_quat[b]))
+        T_parent = T_link_body[parent_b] @ pose(m.body_pos[b], mj_matrix_from_quat(m.body_quat[b]))
         parent_link = link_of[parent_b]
         joints = range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
         anchor_prev = np.zeros(3)
@@ -176,7 +164,7 @@ def urdf_from_mjcf(mjcf_path: str | pathlib.Path, robot_name: str | None = None)
                 raise ModelError(f"generated link name {child!r} collides with a body name")
             anchor = np.array(m.jnt_pos[j], dtype=float)
             # each link frame sits at its joint's anchor, axes aligned with the body frame
-            T_joint = T_prev @ _transform(anchor - anchor_prev, np.eye(3))
+            T_joint = T_prev @ pose(anchor - anchor_prev, np.eye(3))
             joint = _joint_element(robot, jname, kind, parent_link, child, T_joint)
             ET.SubElement(joint, "axis", xyz=_vec(m.jnt_axis[j]))
             if m.jnt_limited[j]:
@@ -191,7 +179,7 @@ def urdf_from_mjcf(mjcf_path: str | pathlib.Path, robot_name: str | None = None)
             if child != body:
                 ET.SubElement(robot, "link", name=child)
             parent_link, anchor_prev, T_prev = child, anchor, np.eye(4)
-            T_link_body[b] = _transform(-anchor, np.eye(3))
+            T_link_body[b] = pose(-anchor, np.eye(3))
         link = ET.SubElement(robot, "link", name=body)
         _add_inertial(link, m, b, T_link_body[b])
         _add_visuals(link, m, b, T_link_body[b])
@@ -203,7 +191,7 @@ def urdf_from_mjcf(mjcf_path: str | pathlib.Path, robot_name: str | None = None)
         if site in link_names:
             raise ModelError(f"site {site!r} has the name of a body; rename one to export the site as a link")
         b = int(m.site_bodyid[s])
-        T = T_link_body[b] @ _transform(m.site_pos[s], _quat_to_matrix(m.site_quat[s]))
+        T = T_link_body[b] @ pose(m.site_pos[s], mj_matrix_from_quat(m.site_quat[s]))
         _joint_element(robot, f"{site}_fixed", "fixed", link_of[b], site, T)
         ET.SubElement(robot, "link", name=site)
     ET.indent(robot, space="  ")

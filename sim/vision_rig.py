@@ -30,8 +30,9 @@ from wbc.sim.cameras import (  # noqa: E402
     camera_poses,
     stereo_camera_model,
 )
+from wbc.sim.frames import mj_matrix_from_quat, mj_quat_from_matrix, pose, site_pose  # noqa: E402
 from wbc.sim.paths import MOBILE_WAM_XML  # noqa: E402
-from wbc.sim.scene import SceneConfig, _add_tag_geom, build_spec  # noqa: E402
+from wbc.sim.scene import SceneConfig, add_tag_geom, build_spec  # noqa: E402
 from wbc.sim.tags import BOARD_TAG, WRIST_TAG, TagSpec, tag_corners  # noqa: E402
 
 from wbc.errors import ConfigError  # noqa: E402
@@ -49,12 +50,6 @@ _WRIST_BODY = "wrist_tag_holder"
 _MUJOCO_FROM_OPENCV = np.diag([1.0, -1.0, -1.0])
 #: R_pair_tag of a tag facing the pair squarely, upright: tag x = pair x, tag y = -pair y, tag z = -pair z
 _R_FACING = np.diag([1.0, -1.0, -1.0])
-
-
-def _quat(R: np.ndarray) -> np.ndarray:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
-    return q
 
 
 def _inv(T: np.ndarray) -> np.ndarray:
@@ -129,13 +124,14 @@ class VisionRig:
         T_pair_left = np.eye(4)
         T_pair_left[:3, 3] = -0.5 * (cm.T_left_right[:3, 3])
         for name, T in (("left", T_pair_left), ("right", T_pair_left @ cm.T_left_right)):
-            pair.add_camera(name=name, pos=list(T[:3, 3]), quat=list(_quat(T[:3, :3] @ _MUJOCO_FROM_OPENCV)),
-                            fovy=cm.fovy_deg, resolution=[cm.width, cm.height])
+            quat = mj_quat_from_matrix(T[:3, :3] @ _MUJOCO_FROM_OPENCV)
+            pair.add_camera(name=name, pos=list(T[:3, 3]), quat=list(quat), fovy=cm.fovy_deg,
+                            resolution=[cm.width, cm.height])
         if wrist_tag:
             # as in the scene: the tag on a dark bracket plate behind it (body frame = tag frame, on the printed face
             # of the 0.4 mm tag box)
             holder = spec.worldbody.add_body(name=_WRIST_BODY, mocap=True)
-            _add_tag_geom(holder, WRIST_TAG.name, "wrist_tag", WRIST_TAG.total_size, (0.0, 0.0, -0.0002), (1, 0, 0, 0))
+            add_tag_geom(holder, WRIST_TAG.name, "wrist_tag", WRIST_TAG.total_size, (0.0, 0.0, -0.0002), (1, 0, 0, 0))
             bracket = holder.add_geom()
             bracket.type = mujoco.mjtGeom.mjGEOM_BOX
             bracket.size = [WRIST_TAG.total_size / 2.0 + 0.003, WRIST_TAG.total_size / 2.0 + 0.003, 0.002]
@@ -173,7 +169,7 @@ class VisionRig:
 
     def _set_mocap(self, k: int, T: np.ndarray) -> None:
         self.data.mocap_pos[k] = T[:3, 3]
-        self.data.mocap_quat[k] = _quat(T[:3, :3])
+        self.data.mocap_quat[k] = mj_quat_from_matrix(T[:3, :3])
 
     # ------------------------------------------------------------------ images
     def capture(self) -> tuple[np.ndarray, np.ndarray]:
@@ -201,11 +197,7 @@ class VisionRig:
         return spec
 
     def _site_pose(self, name: str) -> np.ndarray:
-        sid = self.model.site(name).id
-        T = np.eye(4)
-        T[:3, :3] = self.data.site_xmat[sid].reshape(3, 3)
-        T[:3, 3] = self.data.site_xpos[sid]
-        return T
+        return site_pose(self.model, self.data, name)
 
     def tag_spec(self, tag: str = "board") -> TagSpec:
         """The :class:`wbc.sim.tags.TagSpec` (id, size) of tag ``tag`` ('board' or 'wrist')."""
@@ -224,12 +216,7 @@ class VisionRig:
     def T_world_pair(self) -> np.ndarray:
         """(4, 4) world pose of the pair frame (midpoint of the camera centres, the left camera's OpenCV axes)."""
         k = self._pair_mocap
-        R = np.zeros(9)
-        mujoco.mju_quat2Mat(R, self.data.mocap_quat[k])
-        T = np.eye(4)
-        T[:3, :3] = R.reshape(3, 3)
-        T[:3, 3] = self.data.mocap_pos[k]
-        return T
+        return pose(self.data.mocap_pos[k], mj_matrix_from_quat(self.data.mocap_quat[k]))
 
     def T_left_tag(self, tag: str = "board") -> np.ndarray:
         """(4, 4) true pose of tag ``tag`` in the left camera's OpenCV frame."""
