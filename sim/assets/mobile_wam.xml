@@ -12,6 +12,9 @@
     ([m/s] for base_x/base_y, [rad/s] for hinges). For a differential base, base_x's limit bounds v and base_yaw's
     bounds omega.
   * No <frame> elements: pinocchio 3.8's MJCF reader silently drops everything below one.
+  * Named arm postures are the keyframes at the end (deploy, stow, ready): the 7 WAM joints [rad], base and pan-tilt
+    at zero. A keyframe holds this file's full qpos (base_x, base_y, base_yaw, wam_j1..wam_j7, pan, tilt); a scene
+    that includes the file and adds joints gets the rest of each key from its qpos0 (MuJoCo pads a short key).
   Masses [kg] of the WAM links and torque limits [Nm] are SPEC section 2's; inertias are those of the primitive geoms.
 -->
 <mujoco model="mobile_wam">
@@ -112,4 +115,10 @@
     </body>
     </body>
   </worldbody>
+  <keyframe>
+    <!--                base_x base_y base_yaw | wam_j1 .. wam_j7                   | pan tilt -->
+    <key name="deploy" qpos="0 0 0   0.0  0.70 0.0 1.91 0.0 -1.04 0.0   0 0"/>
+    <key name="stow"   qpos="0 0 0   0.0 -1.4  0.0 2.9  0.0 -1.4  0.0   0 0"/>
+    <key name="ready"  qpos="0 0 0   0.0  0.6  0.0 1.8  0.0  0.6  0.0   0 0"/>
+  </keyframe>
 </mujoco>

@@ -1,4 +1,5 @@
-"""The plant as a robot: interface, arm servo, base, odometry, pan-tilt, determinism, fault hooks."""
+"""The plant as a robot: interface, arm servo, base, odometry, pan-tilt, determinism of its random streams (the
+faults: test_plant_faults.py; the plug: test_plug.py)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import wbc
 from wbc.robot_interface import RobotInterface
 
 UPRIGHT = np.zeros(7)
-READY = np.array([0.0, 0.7, 0.0, 1.9, 0.0, -1.0, 0.0])
+DEPLOY = wbc.sim.arm_posture("deploy")
 
 
 def test_plant_is_a_robot_interface():
@@ -65,7 +66,7 @@ def test_bad_commands_and_configs_raise():
 
 def test_arm_tracks_a_velocity_command_within_torque_limits():
     """One joint follows 0.3 rad/s; the others hold; the servo's torque never leaves SPEC 2's limits."""
-    p = Plant(seed=1, arm_q=READY)
+    p = Plant(seed=1, arm_q=DEPLOY)
     qdot = np.zeros(7)
     qdot[0] = 0.3
     q0 = GroundTruth(p).arm_positions()
@@ -159,7 +160,7 @@ def test_pan_tilt_servo_moves_at_its_speed():
 
 
 def _run_scripted(seed, faults=None, ticks=400):
-    p = Plant(seed=seed, arm_q=READY, faults=faults)
+    p = Plant(seed=seed, arm_q=DEPLOY, faults=faults)
     out = []
     for k in range(ticks):
         p.command_arm_velocity(0.2 * np.sin(0.01 * k + np.arange(7)))
@@ -185,95 +186,3 @@ def test_sensor_faults_do_not_change_the_noise_of_other_streams():
     a = _run_scripted(5)
     b = _run_scripted(5, Faults(sensor_drop_prob=0.3, drop_sensors=("odometry",)))
     np.testing.assert_array_equal(a[:, :27], b[:, :27])
-
-
-def test_heartbeat_stop_halts_the_arm_and_clear_halt_resumes():
-    p = Plant(seed=0, arm_q=READY, config=PlantConfig(heartbeat_timeout=0.05))
-    qdot = np.array([0.3, 0, 0, 0, 0, 0, 0])
-    for _ in range(100):
-        p.heartbeat()
-        p.command_arm_velocity(qdot)
-        p.step()
-    assert not p.arm_halted()
-    t_stop = p.time()
-    while not p.arm_halted():
-        p.command_arm_velocity(qdot)           # commands keep coming, heartbeats do not
-        p.step()
-        assert p.time() < t_stop + 0.06
-    assert p.time() - t_stop == pytest.approx(0.05, abs=0.0045)
-    q_halt = GroundTruth(p).arm_positions()
-    for _ in range(250):
-        p.command_arm_velocity(qdot)
-        p.step()
-    assert p.arm_halted()
-    assert abs(GroundTruth(p).arm_positions()[0] - q_halt[0]) < 0.01       # held (a few mrad of coasting, no more)
-    assert abs(GroundTruth(p).arm_velocities()[0]) < 1e-3
-    assert any(name == "arm_halted" for _, name, _ in p.events)
-    p.clear_halt()
-    for _ in range(100):
-        p.heartbeat()
-        p.command_arm_velocity(qdot)
-        p.step()
-    assert not p.arm_halted() and GroundTruth(p).arm_velocities()[0] == pytest.approx(0.3, rel=0.05)
-
-
-def test_heartbeat_loss_window():
-    p = Plant(seed=0, arm_q=READY, faults=Faults(heartbeat_loss=(0.1, 1.0)))
-    for _ in range(150):          # 0.3 s: heartbeats sent after 0.1 s are lost
-        p.heartbeat()
-        p.step()
-    assert p.arm_halted()
-
-
-def test_no_heartbeat_ever_means_no_watchdog():
-    p = Plant(seed=0, arm_q=READY)
-    p.command_arm_velocity(np.array([0.2, 0, 0, 0, 0, 0, 0]))
-    p.run(0.5)
-    assert not p.arm_halted()
-
-
-def test_dropped_samples_return_the_previous_sample():
-    p = Plant(seed=0, arm_q=READY, faults=Faults(sensor_drop_prob=1.0, drop_sensors=("joints", "odometry")))
-    q_before = p.arm_positions()
-    odom_before = p.base_odometry()
-    p.command_arm_velocity(np.array([0.5, 0, 0, 0, 0, 0, 0]))
-    p.command_base(0.3, 0.0)
-    p.run(0.5)
-    np.testing.assert_array_equal(p.arm_positions(), q_before)     # stale, not None
-    assert p.base_odometry() == odom_before                         # stamp unchanged tells the client
-    assert GroundTruth(p).arm_positions()[0] - q_before[0] > 0.2
-    p.faults.sensor_drop_prob = 0.5
-    p.run(2.0)
-    n_ok, n_drop = p.sample_counts["joints"], p.drop_counts["joints"]
-    assert 0.4 < n_drop / (n_ok + n_drop) < 0.8
-    assert abs(p.arm_positions()[0] - GroundTruth(p).arm_positions()[0]) < 0.01
-
-
-def test_command_delay_and_loss():
-    def first_motion(faults):
-        p = Plant(seed=0, arm_q=READY, faults=faults)
-        p.command_arm_velocity(np.array([0.5, 0, 0, 0, 0, 0, 0]))
-        for k in range(50):
-            p.step()
-            if GroundTruth(p).arm_reference()[0] != READY[0]:
-                return k
-        return None
-
-    assert first_motion(Faults()) == 0
-    assert first_motion(Faults(command_delay_ticks=7)) == 7
-    assert first_motion(Faults(command_loss_prob=1.0)) is None
-
-
-def test_released_plug_falls_to_the_floor_and_rests():
-    p = Plant(seed=0, arm_q=READY)
-    p.release_gripper()
-    p.run(1.5)
-    s = GroundTruth(p).plug_state()
-    assert s.dropped and not s.held and not s.inserted
-    z = p.data.xpos[p.model.body("plug").id][2]
-    assert 0.0 < z < 0.035            # lying or standing on its head (the plug is 29 mm long)
-    assert np.abs(GroundTruth(p).plug_velocity()).max() < 0.01
-    x0 = GroundTruth(p).ee_pose()[0, 3]
-    assert abs(p.data.xpos[p.model.body("plug").id][0] - x0) < 0.2      # not thrown across the room
-    assert GroundTruth(p).max_floor_penetration < 0.02              # a 1 m fall: transient, see wbc.sim.scene
-    assert any(name == "gripper_released" and why == "commanded" for _, name, why in p.events)
