@@ -14,12 +14,12 @@ from wbc.sim.paths import ASSETS_DIR, MOBILE_WAM_XML
 from wbc.lazy_exports import lazy_exports
 
 _LAZY = {
-    "Plant": "plant", "PlantConfig": "plant", "Faults": "plant",
+    "Plant": "plant", "PlantConfig": "plant_config", "Faults": "plant_faults", "SENSORS": "plant_sensors",
+    "PlantIndex": "plant_index", "PlugStatus": "plug",
     "PlugState": "ground_truth", "GroundTruth": "ground_truth",
-    "SENSORS": "plant",
     "Scene": "scene", "SceneConfig": "scene", "ContactParams": "scene", "build_scene": "scene", "build_spec": "scene",
     "default_board_pose": "scene", "HOLES": "scene", "SCENE_XML": "scene",
-    "approach_pose": "poses", "solve_arm": "poses",
+    "approach_pose": "poses", "solve_arm": "poses", "arm_posture": "postures", "ARM_POSTURES": "postures",
     "mobile_wam": "robots",
     "TagSpec": "tags", "BOARD_TAG": "tags", "WRIST_TAG": "tags", "tag_corners": "tags", "tag_image": "tags",
     "StereoCameraModel": "cameras", "stereo_camera_model": "cameras", "camera_intrinsics": "cameras",
