@@ -41,7 +41,7 @@ import wbc
 from wbc.geometry.rotations import exp_so3, rotation_angle
 
 DT = 0.002
-HOME_ARM = np.array([0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0])
+HOME_ARM = wbc.sim.arm_posture("ready")    # the description's ready posture
 FORWARD = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])   # plug axis (ee z) along world +x
 
 

@@ -17,9 +17,9 @@ import pathlib
 import sys
 
 import numpy as np
-from wbc.sim import GroundTruth, Plant
+from wbc.sim import GroundTruth, Plant, arm_posture
 
-from wbc.executive import Executive, StrategyParams, build_tree
+from wbc.executive import Executive, build_tree
 from wbc.trials.insertion_trial import default_scene
 from wbc.trials.strategy_trial import check_start, robot_side, start_base_pose
 
@@ -32,7 +32,7 @@ COLORS = {"VS near waypoint": "tab:cyan", "touch": "tab:green", "find_hole": "ta
 def record_trial(start, seed: int, vision: str) -> dict:
     scene = default_scene()
     plant = Plant.from_scene(scene, seed=seed, base_pose=start_base_pose(scene, check_start(start)),
-                             arm_q=np.array(StrategyParams().stow_arm))
+                             arm_q=arm_posture("stow"))
     ctx = robot_side(plant, scene, seed, vision, "qp")
     rows: list[tuple] = []
     step = plant.step

@@ -25,8 +25,8 @@ import wbc
 # same default when imported, but a test module may import mujoco first).
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-#: Arm joints wam_j1..wam_j7 [rad] of the deployed pose used as "home" by the tests.
-HOME_ARM = np.array([0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0])
+#: Arm joints wam_j1..wam_j7 [rad] of the pose used as "home" by the tests: the description's ``ready`` posture.
+HOME_ARM = wbc.sim.arm_posture("ready")
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 ARM_JOINTS = tuple(f"wam_j{i}" for i in range(1, 8))
 
@@ -42,7 +42,7 @@ def log_so3(R: np.ndarray) -> np.ndarray:
 
 
 def home(robot: wbc.RobotModel) -> np.ndarray:
-    """The deployed pose: base at the origin, arm at HOME_ARM."""
+    """The home pose: base at the origin, arm at HOME_ARM (the ``ready`` posture)."""
     q = robot.neutral()
     q[robot.arm_idx] = HOME_ARM
     return q

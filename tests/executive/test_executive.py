@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from py_trees.common import Status
 
 import wbc
-from wbc.executive import Attempts, InsertionConfig, PhaseOutcome, SearchPlan, SimTimeout, SimWait, StrategyParams
+from wbc.executive import Attempts, InsertionConfig, PhaseOutcome, SearchPlan, SimTimeout, SimWait
 from wbc.executive.drive_up import mean_pose
 from wbc.geometry.rotations import exp_so3
 from wbc.moves import DrivePath, MoveStart
@@ -156,7 +156,7 @@ def _drive(goal, q0=(0.0, 0.0, 0.0)):
     model = _model()
     q = model.neutral()
     q[model.base_idx] = q0
-    q[model.arm_idx] = StrategyParams().stow_arm
+    q[model.arm_idx] = model.posture("stow")
     prim = DrivePath(goal)
     prim.start(MoveStart(0.0, model.fk(q), q, model))
     return prim, model, q

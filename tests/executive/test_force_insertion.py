@@ -17,8 +17,6 @@ from wbc.executive import ForceInsertion, InsertionConfig
 from wbc.executive.records import PHASES
 from wbc.geometry.tool_pose import tool_pose_at
 from wbc.trials.insertion_trial import (  # noqa: E402
-    DEPLOY_ARM,
-    STOW_ARM,
     default_model,
     default_scene,
     rough_alignment,
@@ -148,9 +146,10 @@ def _deployed_plant(seed=0):
     from wbc.moves import JointPose, make_controller, run_move
 
     model = default_model()
-    plant = Plant.from_scene(default_scene(), seed=seed, arm_q=np.array(STOW_ARM))
+    plant = Plant.from_scene(default_scene(), seed=seed, arm_q=wbc.sim.arm_posture("stow"))
     ctrl = make_controller(model, "qp")
-    assert run_move(plant, ctrl, model, JointPose(DEPLOY_ARM, max_speed=1.0), timeout=10.0, record=False).completed
+    deploy = JointPose(model.posture("deploy"), max_speed=1.0)
+    assert run_move(plant, ctrl, model, deploy, timeout=10.0, record=False).completed
     return plant, model, ctrl
 
 

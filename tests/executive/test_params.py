@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 import wbc
+from wbc.errors import ConfigError
 from wbc.executive import InsertionConfig, StrategyParams
 
 
@@ -34,11 +36,26 @@ def test_bad_strategy_params_are_config_errors(field, value, words):
         StrategyParams(**{field: value}).validate()
 
 
-def test_the_postures_are_read_from_the_params():
-    """The executive's trees deploy and stow the arm to StrategyParams' postures (no other copy in the executive)."""
+def test_the_postures_come_from_the_description_unless_the_params_give_them():
+    """The executive's trees deploy and stow the arm to the context's postures: the robot description's keyframes
+    (no copy in the executive), or StrategyParams' where given."""
+    import wbc.sim
+
     import wbc.executive.strategies as strategies
+    from wbc.executive import RobotContext
 
     text = open(strategies.__file__).read()
-    assert "p.deploy_arm" in text and "p.stow_arm" in text
-    p = StrategyParams()
-    assert len(p.deploy_arm) == len(p.stow_arm) == 7
+    assert 'ctx.arm_posture("deploy")' in text and 'ctx.arm_posture("stow")' in text
+    assert StrategyParams().deploy_arm is None and StrategyParams().stow_arm is None
+    model = wbc.sim.mobile_wam("differential")
+    plant = wbc.sim.Plant(seed=0)
+    ctx = RobotContext(plant, model)
+    for name in ("deploy", "stow"):
+        np.testing.assert_array_equal(ctx.arm_posture(name), model.posture(name))
+        np.testing.assert_array_equal(ctx.arm_posture(name), wbc.sim.arm_posture(name))
+    mine = (0.0, 0.5, 0.0, 1.5, 0.0, 0.0, 0.0)
+    ctx = RobotContext(plant, model, params=StrategyParams(deploy_arm=mine))
+    np.testing.assert_array_equal(ctx.arm_posture("deploy"), mine)
+    with pytest.raises(ConfigError, match="7 joint angles"):
+        StrategyParams(stow_arm=(0.0, 1.0)).validate()
+    plant.close()

@@ -10,10 +10,10 @@ from concurrent.futures import ThreadPoolExecutor
 import mujoco
 import numpy as np
 import pytest
+import wbc.sim
 from wbc.sim import BOARD_TAG, Plant, SnapshotCameras
 from wbc.sim.cameras import StereoCameras
 
-from wbc.executive import StrategyParams
 from wbc.perception import TagDetector
 from wbc.trials.insertion_trial import default_scene
 from wbc.trials.strategy_trial import start_base_pose
@@ -47,7 +47,7 @@ def rig():
     """(plant, snapshot cameras, their one render thread, a direct stereo pair of the plant's model), all closed."""
     scene = default_scene()
     start = start_base_pose(scene, (2.0, 0.0, 0.0))
-    arm = np.array(StrategyParams().stow_arm)
+    arm = wbc.sim.arm_posture("stow")
     plant = Plant.from_scene(scene, seed=0, base_pose=start, arm_q=arm)
     plant.start = (start, arm)
     worker = ThreadPoolExecutor(1, thread_name_prefix="render")

@@ -6,10 +6,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-from wbc.sim import BOARD_TAG, WRIST_TAG, Plant
+from wbc.sim import BOARD_TAG, WRIST_TAG, Plant, arm_posture
 
 import wbc
-from wbc.executive import StrategyParams
 from wbc.teleop.camera_panel import StereoPanel, annotate, tag_colour
 from wbc.trials.insertion_trial import default_scene
 from wbc.trials.strategy_trial import start_base_pose
@@ -75,7 +74,7 @@ def stereo_pair() -> tuple[np.ndarray, np.ndarray]:
     """The plant's (degraded) stereo images at the start: straight ahead of the board, head at tilt 0."""
     scene = default_scene()
     plant = Plant.from_scene(scene, seed=0, base_pose=start_base_pose(scene, (2.0, 0.0, 0.0)),
-                             arm_q=np.array(StrategyParams().stow_arm))
+                             arm_q=arm_posture("stow"))
     try:
         return plant.camera_images()
     finally:

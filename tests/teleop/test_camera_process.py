@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from wbc.sim import BOARD_TAG, WRIST_TAG, Plant, SnapshotCameras
+from wbc.sim import BOARD_TAG, WRIST_TAG, Plant, SnapshotCameras, arm_posture
 
 from wbc.errors import ConfigError
-from wbc.executive import StrategyParams
 from wbc.teleop.camera_process import CameraProcess
 from wbc.trials.insertion_trial import default_scene
 from wbc.trials.strategy_trial import start_base_pose
@@ -16,7 +15,7 @@ from wbc.trials.strategy_trial import start_base_pose
 def test_the_child_renders_a_snapshot_and_finds_the_board_tag():
     scene = default_scene()
     plant = Plant.from_scene(scene, seed=0, base_pose=start_base_pose(scene, (1.6, 0.0, 0.0)),
-                             arm_q=np.array(StrategyParams().stow_arm))
+                             arm_q=arm_posture("stow"))
     try:
         cams = SnapshotCameras(plant)
         cams.snapshot()

@@ -63,6 +63,10 @@ class RobotContext:
         self.insertion.validate()
         self.params = params or StrategyParams()
         self.params.validate()
+        given = {"deploy": self.params.deploy_arm, "stow": self.params.stow_arm}
+        #: the arm's postures the trees move to: the params' where given, else the description's (see arm_posture)
+        self.postures = {name: np.array(q, dtype=float) if q is not None else model.posture(name)
+                         for name, q in given.items()}
         self.tracker, self.geometry, self.board = tracker, geometry, board
         self.controller_kind = controller
         dt = robot.control_period
@@ -93,6 +97,13 @@ class RobotContext:
         self._arm_zero = np.zeros(len(model.arm_idx))
 
     # ------------------------------------------------------------------ clock and log
+    def arm_posture(self, name: str) -> np.ndarray:
+        """The arm's posture ``name`` ("deploy" or "stow") [rad], a copy: StrategyParams' ``<name>_arm`` where given,
+        else the robot description's keyframe of that name (:meth:`wbc.RobotModel.posture`)."""
+        if name not in self.postures:
+            raise ConfigError(f"unknown arm posture {name!r}; valid: {', '.join(self.postures)}")
+        return self.postures[name].copy()
+
     def now(self) -> float:
         return self.robot.time()
 

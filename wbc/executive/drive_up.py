@@ -184,7 +184,8 @@ def back_away(ctx: RobotContext, name: str = "back away") -> MoveSkill:
 
 
 def arm_pose(ctx: RobotContext, q_arm, name: str) -> MoveSkill:
-    """Move the arm to a fixed joint pose ``q_arm`` [rad] (the deploy and stow postures of ``params``)."""
+    """Move the arm to a fixed joint pose ``q_arm`` [rad] (the deploy and stow postures,
+    :meth:`RobotContext.arm_posture`)."""
     def request() -> MoveRequest:
         return MoveRequest(JointPose(q_arm, max_speed=ctx.params.arm_speed), timeout=ctx.params.arm_timeout)
 

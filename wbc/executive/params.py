@@ -54,8 +54,10 @@ class StrategyParams:
     :data:`wbc.moves.primitive.QUINTIC_PEAK`); ``face_within`` [rad]: the board
     is faced first when it lies further off the heading; ``move_in`` [m] along the tool's axis at ``move_in_speed``
     [m/s] after the deploy, under ``move_in_force`` [N] on |F| in every direction, tried ``move_in_tries`` times;
-    ``back_away`` [m]; ``deploy_arm`` / ``stow_arm`` the arm's joint postures [rad] (the executive reads them here
-    only), moved to at ``arm_speed`` [rad/s] within ``arm_timeout`` [s]; ``release_tries``: pulls at the release.
+    ``back_away`` [m]; ``deploy_arm`` / ``stow_arm`` the arm's joint postures [rad], None (the default) for the
+    robot description's ``deploy`` / ``stow`` postures (its MJCF keyframes, :meth:`wbc.RobotModel.posture`; the
+    context resolves them, :meth:`RobotContext.arm_posture`), moved to at ``arm_speed`` [rad/s] within
+    ``arm_timeout`` [s]; ``release_tries``: pulls at the release.
 
     Head: the visual search's ``search_pans`` and ``search_tilts`` [rad], ``search_dwell`` [s] per stop once the head
     is within ``search_arrival`` [rad] of it, each search bounded by ``search_timeout`` [s]; a recovery search
@@ -101,8 +103,8 @@ class StrategyParams:
     move_in_force: float = 20.0
     move_in_tries: int = 3
     back_away: float = 0.5
-    deploy_arm: tuple[float, ...] = (0.0, 0.70, 0.0, 1.91, 0.0, -1.04, 0.0)
-    stow_arm: tuple[float, ...] = (0.0, -1.4, 0.0, 2.9, 0.0, -1.4, 0.0)
+    deploy_arm: tuple[float, ...] | None = None
+    stow_arm: tuple[float, ...] | None = None
     arm_speed: float = 1.0
     arm_timeout: float = 15.0
     release_tries: int = 2
@@ -143,8 +145,10 @@ class StrategyParams:
                 raise ConfigError(f"StrategyParams.{name} must be a positive integer; got {v!r}")
         if self.lost_time <= self.hold_time:
             raise ConfigError("StrategyParams.lost_time must exceed hold_time")
-        if len(self.deploy_arm) != 7 or len(self.stow_arm) != 7:
-            raise ConfigError("deploy_arm and stow_arm need 7 joint angles")
+        for name, q in (("deploy_arm", self.deploy_arm), ("stow_arm", self.stow_arm)):
+            if q is not None and (len(q) != 7 or not all(_number(x) for x in q)):
+                raise ConfigError(f"StrategyParams.{name} needs 7 joint angles [rad] (or None: the description's "
+                                  f"posture); got {q!r}")
         for name in ("servo_step_tolerance", "drive_tolerance"):
             v = getattr(self, name)
             if len(v) != 2 or not all(_number(x) and x > 0 for x in v):

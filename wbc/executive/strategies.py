@@ -145,7 +145,7 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     # the move-in's guard may trip on a spurious force reading: it moves on from where it stopped, up to
     # move_in_tries times
     deploy = py_trees.composites.Sequence(name="deploy", memory=True, children=[
-        arm_pose(ctx, p.deploy_arm, "deploy arm"),
+        arm_pose(ctx, ctx.arm_posture("deploy"), "deploy arm"),
         py_trees.decorators.Retry(name=f"move in ({p.move_in_tries} tries)", child=move_in(ctx),
                                   num_failures=p.move_in_tries)])
     insert_seq = py_trees.composites.Sequence(name="insert", memory=True, children=insert_children + finish)
@@ -154,7 +154,7 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
         _monitored("approach with the board in view", ctx, ("board",), drive),
         _monitored("deploy with the board in view", ctx, ("board",), deploy),
         _monitored("insert with both tags in view", ctx, ("board", "wrist"), insert_seq),
-        arm_pose(ctx, p.stow_arm, "stow arm"), back_away(ctx)])
+        arm_pose(ctx, ctx.arm_posture("stow"), "stow arm"), back_away(ctx)])
 
 
 def force_insertion_tree(ctx: RobotContext, max_attempts: int | None = None) -> py_trees.behaviour.Behaviour:

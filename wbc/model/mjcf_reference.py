@@ -26,7 +26,6 @@ from collections.abc import Mapping
 
 import mujoco
 import numpy as np
-from wbc.sim.frames import mj_matrix_from_quat, pose
 
 from wbc.errors import ModelError
 
@@ -35,7 +34,12 @@ _HINGE_SLIDE = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLID
 
 def _pose(pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
     """(4, 4) homogeneous pose from a position [m] and a unit quaternion (w, x, y, z)."""
-    return pose(pos, mj_matrix_from_quat(quat))
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
+    T = np.eye(4)
+    T[:3, :3] = R.reshape(3, 3)
+    T[:3, 3] = pos
+    return T
 
 
 def _framed_joints(path: str) -> frozenset[str]:
@@ -109,5 +113,11 @@ class MjcfReference:
             d.qpos[adr] = float(value)
         mujoco.mj_kinematics(m, d)
         bodies = {m.body(b).name: _pose(d.xpos[b], d.xquat[b]) for b in range(1, m.nbody) if m.body(b).name}
-        sites = {m.site(s).name: pose(d.site_xpos[s], d.site_xmat[s]) for s in range(m.nsite) if m.site(s).name}
+        sites = {}
+        for s in range(m.nsite):
+            if m.site(s).name:
+                T = np.eye(4)
+                T[:3, :3] = d.site_xmat[s].reshape(3, 3)
+                T[:3, 3] = d.site_xpos[s]
+                sites[m.site(s).name] = T
         return bodies, sites

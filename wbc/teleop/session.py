@@ -113,7 +113,7 @@ class TeleopSession:
     def __init__(self, start=(2.0, 0.5, 20.0), *, seed: int = 0, controller: str = "qp", speed: float = 1.0,
                  publish_rate: float = 30.0, camera_rate: float = 2.0, retarget_period: float = 0.1,
                  cameras: bool = True) -> None:
-        from wbc.sim import Plant, SceneMeshes, SnapshotCameras
+        from wbc.sim import Plant, SceneMeshes, SnapshotCameras, arm_posture
 
         if controller not in CONTROLLERS:
             raise ConfigError(f"unknown controller {controller!r}; valid: {', '.join(CONTROLLERS)}")
@@ -127,8 +127,9 @@ class TeleopSession:
         self.seed = int(seed)
         self.scene = default_scene()
         self.params = StrategyParams()
+        self._stow = arm_posture("stow")
         self.plant = Plant.from_scene(self.scene, seed=self.seed, base_pose=start_base_pose(self.scene, self.start),
-                                      arm_q=np.array(self.params.stow_arm))
+                                      arm_q=self._stow)
         self.meshes = SceneMeshes.from_plant(self.plant)
         self.cameras = SnapshotCameras(self.plant) if cameras else None
         self.clock = TickClock(self.plant.control_period, speed)
@@ -270,7 +271,7 @@ class TeleopSession:
         if kind == "reset":
             if self.mode == "strategy":
                 self._end_strategy(stopped=True)
-            self.plant.reset(base_pose=start_base_pose(self.scene, self.start), arm_q=np.array(self.params.stow_arm))
+            self.plant.reset(base_pose=start_base_pose(self.scene, self.start), arm_q=self._stow)
             self.ctx = self._context(self.controller)
             self.mode, self.result, self.message = "hold", "", "reset to the start"
             self._set_goal(self._ee_world(), echo=True)

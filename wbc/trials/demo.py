@@ -1,6 +1,6 @@
 """The reach demo (``wbc reach``): an RMRC reach of the mobile WAM to the edge of the arm's reach.
 
-The robot starts with its base at the origin and its arm deployed (:data:`DEPLOYED_ARM`). The target is a point
+The robot starts with its base at the origin and its arm in the description's ``ready`` posture. The target is a point
 :data:`REACH` [m] from the shoulder (the origin of body ``wam_link1``) in a seeded random direction forward of the
 base (azimuth uniform in +-:data:`AZIMUTH` [rad] about the base's heading, elevation uniform in :data:`ELEVATION`
 [rad]), with a fixed orientation that a vertical task board asks for: the tool's z axis (the plug's insertion
@@ -29,8 +29,6 @@ from wbc.model.robot_model import RobotModel
 
 #: Base kinds the demo runs: the two base models, and "locked" (the differential model with the base locked).
 BASES = ("differential", "holonomic", "locked")
-#: Arm joints wam_j1..wam_j7 [rad] at the start: the arm deployed in front of the base.
-DEPLOYED_ARM = (0.0, 0.6, 0.0, 1.8, 0.0, 0.6, 0.0)
 #: Distance [m] of the target from the shoulder; the arm's straight-line reach (shoulder to plug tip) is about 1.1 m.
 REACH = 1.0
 #: Half-width [rad] of the target's azimuth about the base's heading.
@@ -49,9 +47,9 @@ def _check_positive(name: str, value: float) -> float:
 
 
 def deployed_configuration(robot: RobotModel) -> np.ndarray:
-    """q with the base at the origin (heading +x) and the arm at :data:`DEPLOYED_ARM`."""
+    """q with the base at the origin (heading +x) and the arm in the description's ``ready`` posture."""
     q = robot.neutral()
-    q[robot.arm_idx] = DEPLOYED_ARM
+    q[robot.arm_idx] = robot.posture("ready")
     return q
 
 

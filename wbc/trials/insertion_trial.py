@@ -3,13 +3,13 @@ alignment from the ground truth plus a seeded error, then :class:`wbc.executive.
 
 Set-up (:func:`run_insertion`). The plant (:class:`wbc.sim.Plant`, seeded with the trial's seed) starts with the base
 parked at the origin facing the board (:func:`wbc.sim.default_board_pose`: target hole 1.05 m ahead, 1.0 m up) and
-the arm stowed (:data:`STOW_ARM`); a :class:`wbc.moves.JointPose` move deploys it to :data:`DEPLOY_ARM` (a fixed
-joint pose that holds the plug about 8 cm in front of the target hole). This trial measures the force insertion alone,
-without vision: its rough alignment is the true pose of the hole in the robot's base frame (from the plant's ground
-truth, the base's true pose composed with the board's) moved by an error drawn uniformly in a disc of radius
-``max_offset`` (20 mm) in the board's plane: radius max_offset sqrt(u), angle 2 pi u', with u, u' from
-``numpy.random.default_rng(seed)``. Times are simulated; the insertion's ``sim_time_s`` starts after the deploy (SPEC 10
-times attempts from the end of the deployment).
+the arm in the description's ``stow`` posture; a :class:`wbc.moves.JointPose` move deploys it to the ``deploy``
+posture (the MJCF keyframes: a fixed joint pose that holds the plug about 8 cm in front of the target hole). This trial
+measures the force insertion alone, without vision: its rough alignment is the true pose of the hole in the robot's base
+frame (from the plant's ground truth, the base's true pose composed with the board's) moved by an error drawn uniformly
+in a disc of radius ``max_offset`` (20 mm) in the board's plane: radius max_offset sqrt(u), angle 2 pi u', with u, u'
+from ``numpy.random.default_rng(seed)``. Times are simulated; the insertion's ``sim_time_s`` starts after the deploy
+(SPEC 10 times attempts from the end of the deployment).
 
 Success is judged with the ground truth: the check passed and the plug is retained in the target hole
 (``hole="left"`` or ``"right"`` aligns on a neighbour instead, to show that a plug in the wrong hole is a failure).
@@ -30,10 +30,6 @@ from wbc.executive.records import InsertionResult
 from wbc.model.robot_model import RobotModel
 from wbc.moves import JointPose, make_controller, run_move
 
-#: arm joints [rad] at the start of a trial: folded up over the base
-STOW_ARM = (0.0, -1.4, 0.0, 2.9, 0.0, -1.4, 0.0)
-#: the deployed arm [rad]: the plug level, about 8 cm in front of the target hole of the default board
-DEPLOY_ARM = (0.0, 0.70, 0.0, 1.91, 0.0, -1.04, 0.0)
 #: default radius [m] of the rough alignment's error disc (SPEC: offsets up to 20 mm)
 MAX_OFFSET = 0.02
 CONTROLLERS = ("qp", "rmrc")
@@ -139,7 +135,7 @@ def run_insertion(seed: int = 0, *, controller: str = "qp", max_offset: float = 
     ``record``: keep the force trace, with the wrist sensor's ``true_force`` alongside; ``scene``/``plant_config``:
     a non-default :class:`wbc.sim.Scene` / :class:`wbc.sim.PlantConfig`.
     """
-    from wbc.sim import HOLES, GroundTruth, Plant
+    from wbc.sim import HOLES, GroundTruth, Plant, arm_posture
 
     seed = _check_seed(seed)
     if controller not in CONTROLLERS:
@@ -164,10 +160,10 @@ def run_insertion(seed: int = 0, *, controller: str = "qp", max_offset: float = 
         drawn = (float(off[0]), float(off[1]))
     scene = scene if scene is not None else default_scene()
     model = default_model()
-    plant = Plant.from_scene(scene, seed=seed, arm_q=np.array(STOW_ARM), config=plant_config)
+    plant = Plant.from_scene(scene, seed=seed, arm_q=arm_posture("stow"), config=plant_config)
     truth = GroundTruth(plant)
     ctrl = make_controller(model, controller, dt=plant.control_period)
-    deploy = run_move(plant, ctrl, model, JointPose(DEPLOY_ARM, max_speed=1.0), timeout=10.0, record=False)
+    deploy = run_move(plant, ctrl, model, JointPose(model.posture("deploy"), max_speed=1.0), timeout=10.0, record=False)
     if not deploy.completed:
         raise ConfigError(f"the arm did not deploy: {deploy.message}")
     T_align = rough_alignment(plant, model, drawn, hole, cfg.alignment_frame)

@@ -33,7 +33,6 @@ from wbc.executive import (
     Executive,
     RigGeometry,
     RobotContext,
-    StrategyParams,
     TaskBoard,
     VisionTracker,
     build_tree,
@@ -77,11 +76,11 @@ def start_base_pose(scene, start) -> tuple[float, float, float]:
 def board_tag_visible(start, scene=None) -> bool:
     """Whether the board tag can be seen from ``start`` (some head angle shows it whole to both cameras, nothing in
     the way: :meth:`wbc.sim.GroundTruth.board_tag_view`), with the arm stowed. Ground truth, for choosing starts."""
-    from wbc.sim import GroundTruth, Plant
+    from wbc.sim import GroundTruth, Plant, arm_posture
 
     scene = scene if scene is not None else default_scene()
     plant = Plant.from_scene(scene, seed=0, base_pose=start_base_pose(scene, start),
-                             arm_q=np.array(StrategyParams().stow_arm))
+                             arm_q=arm_posture("stow"))
     try:
         return GroundTruth(plant).board_tag_view() is not None
     finally:
@@ -139,7 +138,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     (:class:`wbc.campaign.faults.FaultRates` or a dict of its fields; None: none), scheduled from the seed; the record's
     ``faults`` then counts each fault injected and recovered. ``on_step`` (if given) is called as
     ``on_step(plant, ctx)`` after every control period (e.g. to record the run for a replay)."""
-    from wbc.sim import GroundTruth, Plant
+    from wbc.sim import GroundTruth, Plant, arm_posture
 
     if strategy not in STRATEGIES:
         raise ConfigError(f"unknown strategy {strategy!r}; valid: {', '.join(STRATEGIES)}")
@@ -156,7 +155,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     rates = as_rates(faults)
     plant_faults, message_loss = rates.draw(seed, horizon=max_sim_time) if rates is not None else (None, 0.0)
     plant = Plant.from_scene(scene, seed=seed, base_pose=start_base_pose(scene, start),
-                             arm_q=np.array(StrategyParams().stow_arm), faults=plant_faults)
+                             arm_q=arm_posture("stow"), faults=plant_faults)
     truth: dict = {}
     T_hole = scene.hole_pose("target")
 
