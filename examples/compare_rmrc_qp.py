@@ -36,6 +36,7 @@ import pathlib
 import time
 
 import numpy as np
+import wbc.sim
 
 import wbc
 from wbc.geometry.rotations import exp_so3, rotation_angle

@@ -6,26 +6,12 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 from conftest import mobile_wam
+from move_samples import sample as _sample
 
 import wbc
-from wbc.moves import MoveConstraint, MoveSample
-
-
-def _pose(R=None, p=(0.0, 0.0, 0.0)) -> np.ndarray:
-    T = np.eye(4)
-    if R is not None:
-        T[:3, :3] = R
-    T[:3, 3] = p
-    return T
-
-
-def _sample(T=None, wrench=(0, 0, 0, 0, 0, 0), twist=None, T0=None, frames=None) -> MoveSample:
-    T = _pose() if T is None else T
-    return MoveSample(0.0, T, np.asarray(wrench, dtype=float),
-                      None if twist is None else np.asarray(twist, dtype=float), T0, frames or {})
+from wbc.moves import MoveConstraint
 
 
 # ---------------------------------------------------------------------------------------------- validation

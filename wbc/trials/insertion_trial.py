@@ -27,6 +27,7 @@ from wbc.errors import ConfigError
 from wbc.executive.force_insertion import ForceInsertion
 from wbc.executive.params import InsertionConfig
 from wbc.executive.records import InsertionResult
+from wbc.geometry.validation import nonnegative
 from wbc.model.robot_model import RobotModel
 from wbc.moves import JointPose, make_controller, run_move
 
@@ -142,12 +143,7 @@ def run_insertion(seed: int = 0, *, controller: str = "qp", max_offset: float = 
         raise ConfigError(f"unknown controller {controller!r}; valid: {', '.join(CONTROLLERS)}")
     if hole not in HOLES:
         raise ConfigError(f"unknown hole {hole!r}; valid holes: {', '.join(HOLES)}")
-    try:
-        max_offset = float(max_offset)
-    except (TypeError, ValueError):
-        raise ConfigError(f"max_offset must be a non-negative number [m]; got {max_offset!r}") from None
-    if not (math.isfinite(max_offset) and max_offset >= 0.0):
-        raise ConfigError(f"max_offset must be a non-negative number [m]; got {max_offset!r}")
+    max_offset = nonnegative("max_offset [m]", max_offset)
     cfg = config or InsertionConfig()
     cfg.validate()
     wall0 = time.perf_counter()
