@@ -43,6 +43,23 @@ def browser():
         b.close()
 
 
+@pytest.fixture
+def pages(browser):
+    """A fresh browser context per test, closed with every page it opened even when the test fails (a page left
+    open goes on rendering its scene in software and slows the next test's). Its pages draw at half the CSS pixel
+    density: software WebGL pays per pixel, and two pages at full density beside the running simulation fell 10 s
+    and more behind its state on 2 cores."""
+    context = browser.new_context(device_scale_factor=0.5)
+
+    def new_page(width: int, height: int):
+        page = context.new_page()
+        page.set_viewport_size({"width": width, "height": height})
+        return page
+
+    yield new_page
+    context.close()
+
+
 def _wait(cond, timeout: float, step: float = 0.1) -> bool:
     t_end = time.time() + timeout
     while time.time() < t_end:
@@ -52,10 +69,10 @@ def _wait(cond, timeout: float, step: float = 0.1) -> bool:
     return cond()
 
 
-def test_the_page_steers_the_robot_and_runs_fi(browser, tmp_path):
+def test_the_page_steers_the_robot_and_runs_fi(pages, tmp_path):
     with TeleopApp(port=free_port()) as app:
         s = app.session
-        page = browser.new_page(viewport={"width": 1400, "height": 900})
+        page = pages(1400, 900)
         page.goto(app.url)
         assert _wait(lambda: len(app.server.get_clients()) == 1, 30.0), "the page did not connect"
         page.wait_for_function("document.body.innerText.includes('Mode:')", timeout=30000)
@@ -74,10 +91,11 @@ def test_the_page_steers_the_robot_and_runs_fi(browser, tmp_path):
         page.wait_for_function("document.body.innerText.includes('at the target')", timeout=10000)
 
         # a second browser sees the same state
-        page2 = browser.new_page(viewport={"width": 1000, "height": 800})
+        page2 = pages(1000, 800)
         page2.goto(app.url)
         assert _wait(lambda: len(app.server.get_clients()) == 2, 30.0)
-        page2.wait_for_function("document.body.innerText.includes('at the target')", timeout=10000)
+        # its first render takes as long as the first page's (software WebGL beside the running page: 7 s here)
+        page2.wait_for_function("document.body.innerText.includes('at the target')", timeout=30000)
 
         # FI from the current state; the task is shown while it runs
         page.get_by_role("button", name="FI", exact=True).click()
@@ -111,7 +129,7 @@ def test_the_page_steers_the_robot_and_runs_fi(browser, tmp_path):
     assert result == "success", result
 
 
-def test_the_replay_page_plays_a_campaign_trial(browser, tmp_path):
+def test_the_replay_page_plays_a_campaign_trial(pages, tmp_path):
     from wbc.campaign.strategies import run_strategy_campaign
     from wbc.teleop.replay_app import ReplayApp
     from wbc.trials.replay import load_trial, resimulate
@@ -119,7 +137,7 @@ def test_the_replay_page_plays_a_campaign_trial(browser, tmp_path):
     run_strategy_campaign("compare", tmp_path, trials=1, max_trials=1, workers=1, progress=False)
     rec = resimulate(*load_trial(tmp_path / "results.jsonl", 0))
     with ReplayApp(rec, port=free_port()) as app:
-        page = browser.new_page(viewport={"width": 1200, "height": 800})
+        page = pages(1200, 800)
         page.goto(app.url)
         page.wait_for_function("document.body.innerText.includes('Replay matches the record:')", timeout=30000)
         assert "matches the record: yes" in page.inner_text("body")
