@@ -50,6 +50,7 @@ def test_no_command_prints_help(capsys):
 RUN_KEYS = ("success", "attempts", "sim_time_s", "attempt_times_s", "seed", "strategy", "start", "hole", "reason")
 
 
+@pytest.mark.slow
 def test_run_prints_the_tree_the_phases_and_one_json_line(capsys):
     assert main(["run", "--strategy", "vs-fi", "--start", "2", "0.5", "20", "--seed", "0", "--show-tree",
                  "--json"]) == 0
@@ -70,6 +71,7 @@ def test_run_prints_the_tree_the_phases_and_one_json_line(capsys):
     assert len(verdict) == 1 and verdict[0].startswith("SUCCESS: the plug is in the target hole")
 
 
+@pytest.mark.slow
 def test_run_fi_with_rmrc(capsys):
     assert main(["run", "--strategy", "fi", "--start", "1.8", "-0.3", "-15", "--controller", "rmrc", "--seed", "2",
                  "--json"]) == 0
@@ -77,6 +79,7 @@ def test_run_fi_with_rmrc(capsys):
     assert fig["controller"] == "rmrc" and fig["strategy"] == "fi" and isinstance(fig["success"], bool)
 
 
+@pytest.mark.slow
 def test_demo_is_vs_fi_with_rendered_vision(capsys):
     """The demo renders both cameras at the vision rate and runs the whole VS-FI trial (about 35-60 s here)."""
     assert main(["demo", "--json"]) == 0
@@ -155,6 +158,8 @@ def test_bad_choice_is_a_usage_error(capsys):
     assert "rmrc" in capsys.readouterr().err
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_console_script_in_a_subprocess(tmp_path):
     script = pathlib.Path(sys.executable).with_name("wbc")
     if not script.exists():
@@ -168,6 +173,7 @@ def test_console_script_in_a_subprocess(tmp_path):
     assert math.isfinite(fig["sim_time_s"])
 
 
+@pytest.mark.subprocess
 def test_module_entry_point(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "wbc.cli", "reach", "--duration", "0.5", "--no-compare", "--json"],
                           capture_output=True, text=True, cwd=tmp_path, timeout=120)

@@ -19,13 +19,32 @@ import venv
 
 import pytest
 
+# the tests share a wheel built and installed into a fresh venv
+pytestmark = pytest.mark.slow
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+#: every layer package of DESIGN.md, each with its __all__
+LAYERS = ("wbc.geometry", "wbc.model", "wbc.control", "wbc.moves", "wbc.perception", "wbc.executive", "wbc.trials",
+          "wbc.campaign", "wbc.teleop", "wbc.tasks", "wbc.constraints", "wbc.sim")
 SOURCES = ("pyproject.toml", "README.md", "wbc", "tasks", "constraints", "sim")
 
 _CHECK = r"""
 import json, pathlib, sys
-import wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim, wbc.teleop
-MODULES = (wbc, wbc.moves, wbc.tasks, wbc.constraints, wbc.sim, wbc.teleop)
+import wbc
+import wbc.geometry
+import wbc.model
+import wbc.control
+import wbc.moves
+import wbc.perception
+import wbc.executive
+import wbc.trials
+import wbc.campaign
+import wbc.teleop
+import wbc.tasks
+import wbc.constraints
+import wbc.sim
+MODULES = (wbc, wbc.geometry, wbc.model, wbc.control, wbc.moves, wbc.perception, wbc.executive, wbc.trials,
+           wbc.campaign, wbc.teleop, wbc.tasks, wbc.constraints, wbc.sim)
 missing = {m.__name__: [n for n in m.__all__ if not hasattr(m, n)] for m in MODULES}
 print(json.dumps({
     "files": {m.__name__: m.__file__ for m in MODULES},
@@ -76,6 +95,7 @@ def installed(tmp_path_factory):
     return env_dir, py, env
 
 
+@pytest.mark.subprocess
 def test_wheel_installs_and_imports_all_four_packages(installed, tmp_path):
     env_dir, py, env = installed
     proc = subprocess.run([str(py), "-c", _CHECK], capture_output=True, text=True, cwd=tmp_path, env=env,
@@ -86,11 +106,11 @@ def test_wheel_installs_and_imports_all_four_packages(installed, tmp_path):
     for name, file in info["files"].items():
         assert pathlib.Path(file).resolve().is_relative_to(root), f"{name} imported from {file}, not the wheel"
     assert info["xml_exists"] and pathlib.Path(info["xml"]).resolve().is_relative_to(root)
-    assert info["missing"] == {"wbc": [], "wbc.moves": [], "wbc.tasks": [], "wbc.constraints": [], "wbc.sim": [],
-                               "wbc.teleop": []}
+    assert info["missing"] == {name: [] for name in ("wbc", *LAYERS)}
     assert info["n_all"]["wbc"] > 5
 
 
+@pytest.mark.subprocess
 def test_console_script_is_installed(installed, tmp_path):
     env_dir, _, env = installed
     script = env_dir / ("Scripts/wbc.exe" if os.name == "nt" else "bin/wbc")

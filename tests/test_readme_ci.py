@@ -6,6 +6,8 @@ import os
 import pathlib
 import re
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 CI = ROOT / ".ci" / "run"
@@ -70,6 +72,7 @@ def _same_within(a: str, b: str, tol: float) -> bool:
     return all(abs(float(x) - float(y)) <= tol for x, y in zip(_NUMBER.findall(a), _NUMBER.findall(b), strict=True))
 
 
+@pytest.mark.slow
 def test_readme_shows_the_run_as_it_runs_now(capsys):
     """The pasted `wbc run` output is real: a fresh run (same start, seed 0, projected vision) prints the same lines."""
     from wbc.cli import main

@@ -56,6 +56,8 @@ def _run(tmp_path: pathlib.Path, body: str, require: bool = False) -> subprocess
                           capture_output=True, text=True, cwd=tmp_path, timeout=120, env=env)
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(CASES))
 def test_exit_status_follows_the_policy(tmp_path, case):
     body, expected, reason = CASES[case]
@@ -69,6 +71,8 @@ def test_exit_status_follows_the_policy(tmp_path, case):
         assert "UNEXPECTED SKIP" not in proc.stdout
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["hardware_skip", "hardware_skipif"])
 def test_required_hardware_makes_its_skips_fail(tmp_path, case):
     """With WBC_REQUIRE_HARDWARE=1 (CI, after installing the hardware) an "optional hardware:" skip fails the run."""

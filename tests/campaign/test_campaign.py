@@ -98,6 +98,7 @@ class _Counting(InsertionTrial):
         return super().__call__(seed)
 
 
+@pytest.mark.slow
 def test_a_two_trial_insertion_campaign_writes_two_lines_resumes_and_sums_up(tmp_path):
     path = tmp_path / "fi.jsonl"
     trial = _Counting()
@@ -141,6 +142,8 @@ def test_summary_counts_failures_and_slow_trials():
     assert reasons == {1: "over 15 s", 2: "wrong hole: left", 3: "3 attempts, last: hole not found"}
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_campaign_example_writes_and_resumes(tmp_path):
     script = ROOT / "examples" / "campaign_force_insertion.py"
 

@@ -86,6 +86,7 @@ def test_bad_arguments_raise_config_error_when_called(kwargs, message):
         run_tasks(square, ITEMS, **kwargs)  # checked at the call, before anything is iterated
 
 
+@pytest.mark.slow
 def test_ray_backend_without_ray_installed_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now raises ImportError
     with pytest.raises(ConfigError, match=r"backend 'ray' needs the optional extra: pip install '\.\[ray\]'"):
@@ -121,6 +122,8 @@ def test_local_exception_propagates_with_its_type(workers):
 
 # ---- ray ------------------------------------------------------------------------------------------------------------
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_ray_backend_starts_and_stops_ray_itself(tmp_path):
     """Ray not running: run_tasks starts a Ray instance and shuts it down when the stream ends or is closed. In a fresh
     interpreter (outside the checkout), so that it neither meets nor stops the fixture's instance."""
@@ -154,6 +157,7 @@ def ray_cluster():
     ray.shutdown()
 
 
+@pytest.mark.slow
 def test_ray_gives_the_same_results_as_local(ray_cluster):
     pairs = list(run_tasks(square, ITEMS, backend="ray", workers=2))
     assert len(pairs) == len(ITEMS)
@@ -162,12 +166,14 @@ def test_ray_gives_the_same_results_as_local(ray_cluster):
     assert ray.is_initialized()  # the caller's instance is left running
 
 
+@pytest.mark.slow
 def test_ray_streams_in_finishing_order(ray_cluster):
     order = [item for item, _ in run_tasks(slow_first, list(range(4)), backend="ray", workers=2)]
     assert sorted(order) == [0, 1, 2, 3]
     assert order[0] != 0 and order[-1] == 0
 
 
+@pytest.mark.slow
 def test_ray_closing_the_stream_early_leaves_the_callers_ray_running(ray_cluster):
     stream = run_tasks(slow_first, list(range(4)), backend="ray")
     item, result = next(stream)
@@ -177,6 +183,7 @@ def test_ray_closing_the_stream_early_leaves_the_callers_ray_running(ray_cluster
     assert dict(run_tasks(square, ITEMS, backend="ray")) == SQUARES  # still usable
 
 
+@pytest.mark.slow
 def test_ray_retries_a_task_whose_worker_died(ray_cluster, tmp_path):
     items = [(i, str(tmp_path)) for i in range(3)]
     out = dict(run_tasks(die_once, items, backend="ray", max_retries=2))
@@ -184,11 +191,13 @@ def test_ray_retries_a_task_whose_worker_died(ray_cluster, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["died-0", "died-1", "died-2"]  # each died once
 
 
+@pytest.mark.slow
 def test_ray_without_retries_reports_the_dead_worker(ray_cluster, tmp_path):
     with pytest.raises(ray.exceptions.WorkerCrashedError):
         list(run_tasks(die_once, [(0, str(tmp_path))], backend="ray", max_retries=0))
 
 
+@pytest.mark.slow
 def test_ray_application_exception_propagates_and_is_not_retried(ray_cluster, tmp_path):
     with pytest.raises(ValueError, match="boom on 3") as info:
         list(run_tasks(fail_on_3, ITEMS, backend="ray", max_retries=2))

@@ -40,6 +40,7 @@ def test_compare_plans_paired_starts():
         assert 1.5 <= x <= 2.5 and -2 <= y <= 2 and -60 <= h <= 60
 
 
+@pytest.mark.slow
 def test_grid_plans_spec_10s_starts_and_lists_what_it_left_out():
     p = plan_grid(seed=0)
     assert len(p.trials) + len(p.excluded) == len(GRID_X) * len(GRID_Y) * len(GRID_HEADINGS) == 135
@@ -51,6 +52,7 @@ def test_grid_plans_spec_10s_starts_and_lists_what_it_left_out():
     assert [t.trial_id for t in p.trials] == list(range(len(p.trials)))
 
 
+@pytest.mark.slow
 def test_a_campaign_writes_records_a_report_and_refuses_to_mix(tmp_path):
     out = tmp_path / "c"
     s = run_strategy_campaign("compare", out, trials=1, workers=1, progress=False)
@@ -75,6 +77,8 @@ def test_a_campaign_writes_records_a_report_and_refuses_to_mix(tmp_path):
     assert {"vs/qp", "vs/rmrc"} <= set(s2["groups"]) and s2["done"] == 4
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_resume_after_sigkill_loses_and_repeats_nothing(tmp_path):
     out = tmp_path / "k"
     cmd = [sys.executable, "-m", "wbc.cli", "campaign", "compare", "--out", str(out), "--trials", "2",
@@ -113,6 +117,7 @@ def ray_instance():
     ray.shutdown()
 
 
+@pytest.mark.slow
 def test_the_ray_backend_writes_the_same_results(tmp_path, ray_instance):
     local, remote = tmp_path / "local", tmp_path / "ray"
     run_strategy_campaign("compare", local, trials=1, workers=1, progress=False, max_trials=2)
@@ -140,6 +145,7 @@ def test_fault_rates_validate_and_schedule_from_the_seed():
     assert not FaultRates().any and FaultRates.all_on().any
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault,rates", [
     ("heartbeat_loss", {"heartbeat_loss_rate": 0.2}),
     ("lost_message", {"message_loss": 0.3}),

@@ -107,6 +107,8 @@ def _check_report(proc: subprocess.CompletedProcess, has_base: bool) -> dict:
     return report
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_urdf_arm_on_a_planar_base(tmp_path):
     path = tmp_path / "robot.urdf"
     path.write_text(_urdf())
@@ -126,6 +128,8 @@ def test_urdf_arm_on_a_planar_base(tmp_path):
     assert "no defaults applied" in proc.stdout
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_mjcf_fixed_arm(tmp_path):
     path = tmp_path / "arm.xml"
     path.write_text(_mjcf())
@@ -161,6 +165,7 @@ def test_a_controller_that_cannot_be_built_gets_a_row(tmp_path, capsys):
     assert report["RMRC"]["ok"] and report["RMRC"]["runs"] == 1
 
 
+@pytest.mark.subprocess
 def test_unknown_suffix_is_refused(tmp_path):
     path = tmp_path / "robot.sdf"
     path.write_text("<sdf/>")

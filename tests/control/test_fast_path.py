@@ -10,6 +10,7 @@ from wbc.control.qp_controller import default_constraints
 from wbc.geometry.rotations import exp_so3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind,locked", [("differential", False), ("holonomic", False), (None, False),
                                          ("differential", True), ("holonomic", True)])
 def test_fast_and_modular_builds_agree(kind, locked):

@@ -54,6 +54,7 @@ def _run(robot, ctrl, q, T_d, ticks, check=True):
     return q, float(np.linalg.norm(e[:3])), math.asin(min(1.0, float(np.linalg.norm(e[3:])))), worst
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_converges_to_reachable_targets(robot, seed):
     rng = np.random.default_rng(seed)
@@ -134,6 +135,7 @@ def test_holonomic_limits_hold_in_the_base_frame():
     assert 0.9 < worst <= 1.0 + 1e-9
 
 
+@pytest.mark.slow
 def test_never_crosses_joint_limits(robot):
     """Targets that would take joints past their limits: joints reach them but never cross."""
     rng = np.random.default_rng(5)

@@ -1,10 +1,12 @@
 """The projected hierarchy's diagonal form (the compiled default build's) against the general one."""
 
 import numpy as np
+import pytest
 
 from wbc.control.projected_hierarchy import add_projected, add_projected_diag
 
 
+@pytest.mark.slow
 def test_diagonal_projection_equals_the_general_one():
     rng = np.random.default_rng(9)
     for _ in range(50):

@@ -162,6 +162,7 @@ def test_no_hold_while_the_target_moves(robot):
     assert base.null_weight(robot, kin) < 1e-30
 
 
+@pytest.mark.slow
 def test_far_reaches_keep_rmrcs_manipulability_with_less_base_travel(robot):
     """Eight seeded far reaches: the QP's minimum arm manipulability is at least RMRC's (equal within 1e-6 where
     RMRC's path is the QP's), it ends under 0.1 mm and crosses no joint limit; where RMRC's path stays inside the

@@ -51,6 +51,7 @@ def _reach(robot, ctrl, q, T_d, max_ticks=5000):
 # ---------------------------------------------------------------- the bar
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["differential", "holonomic"])
 def test_reaches_20_random_targets_within_1mm_and_half_a_degree(kind):
     robot = mobile_wam(kind)

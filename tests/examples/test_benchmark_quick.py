@@ -10,6 +10,7 @@ import sys
 import mink  # noqa: F401  (the benchmark runs the peers: a missing one must fail, not skip)
 import pink  # noqa: F401
 import placo  # noqa: F401
+import pytest
 import qpsolvers
 
 import wbc
@@ -28,6 +29,8 @@ def _expected_rows() -> set[tuple[str, str]]:
     return rows
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_benchmark_quick_writes_every_row(tmp_path):
     proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--ticks", "120", "--warmup", "20", "--seed", "1",
                            "--out", str(tmp_path)], capture_output=True, text=True, timeout=600, cwd=ROOT)

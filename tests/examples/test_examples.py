@@ -8,6 +8,8 @@ import pathlib
 import subprocess
 import sys
 
+import pytest
+
 EXAMPLES = pathlib.Path(__file__).resolve().parents[2] / "examples"
 
 
@@ -17,6 +19,8 @@ def _run(script: str, *args: str, cwd: pathlib.Path) -> subprocess.CompletedProc
                           env=env, timeout=300)
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_orientation_laws_quick(tmp_path):
     out = tmp_path / "laws.png"
     proc = _run("orientation_laws.py", "--quick", "--out", str(out), cwd=tmp_path)
@@ -31,6 +35,8 @@ def test_orientation_laws_quick(tmp_path):
     assert verdict[("30 deg pitch target (control)", "euler")]
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_compare_rmrc_qp_quick(tmp_path):
     import json
 
@@ -49,6 +55,8 @@ def test_compare_rmrc_qp_quick(tmp_path):
     assert "| joint_limits | QP |" in (tmp_path / "compare_rmrc_qp.md").read_text()
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_strategy_trials_quick(tmp_path):
     out = tmp_path / "trials"
     proc = _run("strategy_trials.py", "--strategy", "vs-fi", "--trials", "1", "--seed", "3", "--out", str(out),
@@ -61,6 +69,8 @@ def test_strategy_trials_quick(tmp_path):
     assert "| 1 |" in out.with_suffix(".md").read_text()
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_trial_figure_quick(tmp_path):
     out = tmp_path / "trial.png"
     proc = _run("trial_figure.py", "--start", "1.8", "0.2", "0", "--seed", "5", "--out", str(out), cwd=tmp_path)
@@ -69,6 +79,8 @@ def test_trial_figure_quick(tmp_path):
     assert summary["success"] and summary["hole"] == "target" and out.stat().st_size > 20_000
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_figures_quick(tmp_path):
     out = tmp_path / "figs"
     proc = _run("figures.py", "--quick", "--workers", "1", "--out", str(out), cwd=tmp_path)

@@ -8,6 +8,8 @@ import pathlib
 import subprocess
 import sys
 
+import pytest
+
 SCRIPT = pathlib.Path(__file__).resolve().parents[2] / "examples" / "benchmark_plant.py"
 
 
@@ -16,6 +18,8 @@ def _run(*args: str, cwd: pathlib.Path) -> subprocess.CompletedProcess:
                           env=dict(os.environ), timeout=300)
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_benchmark_quick_writes_its_json(tmp_path):
     out = tmp_path / "bench.json"
     proc = _run("--quick", "--out", str(out), cwd=tmp_path)
@@ -29,6 +33,8 @@ def test_benchmark_quick_writes_its_json(tmp_path):
     assert "real-time factor" in proc.stdout
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_campaign_short(tmp_path):
     out = tmp_path / "campaign.json"
     proc = _run("--campaign", "3", "--out", str(out), cwd=tmp_path)

@@ -233,6 +233,7 @@ def test_mean_pose_recovers_a_pose_from_noisy_copies():
 
 
 # ================================================================================ the boundary
+@pytest.mark.subprocess
 def test_the_robot_side_imports_neither_mujoco_nor_the_sim(tmp_path):
     """Skills and strategies (the executive, the moves, the perception, the force insertion) load in a fresh
     interpreter without MuJoCo or wbc.sim (started outside the checkout, as CI's installed package)."""

@@ -80,6 +80,7 @@ def test_force_trace_covers_the_insertion_with_the_truth_alongside(seeded):
     assert back["success"] is True and len(back["trace"]["t"]) == n and back["attempts"] == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("offset", [(0.0, 0.02), (-0.0173, -0.0087), (0.015, 0.0)],
                          ids=["20mm_up", "19mm_diag", "15mm_along_row"])
 def test_the_spiral_finds_the_hole_from_large_offsets(offset):
@@ -113,6 +114,7 @@ def test_a_search_that_cannot_reach_fails_three_times_each_from_a_new_spiral():
     assert res.extra["plug_held_at_end"] and res.released is None
 
 
+@pytest.mark.slow
 def test_an_alignment_off_by_more_than_the_search_fails_and_reports_it():
     """40 mm off, across the row (the neighbours are 64 mm away): the 25 mm spiral cannot reach any hole."""
     res = run_insertion(0, offset=(0.0, 0.04), record=False)
@@ -229,6 +231,8 @@ def test_bad_trial_arguments_name_the_choices():
         ForceInsertion(default_model(), None, InsertionConfig(alignment_frame="nowhere"))
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_the_example_plots_one_insertion(tmp_path):
     import os
     import pathlib

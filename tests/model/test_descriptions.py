@@ -522,6 +522,7 @@ def test_model_warning_is_exported():
     assert callable(wbc.model.robot_model.set_mjcf_reference)
 
 
+@pytest.mark.subprocess
 def test_import_wbc_stays_free_of_mujoco_until_an_mjcf_is_loaded(tmp_path):
     code = ("import sys, wbc; assert 'mujoco' not in sys.modules, 'import wbc imported mujoco'; "
             f"wbc.RobotModel.from_mjcf({MOBILE_WAM_XML!r}, ee_frame='ee', arm_joints=['wam_j1', 'wam_j2']); "

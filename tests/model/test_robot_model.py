@@ -71,6 +71,7 @@ def test_unknown_base_kind_lists_choices():
         wbc.sim.mobile_wam("tracked")
 
 
+@pytest.mark.subprocess
 def test_the_mobile_wam_factory_is_in_sim_and_importing_it_needs_no_mujoco(tmp_path):
     """wbc.sim.mobile_wam (the core no longer reaches into wbc.sim for it); base=None gives the arm joints alone."""
     assert not hasattr(wbc.RobotModel, "mobile_wam")

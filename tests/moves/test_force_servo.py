@@ -17,6 +17,9 @@ import pytest
 import wbc
 from wbc.moves.force_servo import SOURCE_GAINS, step_metrics
 
+# the tests share the gain study's step responses
+pytestmark = pytest.mark.slow
+
 EXAMPLES = pathlib.Path(__file__).resolve().parents[2] / "examples"
 
 

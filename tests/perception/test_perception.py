@@ -93,6 +93,7 @@ def test_every_exported_name_exists():
     assert issubclass(PerceptionError, WbcError)
 
 
+@pytest.mark.subprocess
 def test_importing_perception_loads_neither_mujoco_nor_the_sim(tmp_path):
     """In a fresh interpreter started outside the checkout (so that the installed package is imported, as in CI)."""
     code = ("import sys, wbc.perception\n"

@@ -261,6 +261,7 @@ def test_trimmed_drawing_draws_what_a_camera_sees_and_the_tag_the_same():
     assert np.abs(found[0] - found[1]).max() < 0.05
 
 
+@pytest.mark.subprocess
 def test_osmesa_fallback_when_egl_is_unavailable(tmp_path):
     """In a fresh process where EGL cannot be imported, the renderer falls back to OSMesa (if Mesa's OSMesa is
     installed); where OSMesa is missing too, the clear error comes instead."""

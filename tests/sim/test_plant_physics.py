@@ -105,6 +105,7 @@ def test_pulling_a_loose_plug_reads_under_5N(robot, scene, case):
     assert s.held and not s.inserted and s.depth < 0.0                  # the plug came back out with the gripper
 
 
+@pytest.mark.slow
 def test_seeded_runs_stay_bounded(robot, scene):
     """Ten seeded pushes from random offsets (0-6 mm) and tilts (up to 2 deg), pushed to -40 N and pulled back:
     contact penetration stays under 1 mm, nothing flies off, and the plug is either in the target or in the gripper.

@@ -356,6 +356,8 @@ def _run(script: str, *args: str) -> subprocess.CompletedProcess:
     return proc
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_fit_script_quick_writes_a_valid_model(tmp_path):
     out = tmp_path / "noise.json"
     proc = _run("fit_projection_noise.py", "--quick", "--out", str(out))
@@ -370,6 +372,8 @@ def test_fit_script_quick_writes_a_valid_model(tmp_path):
     assert "| w [px] |" in out.with_suffix(".md").read_text()
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_benchmark_script_quick(tmp_path):
     proc = _run("benchmark_vision.py", "--quick", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr[-3000:]

@@ -128,6 +128,7 @@ def test_clean_renders_decode_at_the_projected_true_corners(rig, distance, angle
             assert err < 1.0, (cam, expected[tag_id], err)
 
 
+@pytest.mark.slow
 def test_degraded_captures_are_seeded_and_still_decode():
     captures = []
     for seed in (3, 3, 4):

@@ -12,6 +12,7 @@ from wbc.trials.insertion_trial import default_scene
 from wbc.trials.strategy_trial import start_base_pose
 
 
+@pytest.mark.slow
 def test_the_child_renders_a_snapshot_and_finds_the_board_tag():
     scene = default_scene()
     plant = Plant.from_scene(scene, seed=0, base_pose=start_base_pose(scene, (1.6, 0.0, 0.0)),

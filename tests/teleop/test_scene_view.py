@@ -106,6 +106,7 @@ def test_bad_arguments(plant, server):
             SceneView(server, meshes, root=root)
 
 
+@pytest.mark.subprocess
 def test_the_view_module_does_not_import_mujoco(tmp_path):
     import subprocess
     import sys

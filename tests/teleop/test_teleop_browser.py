@@ -21,6 +21,8 @@ from wbc.teleop import browser as headless
 from wbc.teleop.app import TeleopApp
 from wbc.teleop.server import free_port
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 VERDICT = "document.body.innerText.includes('Result: success') || document.body.innerText.includes('Result: failure')"
 
 

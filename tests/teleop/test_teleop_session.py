@@ -176,6 +176,7 @@ def test_a_port_in_use_is_an_error_naming_it():
         open_server("127.0.0.1", 70000)
 
 
+@pytest.mark.subprocess
 def test_the_cli_refuses_a_taken_port(tmp_path):
     port = free_port()
     with socket.socket() as s:
@@ -187,6 +188,8 @@ def test_the_cli_refuses_a_taken_port(tmp_path):
     assert f"port {port}" in proc.stderr and "already in use" in proc.stderr and "--port" in proc.stderr
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_the_cli_serves_for_a_duration_and_reports_the_loop(tmp_path):
     port = free_port()
     proc = subprocess.run([sys.executable, "-m", "wbc.cli", "teleop", "--port", str(port), "--duration", "3",

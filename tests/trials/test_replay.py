@@ -17,6 +17,9 @@ from wbc.teleop.replay_app import ReplayApp
 from wbc.teleop.server import free_port
 from wbc.trials.replay import compare, load_trial, resimulate
 
+# every test shares a re-simulated campaign trial (15 s to set up)
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory):
@@ -88,6 +91,7 @@ def test_the_slider_moves_the_scene(recording):
         assert app.playing and app.time == 0.0
 
 
+@pytest.mark.subprocess
 def test_the_cli_checks_a_replay(campaign, tmp_path):
     proc = subprocess.run([sys.executable, "-m", "wbc.cli", "replay", str(campaign), "--trial", "0", "--check",
                            "--json"], capture_output=True, text=True, cwd=tmp_path, timeout=300)

@@ -20,6 +20,7 @@ def vsfi():
     return run_trial("vs-fi", (1.9, -0.6, 25.0), seed=3, vision="project")
 
 
+@pytest.mark.slow
 def test_vs_fi_from_a_start_to_the_side_succeeds_and_reports_every_field(vsfi):
     r = vsfi
     assert all(k in r for k in REQUIRED)
@@ -39,6 +40,7 @@ def test_vs_fi_from_a_start_to_the_side_succeeds_and_reports_every_field(vsfi):
     assert abs(r["truth"]["park"]["y_m"]) < 0.05 and abs(r["truth"]["park"]["heading_deg"]) < 3.0
 
 
+@pytest.mark.slow
 def test_fi_and_vs_run_end_to_end():
     for strategy, last in (("fi", "check"), ("vs", "check")):
         r = run_trial(strategy, (2.0, 0.3, -10.0), seed=1, vision="project")
@@ -65,6 +67,7 @@ def test_a_start_from_which_the_tag_is_never_seen_ends_with_that_reason():
     assert r["sim_time_s"] < 90.0
 
 
+@pytest.mark.slow
 def test_a_tag_glimpsed_by_one_camera_turns_the_base_and_is_found():
     """Facing away to the right, the right camera sees the board only behind the stowed arm: the first search
     glimpses it with one camera, the base turns that way, and the second search finds it."""
@@ -115,6 +118,7 @@ class _HideWrist:
         return left, right
 
 
+@pytest.mark.slow
 def test_the_servo_holds_while_a_tag_is_missing_and_resumes(monkeypatch):
     import wbc.trials.strategy_trial as trial
 
@@ -145,6 +149,7 @@ def test_the_servo_holds_while_a_tag_is_missing_and_resumes(monkeypatch):
     assert r["success"] and r["attempts"] == 1
 
 
+@pytest.mark.slow
 def test_a_trial_reruns_from_its_seed_and_the_blackboard_starts_clean(vsfi):
     again = run_trial("vs-fi", (1.9, -0.6, 25.0), seed=3, vision="project")
     assert again["sim_time_s"] == pytest.approx(vsfi["sim_time_s"]) and again["attempts"] == vsfi["attempts"]
@@ -167,6 +172,7 @@ class _InterfaceOnly:
         return getattr(self._p, name)
 
 
+@pytest.mark.slow
 def test_the_robot_side_needs_nothing_but_the_robot_interface(monkeypatch):
     import wbc.trials.strategy_trial as trial
 
@@ -197,6 +203,7 @@ class _Glitch:
         return w
 
 
+@pytest.mark.slow
 def test_an_early_bottom_out_fails_the_check_and_the_retry_shifts_the_waypoint(monkeypatch):
     import wbc.trials.strategy_trial as trial
 

@@ -113,6 +113,8 @@ def test_cli_constants_match_the_experiment():
     assert cli.VISION_MODES == MODES and cli.MAX_DISTANCE_M == MAX_DISTANCE_M
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_cli_vision_json_in_a_subprocess(tmp_path):
     proc = _run([sys.executable, "-m", "wbc.cli", "vision", "--distance", "1", "--samples", "3", "--json"], tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -134,6 +136,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(capsys, argv):
     assert "Traceback" not in captured.err + captured.out
 
 
+@pytest.mark.subprocess
 def test_cli_project_mode(tmp_path):
     proc = _run([sys.executable, "-m", "wbc.cli", "vision", "--distance", "1", "--samples", "3", "--mode", "project",
                  "--json"], tmp_path)
@@ -148,6 +151,8 @@ def test_cli_project_mode(tmp_path):
     assert s["degradation"] is None
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_vision_accuracy_quick(tmp_path):
     proc = _run([sys.executable, str(EXAMPLES / "vision_accuracy.py"), "--quick", "--out", str(tmp_path)], tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -159,6 +164,8 @@ def test_vision_accuracy_quick(tmp_path):
     assert "| 1.5 |" in (tmp_path / "vision_accuracy.md").read_text()
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_calibrate_vision_realism_quick(tmp_path):
     proc = _run([sys.executable, str(EXAMPLES / "calibrate_vision_realism.py"), "--quick", "--out", str(tmp_path)],
                 tmp_path)

@@ -129,12 +129,14 @@ def _scaled(noise: ProjectionNoise, sigma: float = 1.0, p: float = 1.0) -> Proje
     return dataclasses.replace(noise, **tables(noise), tags=tags)
 
 
+@pytest.mark.slow
 def test_rendered_and_projected_modes_agree(rendered):
     problems, rows = compare(rendered, _projected())
     print("\n".join(rows))
     assert not problems, "\n".join(problems + [""] + rows)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("wrong, expect", [({"sigma": 4.0}, "spread"), ({"sigma": 0.25}, "spread"),
                                            ({"sigma": 2.0}, "pooled spread"), ({"p": 0.6}, "detection")])
 def test_a_wrong_noise_model_is_rejected(rendered, monkeypatch, wrong, expect):

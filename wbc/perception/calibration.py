@@ -87,11 +87,13 @@ class StereoCalibration:
         T_rl = inv_rigid(T)
         self.P_left = frozen(self.K_left @ np.hstack([np.eye(3), np.zeros((3, 1))]))
         self.P_right = frozen(self.K_right @ T_rl[:3, :])
-        # derived values the per-frame code reuses (everything above is read-only, so they stay true)
-        self._T_rl = frozen(T_rl)
-        self._distorted = (bool(np.any(self.dist_left)), bool(np.any(self.dist_right)))
-        self._focal_centre = tuple((frozen(K[[0, 1], [0, 1]]), frozen(K[:2, 2])) for K in (self.K_left, self.K_right))
-        self._R_rl_T, self._t_rl = frozen(T_rl[:3, :3].T), frozen(T_rl[:3, 3])   # p_right = p_left @ _R_rl_T + _t_rl
+        # derived values the per-frame code reuses (read-only arrays, like everything above, so they stay true):
+        # T_rl = inv(T_left_right); distorted: (left, right) has a non-zero distortion; focal_centre: ((fx, fy),
+        # (cx, cy)) [px] per camera; R_rl_T, t_rl with p_right = p_left @ R_rl_T + t_rl [m]
+        self.T_rl = frozen(T_rl)
+        self.distorted = (bool(np.any(self.dist_left)), bool(np.any(self.dist_right)))
+        self.focal_centre = tuple((frozen(K[[0, 1], [0, 1]]), frozen(K[:2, 2])) for K in (self.K_left, self.K_right))
+        self.R_rl_T, self.t_rl = frozen(T_rl[:3, :3].T), frozen(T_rl[:3, 3])   # p_right = p_left @ R_rl_T + t_rl
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -152,7 +154,7 @@ class StereoCalibration:
     @property
     def T_right_left(self) -> np.ndarray:
         """Pose of the left camera in the right camera frame: inv(T_left_right) (a new array)."""
-        return np.array(self._T_rl)
+        return np.array(self.T_rl)
 
     @property
     def baseline(self) -> float:

@@ -62,8 +62,8 @@ def project_px(calibration: StereoCalibration, points: np.ndarray, camera: int) 
     Without distortion the pinhole model is evaluated here directly (u = fx x / z + cx, v = fy y / z + cy, z = 0
     counting as 1 as OpenCV counts it), several times faster than the OpenCV call for a few points."""
     cal = calibration
-    T_rl = cal._T_rl
-    if cal._distorted[camera]:
+    T_rl = cal.T_rl
+    if cal.distorted[camera]:
         K, dist = (cal.K_left, cal.dist_left) if camera == 0 else (cal.K_right, cal.dist_right)
         if camera == 0:
             rvec, tvec = np.zeros(3), np.zeros(3)
@@ -71,11 +71,11 @@ def project_px(calibration: StereoCalibration, points: np.ndarray, camera: int) 
             rvec, tvec = cv2.Rodrigues(T_rl[:3, :3])[0], T_rl[:3, 3]
         flat = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
         return cv2.projectPoints(flat, rvec, tvec, K, dist)[0].reshape(*points.shape[:-1], 2)
-    p = points if camera == 0 else points @ cal._R_rl_T + cal._t_rl
+    p = points if camera == 0 else points @ cal.R_rl_T + cal.t_rl
     z = p[..., 2:3]
     if not z.all():
         z = np.where(z != 0.0, z, 1.0)
-    f, c = cal._focal_centre[camera]
+    f, c = cal.focal_centre[camera]
     return p[..., :2] * (1.0 / z) * f + c
 
 
@@ -103,8 +103,8 @@ def triangulate_with_depths(cal: StereoCalibration, pl: np.ndarray, pr: np.ndarr
                             ) -> tuple[Triangulation, float, tuple[np.ndarray, np.ndarray]]:
     """(:func:`triangulate_checked`, its ``rms_px``, ((N,) depths of the points in the left camera, in the right)
     [m]): what the pipeline needs of one tag, computed once."""
-    ul = undistort_px(pl, cal.K_left, cal.dist_left) if cal._distorted[0] else pl
-    ur = undistort_px(pr, cal.K_right, cal.dist_right) if cal._distorted[1] else pr
+    ul = undistort_px(pl, cal.K_left, cal.dist_left) if cal.distorted[0] else pl
+    ur = undistort_px(pr, cal.K_right, cal.dist_right) if cal.distorted[1] else pr
     X = cv2.triangulatePoints(cal.P_left, cal.P_right, ul.T, ur.T)
     pts = (X[:3] / X[3]).T
     uv, depth = project_both(cal, pts)
@@ -118,12 +118,12 @@ def project_both(cal: StereoCalibration, points: np.ndarray) -> tuple[tuple[np.n
                                                                     tuple[np.ndarray, np.ndarray]]:
     """(((..., 2) pixels in the left image, in the right), ((...) depths in the left camera, in the right [m])) of
     (..., 3) points of the left camera frame [m]: :func:`project_px` for both cameras in one pass."""
-    right = points @ cal._R_rl_T + cal._t_rl
-    if cal._distorted[0] or cal._distorted[1]:
+    right = points @ cal.R_rl_T + cal.t_rl
+    if cal.distorted[0] or cal.distorted[1]:
         return (project_px(cal, points, 0), project_px(cal, points, 1)), (points[..., 2], right[..., 2])
     zl, zr = points[..., 2:3], right[..., 2:3]
     if not (zl.all() and zr.all()):
         zl, zr = np.where(zl != 0.0, zl, 1.0), np.where(zr != 0.0, zr, 1.0)
-    (fl, cl), (fr, cr) = cal._focal_centre
+    (fl, cl), (fr, cr) = cal.focal_centre
     return ((points[..., :2] * (1.0 / zl) * fl + cl, right[..., :2] * (1.0 / zr) * fr + cr),
             (points[..., 2], right[..., 2]))
