@@ -93,7 +93,7 @@ def test_the_page_steers_the_robot_and_runs_fi(pages, tmp_path):
         page.wait_for_function("document.body.innerText.includes('at the target')", timeout=10000)
 
         # a second browser sees the same state
-        page2 = pages(1000, 800)
+        page2 = pages(800, 600)
         page2.goto(app.url)
         assert _wait(lambda: len(app.server.get_clients()) == 2, 30.0)
         # its first render takes as long as the first page's (software WebGL beside the running page: 7 s here)
@@ -103,8 +103,9 @@ def test_the_page_steers_the_robot_and_runs_fi(pages, tmp_path):
         page.get_by_role("button", name="FI", exact=True).click()
         page.wait_for_function("document.body.innerText.includes('Mode: strategy')", timeout=10000)
         assert _wait(lambda: s.frame.task not in ("", "starting"), 10.0)
+        # the second page shows the same state, as late as its software rendering beside the first page lets it
         page2.wait_for_function(f"document.body.innerText.includes({s.frame.task!r}) || "
-                                "document.body.innerText.includes('Mode: strategy')", timeout=10000)
+                                "document.body.innerText.includes('Mode: strategy')", timeout=30000)
         stats_connected = s.clock.stats()
         page2.close()                                # a browser leaves mid-run: nothing else changes
         assert _wait(lambda: len(app.server.get_clients()) == 1, 10.0)
