@@ -46,7 +46,7 @@ from wbc.trials.insertion_trial import CONTROLLERS
 
 # the trial's choices, kept here so that the parser does not import the executive (a test holds them equal)
 STRATEGIES = ("vs", "fi", "vs-fi", "vf")
-CAMPAIGNS = ("compare", "grid", "ablation")
+CAMPAIGNS = ("compare", "grid", "ablation", "line")
 #: the ablation's rows (:data:`wbc.campaign.ablation.ROW_KEYS`; a test holds them equal)
 ABLATION_ROWS = ("nominal", "board_pose", "calibration", "force_model", "grasp", "all", "all_targeted")
 #: (flag, metavar, help) of the fault-rate options; each maps to the FaultRates field of the same name
@@ -104,7 +104,7 @@ def _build_parser() -> argparse.ArgumentParser:
                     "left out and listed); ablation: the grid once per uncertainty (nominal world, each variation "
                     "alone, all, all plus targeted faults) into DIR/<row>/, with the table in DIR/report.md "
                     "(--world and --faults are the rows' own there).")
-    camp.add_argument("kind", choices=CAMPAIGNS, help="compare, grid or ablation")
+    camp.add_argument("kind", choices=CAMPAIGNS, help="compare, grid, ablation or line")
     camp.add_argument("--out", required=True, metavar="DIR", help="campaign directory")
     camp.add_argument("--trials", type=int, default=30, help="trials per strategy (compare; default 30)")
     camp.add_argument("--max-trials", type=int, default=None, metavar="N",
@@ -123,6 +123,13 @@ def _build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--rows", default=None, metavar="ROW,...",
                       help="ablation only: the rows to run, comma-separated, of " + ", ".join(ABLATION_ROWS)
                            + " (default: all)")
+    camp.add_argument("--speeds", default=None, metavar="V,...",
+                      help="line only: the line speeds [m/s], comma-separated (default 0,0.05,0.1,0.15,0.2)")
+    camp.add_argument("--strategies", default=None, metavar="S,...",
+                      help="line only: the strategies, comma-separated, of " + ", ".join(STRATEGIES)
+                           + " (default vs-fi,vf)")
+    camp.add_argument("--line-stops", action="store_true",
+                      help="line only: the line stops and restarts at seeded times")
     camp.add_argument("--resume", action="store_true", help="continue the campaign already in DIR")
     camp.add_argument("--backend", choices=("local", "ray"), default="local",
                       help="a local process pool (default) or Ray tasks (pip install '.[ray]')")
@@ -227,6 +234,11 @@ def _trial_options(p: argparse.ArgumentParser, default_vision: str) -> None:
     p.add_argument("--board", type=float, nargs=3, metavar=("DY", "DZ", "YAW_DEG"), default=None,
                    help="the board's offset from its nominal pose: DY m along the car (|DY| <= 0.3), DZ m up "
                         "(|DZ| <= 0.05), YAW_DEG about the vertical (|YAW| <= 10); the rest follows --world")
+    p.add_argument("--line-speed", type=float, default=0.0, metavar="V",
+                   help="the board rides a line moving along it at V m/s (0 to 0.25, with a seeded ripple of up to "
+                        "10 %%; default 0: the still board); the robot is not told")
+    p.add_argument("--line-stops", action="store_true",
+                   help="the line stops and restarts at seeded times (needs --line-speed above 0)")
     p.add_argument("--show-tree", action="store_true", help="print the behaviour tree before the run")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
 
@@ -291,7 +303,7 @@ def _run(args: argparse.Namespace, strategy: str | None = None, start=None) -> i
     rec = run_trial(strategy or args.strategy, start if start is not None else args.start, seed=args.seed,
                     vision=args.vision, controller=args.controller, say=lambda text: print(text, flush=True),
                     on_tree=print if args.show_tree else None, faults=getattr(args, "faults", "none"),
-                    world=world)
+                    world=world, line_speed=args.line_speed, line_stops=args.line_stops)
     print_trial(rec)
     if args.json:
         keep = {k: v for k, v in rec.items() if k not in ("phases", "events")}
@@ -362,6 +374,10 @@ def _campaign(args: argparse.Namespace) -> int:
 
     if args.kind == "ablation":
         return _ablation(args)
+    if args.kind == "line":
+        return _line(args)
+    if args.speeds is not None or args.strategies is not None or args.line_stops:
+        raise ConfigError("--speeds, --strategies and --line-stops are options of the line campaign only")
     if args.rows is not None:
         raise ConfigError("--rows is an option of the ablation campaign only")
     summary = run_strategy_campaign(args.kind, args.out, trials=args.trials, max_trials=args.max_trials,
@@ -372,6 +388,36 @@ def _campaign(args: argparse.Namespace) -> int:
     for name, m in summary["groups"].items():
         print(f"  {name}: {m['successes']} / {m['trials']} successes, {m['failed_attempts']} failed attempts, "
               f"{_fmt_s(m['attempt_time_mean_s'])} s per attempt")
+    if args.json:
+        print(json.dumps({k: v for k, v in summary.items() if k != "config"}, allow_nan=False))
+    return 0
+
+
+def _line(args: argparse.Namespace) -> int:
+    from wbc.campaign.line import DEFAULT_SPEEDS, DEFAULT_STRATEGIES, run_line_campaign
+
+    if args.rows is not None or args.faults != "none":
+        raise ConfigError("the line campaign takes no --rows or --faults (its options: --speeds, --strategies, "
+                          "--line-stops, --trials, --world)")
+    try:
+        speeds = (DEFAULT_SPEEDS if args.speeds is None
+                  else tuple(float(v) for v in args.speeds.split(",") if v.strip()))
+    except ValueError as e:
+        raise ConfigError(f"--speeds must be comma-separated speeds [m/s]; got {args.speeds!r}") from e
+    strategies = (DEFAULT_STRATEGIES if args.strategies is None
+                  else tuple(s.strip() for s in args.strategies.split(",") if s.strip()))
+    summary = run_line_campaign(args.out, speeds=speeds, strategies=strategies, trials=args.trials,
+                                stops=args.line_stops, world=args.world, vision=args.vision,
+                                controller=args.controller, seed=args.seed, workers=args.workers,
+                                resume=args.resume, backend=args.backend, max_trials=args.max_trials)
+    print(f"line: {summary['done']} of {summary['planned']} trials done; report: "
+          f"{pathlib.Path(args.out) / 'report.md'}")
+    for r in summary["rows"]:
+        print(f"  {r['speed']:g} m/s {r['strategy'].upper()}: {r['successes']} / {r['trials']} successes, "
+              f"{_fmt_s(r['attempts_per_success'])} attempts per success, {_fmt_s(r['attempt_time_mean_s'])} s per "
+              "attempt")
+    for t in summary["breaks"]:
+        print(f"  {t}")
     if args.json:
         print(json.dumps({k: v for k, v in summary.items() if k != "config"}, allow_nan=False))
     return 0

@@ -74,7 +74,7 @@ def _board_estimate():
 def test_enough_readings_give_their_mean_before_settling():
     ctx = FakeCtx(StrategyParams())
     skill = AverageBoardPose("average board readings", ctx)
-    frames = {k: _pose(2.0 + 0.01 * k, 0.3) for k in range(5)}
+    frames = {k: _pose(2.0 + 0.01 * (k % 2), 0.3) for k in range(5)}     # a spread, not a motion
     assert _run(ctx, skill, frames, 10) == Status.SUCCESS
     assert ctx.t < 1.0 and "over 5 readings" in ctx.events[-1]
     want = mean_pose([ctx.T_odom_base() @ T for T in frames.values()])
@@ -118,3 +118,34 @@ def test_settle_must_come_before_the_timeout():
         StrategyParams(averaging_settle=10.0).validate()
     with pytest.raises(wbc.ConfigError, match="averaging_settle"):
         StrategyParams(averaging_settle=-1.0).validate()
+
+
+def _line_velocity():
+    bb = py_trees.blackboard.Client(name="test line reader")
+    bb.register_key("/wbc/line_velocity", access=py_trees.common.Access.READ)
+    return bb.get("/wbc/line_velocity")
+
+
+def test_a_board_moving_along_its_x_is_watched_and_written_as_moving():
+    """Readings drifting along the board's own x axis at 0.1 m/s: the averaging watches ``line_watch`` [s] more and
+    writes the fitted velocity (odometry frame) and the pose extrapolated to the end."""
+    p = StrategyParams()
+    ctx = FakeCtx(p)
+    skill = AverageBoardPose("average board readings", ctx)
+    frames = {k: _pose(2.0 + 0.1 * 0.1 * k, 0.3) for k in range(40)}        # 0.1 m/s along x, a reading a tick
+    assert _run(ctx, skill, frames, 40) == Status.SUCCESS
+    v = _line_velocity()
+    assert v is not None and np.allclose(v, [0.1, 0.0, 0.0], atol=1e-9)
+    assert any("seems to move" in e for e in ctx.events) and "moves at 100 mm/s" in ctx.events[-1]
+    assert ctx.t >= p.line_watch - 1e-9                                    # it watched the line for line_watch
+    T = _board_estimate().get("/wbc/T_odom_board")
+    last = max(k for k in frames if k * 0.1 <= ctx.t + 1e-9)
+    assert np.allclose(T[:3, 3], (ctx.T_odom_base() @ frames[last])[:3, 3], atol=1e-9)
+
+
+def test_a_standing_board_writes_no_line_velocity():
+    ctx = FakeCtx(StrategyParams())
+    skill = AverageBoardPose("average board readings", ctx)
+    frames = {k: _pose(2.0, 0.3 + 0.01 * k) for k in range(5)}             # drifting across x: not the line's axis
+    assert _run(ctx, skill, frames, 10) == Status.SUCCESS
+    assert _line_velocity() is None and not any("move" in e for e in ctx.events)

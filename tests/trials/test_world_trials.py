@@ -11,7 +11,7 @@ import pytest
 from wbc.sim import GroundTruth, Plant, arm_posture, build_scene, nominal_mounts
 from wbc.sim.world import World
 
-from wbc.executive import StrategyParams
+from wbc.executive import RobotContext, StrategyParams
 from wbc.executive.drive_up import deploy_posture, park_goal
 from wbc.executive.geometry import TaskBoard
 from wbc.trials.insertion_trial import default_model
@@ -113,6 +113,9 @@ class _Ctx:
     def __init__(self, board: TaskBoard) -> None:
         self.model, self.board, self.params = default_model(), board, StrategyParams()
         self.robot = _Odometry((0.0, 0.0, 0.0))
+        self.follower, self.tool_roll = None, 0.0
+
+    tool_waypoint = RobotContext.tool_waypoint
 
 
 @pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0, 0.0), (-0.3, -0.05, -10.0, -3.0), (0.3, 0.05, 10.0, 3.0),

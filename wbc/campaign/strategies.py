@@ -55,7 +55,8 @@ class StrategyTrial:
         return out
 
 
-def _check_dir(out: pathlib.Path, config: dict, resume: bool, controller: str) -> None:
+def check_campaign_dir(out: pathlib.Path, config: dict, resume: bool, controller: str) -> None:
+    """Refuse a directory holding another campaign's configuration, or this one's results without ``resume``."""
     cfg_path = out / CONFIG
     results = out / RESULTS
     if cfg_path.exists():
@@ -97,7 +98,7 @@ def run_strategy_campaign(kind: str, out_dir, *, trials: int = 30, max_trials: i
     out = prepare_out_dir(out_dir)
     config = {"kind": kind, "trials": int(trials) if kind == "compare" else None, "vision": vision, "seed": seed,
               "faults": faults or None, "world": world}
-    _check_dir(out, config, resume, controller)
+    check_campaign_dir(out, config, resume, controller)
     p = plan(kind, trials=trials, seed=seed)
     (out / CONFIG).write_text(json.dumps(config, indent=1) + "\n")
     (out / "plan.json").write_text(json.dumps({"trials": [t.to_dict() for t in p.trials],
@@ -109,4 +110,4 @@ def run_strategy_campaign(kind: str, out_dir, *, trials: int = 30, max_trials: i
     return write_report(out, p, config)
 
 
-__all__ = ["CONFIG", "RESULTS", "StrategyTrial", "run_id", "run_strategy_campaign"]
+__all__ = ["CONFIG", "RESULTS", "StrategyTrial", "check_campaign_dir", "run_id", "run_strategy_campaign"]

@@ -3,9 +3,12 @@ one motion that may run at a time, the parameters, and the run's log. The execut
 per control period.
 
 One tick: watch the arm's safety (clear a halt once the link is back), poll the vision (at its rate), command the
-running move (:class:`wbc.moves.MoveExecution`), send the heartbeat, step the robot, let the move observe the new
-sample. Skills start and cancel moves and read their results; they never step the robot themselves. Every skill sees the
-robot only through this context, i.e. the robot interface and the perception package.
+running move (:class:`wbc.moves.MoveExecution`), drive the base alongside a moving line when a
+:class:`wbc.executive.line_follower.LineFollower` is on (:attr:`RobotContext.follower`: it takes each new reading
+and overrides the base's command; the arm's moves are then written in the board's moving frame), send the
+heartbeat, step the robot, let the move observe the new sample. Skills start and cancel moves and read their results;
+they never step the robot themselves. Every skill sees the robot only through this context, i.e. the robot interface and
+the perception package.
 """
 
 from __future__ import annotations
@@ -21,9 +24,10 @@ from wbc.executive.move_request import MoveRequest
 from wbc.executive.params import InsertionConfig, StrategyParams
 from wbc.executive.records import PhaseOutcome
 from wbc.executive.run_log import RunLog
-from wbc.executive.vision_tracker import VisionTracker
+from wbc.executive.vision_tracker import SERVO_RATE, VisionTracker
+from wbc.geometry.rotations import exp_so3
 from wbc.model.robot_model import RobotModel
-from wbc.moves import MoveExecution, MoveResult, MoveSample, make_controller
+from wbc.moves import MoveExecution, MoveResult, MoveSample, Regulator, make_controller
 from wbc.moves.drive_path import planar_pose
 from wbc.robot_interface import RobotInterface
 
@@ -92,6 +96,11 @@ class RobotContext:
         self.phase = ""
         self.attempt_clock: float | None = None
         self.tick_hooks: list[Callable[[MoveSample], None]] = []
+        #: the base's line follower while it drives alongside a moving board (None: the base obeys the moves)
+        self.follower = None
+        #: the tool's roll about its axis [rad] in the waypoints (on a line the base stands beside the board and the
+        #: tool turns so that the wrist tag faces the head)
+        self.tool_roll = 0.0
         self._halt_t: float | None = None
         self._clear_t = -math.inf
         self._arm_zero = np.zeros(len(model.arm_idx))
@@ -125,9 +134,15 @@ class RobotContext:
 
     # ------------------------------------------------------------------ moves
     def start_move(self, req: MoveRequest) -> MoveExecution:
-        """Start ``req`` (cancelling a move still running)."""
+        """Start ``req`` (cancelling a move still running). While the base follows a moving line the move is written
+        in the board's moving frame (the follower's :meth:`~wbc.executive.line_follower.LineFollower.frame_motion`)
+        and a move held by the board (``req.yields_across``) gives way across the tool's axis: "=" 0 N force
+        regulators on the ee's x and y at the contact hold's gain."""
         if req.role not in self.controllers:
             raise ConfigError(f"no {req.role!r} controller for this model; valid: {', '.join(self.controllers)}")
+        if self.follower is not None and req.role != "arm":
+            raise ConfigError(f"a {req.role!r} move while the base follows the line: stop following first "
+                              "(the base is the follower's)")
         if self.move is not None and not self.move.done:
             self.move.cancel("superseded by a new move")
         hooks = list(self.tick_hooks) + ([req.on_tick] if req.on_tick is not None else [])
@@ -136,11 +151,26 @@ class RobotContext:
             for h in hooks:
                 h(sample)
 
+        constraints = list(req.constraints)
+        if self.follower is not None and req.yields_across:
+            c = self.insertion
+            constraints += [Regulator("force", axis, "=", 0.0, gain=c.contact_gain, tolerance=c.contact_tolerance,
+                                      name=f"yield_{axis}")
+                            for axis in ("x", "y")]
         self.move = MoveExecution(self.robot, self.controllers[req.role], self.model, req.primitive,
-                                  req.constraints, timeout=req.timeout, safety_force=self.insertion.safety_force,
+                                  constraints, timeout=req.timeout, safety_force=self.insertion.safety_force,
                                   arm_only=req.role == "arm", record=False,
-                                  on_tick=on_tick if hooks else None)
+                                  on_tick=on_tick if hooks else None,
+                                  frame_motion=self._frame_motion(req))
         return self.move
+
+    def _frame_motion(self, req: MoveRequest):
+        """The moving frame of an arm move while the base follows a line (None otherwise); a move on the board
+        (``req.contact``) has the follower hold the base's heading."""
+        if self.follower is None or req.role != "arm":
+            return None
+        self.follower.steady = req.contact
+        return self.follower.frame_motion()
 
     def cancel_move(self, reason: str = "cancelled") -> None:
         if self.move is not None:
@@ -178,6 +208,14 @@ class RobotContext:
         q = self.q()
         return np.linalg.inv(self.model.fk(q, "base")) @ self.model.fk(q)
 
+    def tool_waypoint(self, standoff: float, offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+        """T_tag_ee of the board's :meth:`TaskBoard.tool_waypoint` with the tool turned by :attr:`tool_roll` about
+        its axis."""
+        T = self.board.tool_waypoint(standoff, offset)
+        if self.tool_roll:
+            T[:3, :3] = T[:3, :3] @ exp_so3(np.array([0.0, 0.0, self.tool_roll]))
+        return T
+
     # ------------------------------------------------------------------ the tick
     def _watch_halt(self) -> None:
         """The arm's safety halted it (a missed heartbeat): keep sending heartbeats, clear the halt every
@@ -200,15 +238,34 @@ class RobotContext:
         """One control period: the arm's halt, vision, the move's command, heartbeat, step, the move's observation."""
         self._watch_halt()
         if self.tracker is not None:
-            self.tracker.poll()
+            view = self.tracker.poll()
+            if self.follower is not None and view is not None:
+                self.follower.feed(view)
         mv = self.move
         running = mv is not None and not mv.done
         if running:
             mv.command()
+        if self.follower is not None:
+            self.robot.command_base(*self.follower.command())
         self.robot.heartbeat()
         self.robot.step()
         if running:
             mv.observe()
+
+    def start_following(self, follower) -> None:
+        """Hand the base to ``follower`` (a :class:`wbc.executive.line_follower.LineFollower`); vision runs at the
+        camera's rate meanwhile."""
+        self.follower = follower
+        if self.tracker is not None:
+            self.tracker.rate_floor = SERVO_RATE
+
+    def stop_following(self) -> None:
+        """Take the base back from the follower (stopped) and vision back to its own rate."""
+        if self.follower is not None:
+            self.follower = None
+            self.robot.command_base(0.0, 0.0)
+        if self.tracker is not None:
+            self.tracker.rate_floor = 0.0
 
     def halt_motion(self) -> None:
         """Stop everything: cancel the move, zero arm and base commands."""

@@ -58,23 +58,45 @@ def mean_pose(poses: list[np.ndarray]) -> np.ndarray:
 
 
 class AverageBoardPose(py_trees.behaviour.Behaviour):
-    """Average ``ctx.params.readings`` board-tag readings (see the module docstring)."""
+    """Average ``ctx.params.readings`` board-tag readings (see the module docstring). The readings also say whether
+    the board moves (a line): when the speed fitted to them along the board's x axis exceeds
+    ``params.line_min_speed``, the averaging watches on for ``params.line_watch`` [s] of readings and fits again;
+    a board still moving then is written as moving (the blackboard's ``/wbc/line_velocity``, (3,) [m/s] in the
+    odometry frame, and ``/wbc/T_odom_board`` the fitted pose at the end of the watch), otherwise
+    ``/wbc/line_velocity`` is None and the estimate is the readings' mean."""
 
     def __init__(self, name: str, ctx: RobotContext) -> None:
         super().__init__(name=name)
         self.ctx = ctx
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
+        self.bb.register_key("/wbc/line_velocity", access=Access.WRITE)
 
     def initialise(self) -> None:
         self.ctx.phase = self.name
         self._poses: list[np.ndarray] = []
+        self._local: list[tuple[float, np.ndarray]] = []    # (stamp, T_base_board): the base stands meanwhile
+        self._watching = False
         self._stamp = -math.inf
         self._t0 = self.ctx.now()
+        self._T_odom_base0 = self.ctx.T_odom_base()
         self.ctx.tracker.rate = SERVO_RATE             # every frame counts (a far, oblique tag is often missed)
 
     def terminate(self, new_status: Status) -> None:
         self.ctx.tracker.rate = MONITOR_RATE
+
+    def _fit(self) -> tuple[np.ndarray, np.ndarray]:
+        """The readings' line fit in the base frame: (the pose at the last stamp, the velocity along the board's
+        x axis [m/s])."""
+        t = np.array([s for s, _ in self._local])
+        P = np.array([T[:3, 3] for _, T in self._local])
+        T = mean_pose([T for _, T in self._local])
+        dt = t - t.mean()
+        slope = (dt @ (P - P.mean(axis=0))) / max(float(dt @ dt), 1e-12)
+        x = T[:3, 0]
+        v = x * float(x @ slope)
+        T[:3, 3] = P.mean(axis=0) + v * (t[-1] - t.mean())
+        return T, v
 
     def update(self) -> Status:
         ctx = self.ctx
@@ -82,17 +104,45 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
         if view is not None and view.stamp > self._stamp and view.T_base_board is not None:
             self._stamp = view.stamp
             self._poses.append(ctx.T_odom_base() @ view.T_base_board)
+            self._local.append((view.stamp, view.T_base_board))
         n = ctx.params.readings
         if len(self._poses) < n:
             self.feedback_message = f"{len(self._poses)} of {n} readings"
             if ctx.now() - self._t0 < ctx.params.averaging_settle:
                 return Status.RUNNING
             return self._settle()
+        p = ctx.params
+        if not self._watching:
+            _, v = self._fit()
+            if float(np.linalg.norm(v)) <= p.line_min_speed:
+                return self._still(n)
+            self._watching = True
+            ctx.event(f"the board seems to move ({1e3 * float(np.linalg.norm(v)):.0f} mm/s): watching it "
+                      f"{p.line_watch:g} s")
+        if self._local[-1][0] - self._local[0][0] < p.line_watch:
+            self.feedback_message = f"watching the board ({len(self._local)} readings)"
+            return Status.RUNNING
+        T, v = self._fit()
+        speed = float(np.linalg.norm(v))
+        if speed <= p.line_min_speed:
+            return self._still(len(self._poses))
+        T_ob = self._T_odom_base0
+        T_now = T.copy()
+        T_now[:3, 3] += v * (ctx.now() - self._local[-1][0])
+        self.bb.set("/wbc/T_odom_board", T_ob @ T_now, overwrite=True)
+        self.bb.set("/wbc/line_velocity", T_ob[:3, :3] @ v, overwrite=True)
+        self.feedback_message = (f"the board moves at {1e3 * speed:.0f} mm/s along its x axis "
+                                 f"({len(self._local)} readings over {self._local[-1][0] - self._local[0][0]:.1f} s)")
+        ctx.event(self.feedback_message)
+        return Status.SUCCESS
+
+    def _still(self, n: int) -> Status:
         T = mean_pose(self._poses)
         self.bb.set("/wbc/T_odom_board", T, overwrite=True)
+        self.bb.set("/wbc/line_velocity", None, overwrite=True)
         spread = float(np.max(np.linalg.norm(np.array(self._poses)[:, :3, 3] - T[:3, 3], axis=1)))
         self.feedback_message = f"board tag averaged over {n} readings (spread {1e3 * spread:.0f} mm)"
-        ctx.event(self.feedback_message)
+        self.ctx.event(self.feedback_message)
         return Status.SUCCESS
 
     def _settle(self) -> Status:
@@ -107,6 +157,7 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
             self.feedback_message = f"no board reading in {wait}: going on with the last estimate"
         else:
             return Status.RUNNING
+        self.bb.set("/wbc/line_velocity", None, overwrite=True)
         ctx.event(self.feedback_message)
         return Status.SUCCESS
 
@@ -227,7 +278,9 @@ def deploy_posture(ctx: RobotContext, T_odom_board: np.ndarray) -> tuple[np.ndar
     description's deploy keyframe (so the elbow stays up) and held within the joint limits; and None. When no
     posture reaches that pose: the keyframe, and the sentence saying why."""
     q_key = ctx.model.posture("deploy")
-    T_target = T_odom_board @ ctx.board.tool_waypoint(ctx.params.deploy_standoff)
+    T_target = T_odom_board @ ctx.tool_waypoint(ctx.params.deploy_standoff)
+    if ctx.follower is not None:             # beside a line the board is on the left: the keyframe turned to it
+        q_key[0] += math.pi / 2
     x, y, yaw, _ = ctx.robot.base_odometry()
     try:
         q = solve_arm(ctx.model, T_target, base_pose=(x, y, yaw), seed=q_key)
@@ -238,12 +291,17 @@ def deploy_posture(ctx: RobotContext, T_odom_board: np.ndarray) -> tuple[np.ndar
 
 def deploy_arm(ctx: RobotContext, name: str = "deploy arm") -> MoveSkill:
     """Deploy the arm: to ``StrategyParams.deploy_arm`` when given, else to :func:`deploy_posture` for the
-    blackboard's board estimate (the keyframe, with an event, when none is there or the IK fails)."""
+    blackboard's board estimate (the keyframe, with an event, when none is there or the IK fails); beside a moving
+    line, for the board where the line follower's tracker puts it now."""
     skill: MoveSkill
 
     def request() -> MoveRequest:
         if ctx.params.deploy_arm is not None:
             q = ctx.arm_posture("deploy")
+        elif ctx.follower is not None and ctx.follower.board_pose(ctx.now()) is not None:
+            q, why = deploy_posture(ctx, ctx.T_odom_base() @ ctx.follower.board_pose(ctx.now()))
+            if why is not None:
+                ctx.event(f"deploy arm: {why}")
         elif not skill.bb.exists("/wbc/T_odom_board"):
             q = ctx.arm_posture("deploy")
             ctx.event("deploy arm: no board estimate: the keyframe")

@@ -41,7 +41,8 @@ def failure_reason(root: py_trees.behaviour.Behaviour) -> str:
     reason = None
     for node in root.iterate():
         if node.status == Status.FAILURE and node is not root:
-            msg = node.feedback_message
+            # a retry's own feedback ("final failure [...]") only counts its child's failures: the child says why
+            msg = "" if isinstance(node, py_trees.decorators.Retry) else node.feedback_message
             if msg:
                 reason = msg
             elif reason is None:

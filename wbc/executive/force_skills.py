@@ -119,7 +119,8 @@ def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
         positions.clear()
         spiral = spiral_for(ctx, skill.bb.get("/wbc/search_plan"))
         state["spiral"] = spiral
-        return MoveRequest(spiral, [hold, found], timeout=spiral.duration + MOVE_TIMEOUT_MARGIN, on_tick=log)
+        return MoveRequest(spiral, [hold, found], timeout=spiral.duration + MOVE_TIMEOUT_MARGIN, on_tick=log,
+                           contact=True)
 
     def request() -> MoveRequest:
         if skill.status != Status.RUNNING:          # a new search (not a restart after a halt)
@@ -128,7 +129,7 @@ def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
             return spiral_request()
         made = ContactHeld(c.contact_force, c.contact_tolerance, c.contact_settle)
         return MoveRequest(Velocity(np.zeros(6), duration=c.contact_timeout), [hold, made],
-                           timeout=c.contact_timeout + MOVE_TIMEOUT_MARGIN)
+                           timeout=c.contact_timeout + MOVE_TIMEOUT_MARGIN, contact=True)
 
     def judge(res: MoveResult):
         if state["stage"] == "contact":
@@ -259,12 +260,15 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
             state.update(stage="slow", left=c.pull_distance, peak=-math.inf, retries=0)
         slow = state["stage"] == "slow"
         speed = c.check_slow_speed if slow else c.pull_speed
+        if slow and ctx.follower is not None:         # beside a line the arm reaches sideways, stiffer along the
+            speed *= ctx.params.line_check_slowdown     # tool's axis: the pull's force rises twice as fast
         first = c.check_slow_distance - (c.pull_distance - state["left"])
         distance = max(min(first, state["left"]) if slow else state["left"], 1e-3)
         held = HeldStop.until_held("force", "z", ">", c.check_force, c.check_hold, name="plug_held")
         let_go = HardStop.until("velocity", "z", "<", -c.letgo_speed, name="let_go")
         return MoveRequest(Velocity([0, 0, -speed, 0, 0, 0], distance=distance), [held, let_go],
-                           timeout=distance / speed + MOVE_TIMEOUT_MARGIN, on_tick=log)
+                           timeout=distance / speed + MOVE_TIMEOUT_MARGIN, on_tick=log, contact=True,
+                           yields_across=True)
 
     def judge(res: MoveResult):
         for e in res.ended_by:
@@ -300,19 +304,38 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
 
 
 def release(ctx: RobotContext, name: str = "release") -> MoveSkill:
-    """Pull on after a passed check until the gripper has let go (see the module docstring)."""
+    """Pull on after a passed check until the gripper has let go (see the module docstring): judged let go when the
+    pull completes with |F_z| < :data:`RELEASE_FORCE`, or when the pull was felt (F_z rose to
+    :data:`RELEASE_PEAK` or more during it) and has since fallen by :data:`RELEASE_DROP` or more (the gripper's
+    spring opened; the estimate at the end can still carry a few newtons of the arm's own friction)."""
     c = ctx.insertion
+    state = {"peak": -math.inf}
+
+    def log(s: MoveSample) -> None:
+        state["peak"] = max(state["peak"], float(s.wrench_ee[2]))
 
     def request() -> MoveRequest:
+        state["peak"] = -math.inf
         return MoveRequest(Velocity([0, 0, -c.release_speed, 0, 0, 0], distance=c.release_distance),
-                           timeout=c.release_distance / c.release_speed + MOVE_TIMEOUT_MARGIN)
+                           timeout=c.release_distance / c.release_speed + MOVE_TIMEOUT_MARGIN, on_tick=log,
+                           contact=True, yields_across=True)
 
     def judge(res: MoveResult):
-        let_go = res.completed and abs(float(res.end_wrench[2])) < RELEASE_FORCE
-        return let_go, "gripper let go" if let_go else "gripper still pulled", None
+        end, peak = float(res.end_wrench[2]), state["peak"]
+        if res.completed and abs(end) < RELEASE_FORCE:
+            return True, "gripper let go", None
+        if res.completed and peak >= RELEASE_PEAK and peak - end >= RELEASE_DROP:
+            return True, f"gripper let go (the pull fell from {peak:.1f} to {end:.1f} N)", None
+        return False, "gripper still pulled", None
 
     return MoveSkill(name, ctx, request, judge)
 
 
-__all__ = ["CHECK_RETRIES", "ContactHeld", "HeldStop", "approach", "check", "find_hole", "insert", "plan_offset",
+#: the release's pull counts as felt from this F_z [N] on, and as let go once it has fallen by RELEASE_DROP [N]
+RELEASE_PEAK = 15.0
+RELEASE_DROP = 10.0
+
+
+__all__ = ["CHECK_RETRIES", "RELEASE_DROP", "RELEASE_PEAK", "ContactHeld", "HeldStop", "approach", "check",
+           "find_hole", "insert", "plan_offset",
            "push_through", "release", "spiral_for", "touch"]

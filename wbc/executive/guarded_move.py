@@ -54,13 +54,13 @@ def guarded(ctx: RobotContext, name: str, speed: float, travel: float, bound: fl
     def probe_move() -> MoveRequest:
         until = HardStop.until("force", "z", "<=", bound, name=stop)
         return MoveRequest(Velocity([0, 0, speed, 0, 0, 0], distance=probe), [until],
-                           timeout=probe / speed + MOVE_TIMEOUT_MARGIN)
+                           timeout=probe / speed + MOVE_TIMEOUT_MARGIN, contact=True, yields_across=True)
 
     def move() -> MoveRequest:
         left = max(travel - state["done"], MIN_TRAVEL)
         until = HardStop.until("force", "z", "<=", bound, name=stop)
         return MoveRequest(Velocity([0, 0, speed, 0, 0, 0], distance=left), [until],
-                           timeout=left / speed + MOVE_TIMEOUT_MARGIN)
+                           timeout=left / speed + MOVE_TIMEOUT_MARGIN, contact=True, yields_across=True)
 
     def watch(s: MoveSample) -> None:
         if state["start"] is None:
@@ -71,7 +71,8 @@ def guarded(ctx: RobotContext, name: str, speed: float, travel: float, bound: fl
     def dwell() -> MoveRequest:
         state.update(tail=[], start=None)
         return MoveRequest(Velocity(np.zeros(6), duration=c.confirm_window),
-                           timeout=c.confirm_window + MOVE_TIMEOUT_MARGIN, on_tick=watch)
+                           timeout=c.confirm_window + MOVE_TIMEOUT_MARGIN, on_tick=watch, contact=True,
+                           yields_across=True)
 
     def request() -> MoveRequest:
         if skill.status != Status.RUNNING:          # a new run of the skill (not a restart after a halt)

@@ -72,6 +72,21 @@ class StrategyParams:
     (:func:`wbc.executive.drive_up.deploy_posture`: the tool ``deploy_standoff`` [m] in front of the observed target
     hole, its axis along the hole's, seeded from the keyframe); ``release_tries``: pulls at the release.
 
+    Moving line (:mod:`wbc.executive.line_skills`): the far averaging calls the board moving when its readings'
+    fitted speed along the board's x axis exceeds ``line_min_speed`` [m/s] after ``line_watch`` [s] of readings;
+    the base then parks beside the board, heading along the line, the hole ``line_station`` (ahead [m], to the left
+    [m]) of the base's origin, and follows it (:class:`wbc.executive.line_follower.LineFollower`, at most
+    ``line_max_speed`` [m/s], ``line_max_accel`` [m/s^2]) until the hole has stood within ``line_settle`` [m] of
+    that station along the line and ``line_settle_across`` [m] across it for ``line_settle_time`` [s] (at most
+    ``line_settle_timeout`` [s]); the tool turns by
+    ``line_roll`` [rad] about its axis so that the wrist tag faces the head; the trial aborts when the hole is
+    ``line_reach`` [m] off the station, or the base at its speed limit with the board ahead, for
+    ``line_outrun_time`` [s], or when no board reading was accepted for ``line_lost_time`` [s]; an abort pulls the
+    tool ``line_retreat`` [m] back off the board before the arm is stowed. The check's first, slow pull runs at
+    ``line_check_slowdown`` times its speed there: the arm reaching sideways is about twice as stiff along the tool's
+    axis (a retained plug's pull force rose at 300 N/s against 150 N/s in front of a still board, measured on the
+    same world), and the force estimate must see the pull before the gripper's 30 N opens it.
+
     Head: the visual search's ``search_pans`` and ``search_tilts`` [rad], ``search_dwell`` [s] per stop once the head
     is within ``search_arrival`` [rad] of it, each search bounded by ``search_timeout`` [s]; a recovery search
     visits ``recovery_pans`` x ``recovery_tilts`` [rad] about the expected direction; ``lost_after`` [s] without a
@@ -116,6 +131,21 @@ class StrategyParams:
     drive_tolerance: tuple[float, float] = (0.03, math.radians(3.0))
     drive_timeout_margin: float = 5.0
     face_within: float = 0.35
+    line_min_speed: float = 0.02
+    line_watch: float = 1.5
+    line_station: tuple[float, float] = (0.2, 0.93)
+    line_max_speed: float = 0.45
+    line_max_accel: float = 0.5
+    line_settle: float = 0.02
+    line_settle_across: float = 0.05
+    line_settle_time: float = 0.5
+    line_settle_timeout: float = 10.0
+    line_roll: float = -math.pi / 2
+    line_reach: float = 0.15
+    line_outrun_time: float = 1.0
+    line_lost_time: float = 6.0
+    line_retreat: float = 0.08
+    line_check_slowdown: float = 0.5
     move_in: float = 0.04
     move_in_speed: float = 0.05
     move_in_force: float = 20.0
@@ -151,6 +181,10 @@ class StrategyParams:
                      "vf_speed", "park_distance",
                      "averaging_settle",
                      "averaging_timeout", "drive_speed", "drive_turn", "drive_timeout_margin", "face_within",
+                     "line_min_speed", "line_watch", "line_max_speed", "line_max_accel", "line_settle",
+                     "line_settle_across",
+                     "line_settle_time", "line_settle_timeout", "line_reach", "line_outrun_time", "line_lost_time",
+                     "line_retreat", "line_check_slowdown",
                      "move_in", "move_in_speed", "move_in_force", "back_away", "arm_speed", "arm_timeout",
                      "deploy_standoff", "search_dwell", "search_arrival", "search_timeout", "lost_after",
                      "head_deadband", "ack_timeout", "halt_patience", "halt_retry", "halt_settle"):
@@ -173,6 +207,12 @@ class StrategyParams:
             if q is not None and (len(q) != 7 or not all(_number(x) for x in q)):
                 raise ConfigError(f"StrategyParams.{name} needs 7 joint angles [rad] (or None: the description's "
                                   f"posture); got {q!r}")
+        if not (len(self.line_station) == 2 and all(_number(x) for x in self.line_station)
+                and self.line_station[1] > 0):
+            raise ConfigError("StrategyParams.line_station must be (ahead [m], to the left [m]) with the board on the "
+                              f"left (positive); got {self.line_station!r}")
+        if not _number(self.line_roll):
+            raise ConfigError(f"StrategyParams.line_roll must be a finite angle [rad]; got {self.line_roll!r}")
         for name in ("servo_step_tolerance", "drive_tolerance"):
             v = getattr(self, name)
             if len(v) != 2 or not all(_number(x) and x > 0 for x in v):

@@ -61,6 +61,17 @@ from wbc.executive.drive_up import (
 from wbc.executive.force_skills import approach, check, find_hole, insert, plan_offset, push_through, release, touch
 from wbc.executive.head import VisualSearch, keep_in_view
 from wbc.executive.hole_judgement import ClaimSuccess, JudgeHole
+from wbc.executive.line_follower import LineWatch
+from wbc.executive.line_skills import (
+    Failed,
+    Following,
+    FollowLine,
+    NoteFailure,
+    OnLine,
+    StopFollowing,
+    drive_alongside,
+    retreat,
+)
 from wbc.executive.sim_time import SimTimeout
 from wbc.executive.vision_force import VisionForceServo
 from wbc.executive.visual_servo import VisualServo
@@ -95,6 +106,7 @@ def _waypoint(ctx: RobotContext, standoff: float, shifted: bool):
         if shifted and bb.exists("/wbc/search_plan"):
             ox, oy = plan_offset(ctx, bb.get("/wbc/search_plan"))
             T[:3, 3] += T[:3, 0] * ox + T[:3, 1] * oy
+        T[:3, :3] = ctx.tool_waypoint(standoff)[:3, :3]             # the tool's roll (a line turns it)
         return T
 
     return waypoint
@@ -133,10 +145,10 @@ def attempt_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behavio
 
 
 def _monitored(name: str, ctx: RobotContext, watch: tuple[str, ...], task) -> py_trees.behaviour.Behaviour:
-    """``task`` beside a keep-in-view monitor of ``watch`` (all expected in view): the parallel succeeds with the
-    task and fails with it (the monitor never ends)."""
+    """``task`` beside a keep-in-view monitor of ``watch`` (all expected in view) and the line's watch (an abort
+    while the base follows a moving board): the parallel succeeds with the task and fails with it or an abort."""
     return py_trees.composites.Parallel(name=name, policy=ParallelPolicy.SuccessOnSelected([task]),
-                                        children=[keep_in_view(ctx, watch, expect=watch), task])
+                                        children=[keep_in_view(ctx, watch, expect=watch), LineWatch(ctx), task])
 
 
 def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour:
@@ -149,10 +161,17 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
         _timed(VisualSearch("visual search", ctx, ("board",)), p.search_timeout, ctx),
         py_trees.composites.Sequence(name="turn and search again", memory=True, children=[
             turn_to_glimpse(ctx), _timed(VisualSearch("search again", ctx, ("board",)), p.search_timeout, ctx)])])
+    # a still board: drive up in front of it and refine the park from near readings; a moving one (the far
+    # averaging's fit): park beside it, heading along the line, and follow it
+    still = py_trees.composites.Sequence(name="park in front of the board", memory=True, children=[
+        OnLine(want=False), drive_up(ctx),
+        _timed(AverageBoardPose("average near readings", ctx), p.averaging_timeout, ctx),
+        drive_up(ctx, "refine the park", within=p.park_tolerance)])
+    line = py_trees.composites.Sequence(name="park beside the moving board", memory=True, children=[
+        OnLine(want=True), drive_alongside(ctx), FollowLine(ctx)])
     drive = py_trees.composites.Sequence(name="approach", memory=True, children=[
         face_board(ctx), _timed(AverageBoardPose("average board readings", ctx), p.averaging_timeout, ctx),
-        drive_up(ctx), _timed(AverageBoardPose("average near readings", ctx), p.averaging_timeout, ctx),
-        drive_up(ctx, "refine the park", within=p.park_tolerance)])
+        py_trees.composites.Selector(name="park", memory=True, children=[line, still])])
     # FI's spiral starts from the far waypoint: across the board it must be nearer the target than half the spacing
     far = _timed(VisualServo("VS far waypoint", ctx, _waypoint(ctx, p.far_standoff, strategy == "fi"),
                              p.far_tolerance, whole_body=True,
@@ -175,12 +194,21 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
         py_trees.decorators.Retry(name=f"move in ({p.move_in_tries} tries)", child=move_in(ctx),
                                   num_failures=p.move_in_tries)])
     insert_seq = py_trees.composites.Sequence(name="insert", memory=True, children=insert_children + finish)
-    return py_trees.composites.Sequence(name=f"{strategy.upper()} trial", memory=True, children=[
+    main = NoteFailure(py_trees.composites.Sequence(name=f"{strategy.upper()} trial", memory=True, children=[
         search,
         _monitored("approach with the board in view", ctx, ("board",), drive),
         _monitored("deploy with the board in view", ctx, ("board",), deploy),
         _monitored("insert with both tags in view", ctx, ("board", "wrist"), insert_seq),
-        arm_pose(ctx, ctx.arm_posture("stow"), "stow arm"), back_away(ctx), ClaimSuccess(ctx)])
+        arm_pose(ctx, ctx.arm_posture("stow"), "stow arm"), StopFollowing(ctx), back_away(ctx), ClaimSuccess(ctx)]))
+    # beside a moving line, a trial that fails (an abort, or the attempts spent) leaves the board: the tool pulled
+    # back off it while the base still follows, the arm stowed, the base stopped and backed away
+    leave = py_trees.composites.Sequence(name="leave the line", memory=True, children=[
+        Following(ctx), retreat(ctx),
+        py_trees.decorators.FailureIsSuccess(name="stow arm (best effort)", child=arm_pose(
+            ctx, ctx.arm_posture("stow"), "stow arm after the abort")),
+        StopFollowing(ctx), back_away(ctx, "back away after the abort"), Failed(main)])
+    return py_trees.composites.Selector(name=f"{strategy.upper()} trial or leave", memory=True,
+                                        children=[main, leave])
 
 
 def force_insertion_tree(ctx: RobotContext, max_attempts: int | None = None) -> py_trees.behaviour.Behaviour:

@@ -40,29 +40,29 @@ class VisionForceServo(TagServo):
     def __init__(self, ctx: RobotContext, waypoint: Callable[[], np.ndarray], name: str = VF_PHASE) -> None:
         super().__init__(name, ctx, waypoint)
         self.errors: list[tuple[float, float]] = []
-        self._move = None
 
     def initialise(self) -> None:
         super().initialise()
         ctx = self.ctx
-        self._p0 = ctx.T_base_ee()[:3, 3].copy()
+        self._p0 = self._tool_on_board()
         self.errors = []
         self._steps = 0
-        self._move = None
         c = ctx.insertion
         self._hold = Regulator("force", "z", "=", c.contact_force, gain=c.contact_gain,
                                tolerance=c.contact_tolerance, name="contact_hold")
         self._found = HardStop.until("force", "xy", ">", c.hole_force, name="hole_found")
 
-    def _cancel(self, reason: str) -> None:
-        """Cancel the servo's own move, never the one a skill after it started (a selector stops a failed child
-        after its fallback has begun)."""
-        if self._move is not None and self.ctx.move is self._move and not self._move.done:
-            self._move.cancel(reason)
+    def _tool_on_board(self) -> np.ndarray:
+        """The tool's position [m] in the base frame less the board's travel relative to the base (beside a
+        moving line, the follower's estimate of the hole; none on a still board): where the tool is on the board."""
+        p = self.ctx.T_base_ee()[:3, 3].copy()
+        f = self.ctx.follower
+        h = None if f is None else f.hole(self.ctx.now())
+        return p if h is None else p - h[0]
 
     def _finish(self, ok: bool, label: str, value: float | None = None) -> Status:
         across = self.errors[-1][0] if self.errors else 0.0
-        return self._record(ok, label, value, float(np.linalg.norm(self.ctx.T_base_ee()[:3, 3] - self._p0)),
+        return self._record(ok, label, value, float(np.linalg.norm(self._tool_on_board() - self._p0)),
                             f"{self._steps} servo steps, last error across the hole {1e3 * across:.1f} mm")
 
     def update(self) -> Status:
@@ -76,7 +76,7 @@ class VisionForceServo(TagServo):
             hit = next((e for e in res.ended_by if e.name == "hole_found"), None)
             if hit is not None:
                 return self._finish(True, "hole found", float(hit.value))
-        slid = float(np.linalg.norm(ctx.T_base_ee()[:3, 3] - self._p0))
+        slid = float(np.linalg.norm(self._tool_on_board() - self._p0))
         if slid > p.vf_travel:
             return self._finish(False, f"slid {1e3 * slid:.0f} mm across the board without finding the hole")
         if now - self._t0 > p.vf_timeout:
@@ -103,8 +103,8 @@ class VisionForceServo(TagServo):
         goal[:3, :3] = exp_so3(p.kp * r)
         prim = GoToPose(goal, max_lin_speed=p.vf_speed, max_ang_speed=p.servo_turn,
                         tolerance=p.servo_step_tolerance, frame="ee")
-        self._move = ctx.start_move(MoveRequest(prim, [self._hold, self._found], role="arm",
-                                                timeout=p.servo_step_timeout))
+        self._start(MoveRequest(prim, [self._hold, self._found], role="arm", timeout=p.servo_step_timeout,
+                                contact=True))
         self._steps += 1
         self.feedback_message = f"{1e3 * self.errors[-1][0]:.1f} mm across the hole"
         return Status.RUNNING

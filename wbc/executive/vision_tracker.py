@@ -68,6 +68,7 @@ class VisionTracker:
             raise ConfigError("the pipeline must name a board and a wrist fiducial")
         self.robot, self.pipeline, self.geometry, self.mode = robot, pipeline, geometry, mode
         self.rate = rate
+        self._floor = 0.0
         self.latest: TagView | None = None
         self.history: deque[TagView] = deque(maxlen=HISTORY)
         self.frames = 0
@@ -85,6 +86,18 @@ class VisionTracker:
         if not (isinstance(hz, (int, float)) and np.isfinite(hz) and hz > 0):
             raise ConfigError(f"vision rate must be a positive number [Hz]; got {hz!r}")
         self._rate = float(hz)
+
+    @property
+    def rate_floor(self) -> float:
+        """The least rate [Hz] the frames are taken at whatever :attr:`rate` says (0: none; e.g. the camera's
+        rate while the base follows a moving board)."""
+        return self._floor
+
+    @rate_floor.setter
+    def rate_floor(self, hz: float) -> None:
+        if not (isinstance(hz, (int, float)) and np.isfinite(hz) and hz >= 0):
+            raise ConfigError(f"vision rate floor must be a non-negative number [Hz]; got {hz!r}")
+        self._floor = float(hz)
 
     def reset(self) -> None:
         self.latest = None
@@ -111,7 +124,7 @@ class VisionTracker:
             head.append((t, angles))
         while len(head) > 1 and head[1][0] <= t - HEAD_HISTORY_S:
             head.popleft()                             # the oldest kept is the one in force HEAD_HISTORY_S ago
-        if t < self._last_t + 1.0 / self._rate - 1e-9:
+        if t < self._last_t + 1.0 / max(self._rate, self._floor) - 1e-9:
             return None
         self._last_t = t
         left, right = self.robot.camera_tag_corners() if self.mode == "project" else self.robot.camera_images()

@@ -45,6 +45,7 @@ class TagServo(py_trees.behaviour.Behaviour):
     def __init__(self, name: str, ctx: RobotContext, waypoint: Callable[[], np.ndarray]) -> None:
         super().__init__(name=name)
         self.ctx, self.waypoint = ctx, waypoint
+        self._move = None
 
     def initialise(self) -> None:
         ctx = self.ctx
@@ -52,6 +53,7 @@ class TagServo(py_trees.behaviour.Behaviour):
         self._T_d = np.asarray(self.waypoint(), dtype=float)
         self._t0 = self._t_usable = ctx.now()
         self._stamp = -math.inf
+        self._move = None
         if ctx.tracker is not None:
             ctx.tracker.rate = SERVO_RATE
         self.feedback_message = "waiting for a reading"
@@ -60,8 +62,15 @@ class TagServo(py_trees.behaviour.Behaviour):
         """T_tag_ee (4, 4) measured by a reading with both tags: T_board_wrist T_ee_wrist^-1."""
         return view.reading.T_board_wrist @ np.linalg.inv(self.ctx.geometry.T_ee_wrist)
 
+    def _start(self, req: MoveRequest) -> None:
+        """Start the servo's move (kept, so that only it is ever cancelled by the servo)."""
+        self._move = self.ctx.start_move(req)
+
     def _cancel(self, reason: str) -> None:
-        self.ctx.cancel_move(reason)
+        """Cancel the servo's own move, never one a skill after it started (a composite stops a finished servo
+        after its successor has begun)."""
+        if self._move is not None and self.ctx.move is self._move and not self._move.done:
+            self._move.cancel(reason)
 
     def _record(self, ok: bool, label: str, value: float | None, distance: float, message: str) -> Status:
         """End the servo: its move cancelled, a :class:`PhaseOutcome` logged (from the start to now, the force
@@ -85,7 +94,8 @@ class TagServo(py_trees.behaviour.Behaviour):
 class VisualServo(TagServo):
     """Servo the tool to ``waypoint()`` (T_tag_ee, called at initialise) within ``tolerance`` [m] and
     ``angle_tolerance`` [rad] (and ``lateral_tolerance`` [m] across the board, if given); ``whole_body``: base and
-    arm move (else the arm alone); gains and limits from ``ctx.params`` unless given (see the module docstring)."""
+    arm move (else the arm alone; the arm alone too while the base follows a moving line); gains and limits from
+    ``ctx.params`` unless given (see the module docstring)."""
 
     def __init__(self, name: str, ctx: RobotContext, waypoint: Callable[[], np.ndarray], tolerance: float,
                  whole_body: bool, *, kp: float | None = None, kd: float | None = None, ki: float | None = None,
@@ -126,7 +136,7 @@ class VisualServo(TagServo):
                 why = view.reading.status if view is not None else "no reading"
                 return self._finish(False, f"lost the tags for {idle:.1f} s ({why})")
             if idle >= p.hold_time and not self._holding:
-                ctx.cancel_move("holding: no usable reading")
+                self._cancel("holding: no usable reading")
                 self._holding = True
                 why = view.reading.status if view is not None else "no reading"
                 ctx.event(f"{self.name}: holding, no usable reading for {idle:.1f} s ({why})")
@@ -154,10 +164,11 @@ class VisualServo(TagServo):
         goal = np.eye(4)
         goal[:3, 3] = R_m.T @ p_cmd
         goal[:3, :3] = exp_so3(self.kp * r)
-        speed = p.servo_speed_whole if self.whole_body else p.servo_speed
+        whole = self.whole_body and ctx.follower is None        # beside a line the base is the follower's
+        speed = p.servo_speed_whole if whole else p.servo_speed
         prim = GoToPose(goal, max_lin_speed=speed, max_ang_speed=p.servo_turn, tolerance=p.servo_step_tolerance,
                         frame="ee")
-        ctx.start_move(MoveRequest(prim, role="whole" if self.whole_body else "arm", timeout=p.servo_step_timeout))
+        self._start(MoveRequest(prim, role="whole" if whole else "arm", timeout=p.servo_step_timeout))
         self.steps += 1
         self.feedback_message = f"{1e3 * self.error[0]:.0f} mm, {math.degrees(self.error[1]):.1f} deg"
         return Status.RUNNING

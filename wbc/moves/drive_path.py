@@ -49,6 +49,40 @@ def planar_pose(x: float, y: float, yaw: float) -> np.ndarray:
     return T
 
 
+def path_segments(start, goal, speed: float, turn_rate: float, min_drive: float = 0.05):
+    """The turn-drive-turn path from ``start`` to ``goal`` (x [m], y [m], yaw [rad]) at peak ``speed`` [m/s] and
+    ``turn_rate`` [rad/s] (module docstring): (segments as (kind, start pose, length or angle, start time, duration),
+    the end pose, the total time [s], the length plus turns)."""
+    x0, y0, h0 = (float(v) for v in start)
+    gx, gy, gh = (float(v) for v in goal)
+    dx, dy = gx - x0, gy - y0
+    d = math.hypot(dx, dy)
+    if d >= min_drive:                      # forwards or backwards, whichever turns less
+        fwd = math.atan2(dy, dx)
+        turns = [abs(_wrap(hd - h0)) + abs(_wrap(gh - hd)) for hd in (fwd, fwd + math.pi)]
+        heading, sign = (fwd, 1.0) if turns[0] <= turns[1] else (_wrap(fwd + math.pi), -1.0)
+    else:                                   # short: drive straight along the current heading, either way
+        heading, sign = h0, 1.0 if (dx * math.cos(h0) + dy * math.sin(h0)) >= 0.0 else -1.0
+        d = abs(dx * math.cos(h0) + dy * math.sin(h0))
+    turn1 = _wrap(heading - h0)
+    turn2 = _wrap(gh - heading)
+    segments = []
+    t = 0.0
+    pose = (x0, y0, h0)
+    for kind, amount in (("turn", turn1), ("drive", sign * d), ("turn", turn2)):
+        if abs(amount) < 1e-9:
+            continue
+        rate = turn_rate if kind == "turn" else speed
+        T = QUINTIC_PEAK * abs(amount) / rate
+        segments.append((kind, pose, amount, t, T))
+        t += T
+        if kind == "turn":
+            pose = (pose[0], pose[1], pose[2] + amount)
+        else:
+            pose = (pose[0] + amount * math.cos(pose[2]), pose[1] + amount * math.sin(pose[2]), pose[2])
+    return segments, pose, t, abs(turn1) + d + abs(turn2)
+
+
 class DrivePath(Primitive):
     """Drive the base to ``goal`` (x [m], y [m], yaw [rad]) in the robot's world (odometry) frame along a
     turn-drive-turn path at peak speeds ``speed`` [m/s] and ``turn_rate`` [rad/s] (see the module docstring).
@@ -75,36 +109,10 @@ class DrivePath(Primitive):
             raise ConfigError("DrivePath needs a model with a base")
         x0, y0, h0 = (float(v) for v in s.q[model.base_idx])
         self._T_base_ee = np.linalg.inv(planar_pose(x0, y0, h0)) @ s.T_world_ee
-        gx, gy, gh = (float(v) for v in self.goal)
-        dx, dy = gx - x0, gy - y0
-        d = math.hypot(dx, dy)
-        if d >= self.min_drive:                 # forwards or backwards, whichever turns less
-            fwd = math.atan2(dy, dx)
-            turns = [abs(_wrap(hd - h0)) + abs(_wrap(gh - hd)) for hd in (fwd, fwd + math.pi)]
-            heading, sign = (fwd, 1.0) if turns[0] <= turns[1] else (_wrap(fwd + math.pi), -1.0)
-        else:                                   # short: drive straight along the current heading, either way
-            heading, sign = h0, 1.0 if (dx * math.cos(h0) + dy * math.sin(h0)) >= 0.0 else -1.0
-            d = abs(dx * math.cos(h0) + dy * math.sin(h0))
-        turn1 = _wrap(heading - h0)
-        turn2 = _wrap(gh - heading)
-        # segments: (kind, start (x, y, yaw), length or angle, duration)
-        self._segments = []
-        t = 0.0
-        pose = (x0, y0, h0)
-        for kind, amount in (("turn", turn1), ("drive", sign * d), ("turn", turn2)):
-            if abs(amount) < 1e-9:
-                continue
-            rate = self.turn_rate if kind == "turn" else self.speed
-            T = QUINTIC_PEAK * abs(amount) / rate
-            self._segments.append((kind, pose, amount, t, T))
-            t += T
-            if kind == "turn":
-                pose = (pose[0], pose[1], pose[2] + amount)
-            else:
-                pose = (pose[0] + amount * math.cos(pose[2]), pose[1] + amount * math.sin(pose[2]), pose[2])
+        self._segments, pose, t, self._length = path_segments((x0, y0, h0), self.goal, self.speed, self.turn_rate,
+                                                              self.min_drive)
         self._end_pose = pose
         self._total = t
-        self._length = abs(turn1) + d + abs(turn2)
 
     @property
     def duration(self) -> float:

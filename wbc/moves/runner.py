@@ -25,6 +25,13 @@ ee's axes, as a hard stop named "safety_force" (:func:`wbc.moves.safety_constrai
 start sample too (a move that starts outside an envelope ends at once, with zero progress). QP rows must already be
 among the controller's constraint terms (a :class:`wbc.moves.QpRow` is its own term; :func:`make_controller` puts
 the ``rows`` there); the runner arms them for the move and disarms them when it ends.
+
+A move on a moving workpiece (``frame_motion``, e.g. a board on a line followed by the base): the primitive, the
+regulators, the hard stops and the completion all live in a frame that translates by ``d(t)`` [m] (in the move's
+world frame, zero at the start) at ``v(t)`` [m/s], as ``frame_motion(t) -> (d, v)`` gives them. Each tick the
+measured pose is taken into that frame (its position less ``d``, its twist less ``v``) before anything judges it,
+and the final reference is taken out of it (plus ``d``, the twist plus ``v`` fed forward): a touch, a spiral or a
+push relative to the board is written exactly as on a still board.
 """
 
 from __future__ import annotations
@@ -55,14 +62,16 @@ _USES = (HardStop, Regulator, QpRow)
 def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Primitive,
              constraints: Sequence[Condition] = (), *, timeout: float = 30.0,
              safety_force: float = SAFETY_FORCE, arm_only: bool = True, tracking_gain: float | None = None,
-             record: bool = True, on_tick: Callable[[MoveSample], None] | None = None) -> MoveResult:
+             record: bool = True, on_tick: Callable[[MoveSample], None] | None = None,
+             frame_motion: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None) -> MoveResult:
     """Run ``primitive`` under ``constraints`` until it completes, a hard limit trips, ``timeout`` [s] of the
     robot's time passes, or the robot halts the arm (see the module docstring). Returns a :class:`MoveResult`.
 
     ``controller``: anything with ``velocity(q, T_world_ee[, twist]) -> v`` over ``model``'s inputs; ``model``: the
     controller's :class:`wbc.RobotModel`; ``tracking_gain`` [1/s]: only for regulators over a controller that is not
     a :class:`wbc.control.protocol.Controller` (it takes no feed-forward twist); ``record``: keep a trace;
-    ``on_tick``: called with each tick's sample after the step (e.g. to log ground truth in a simulation).
+    ``on_tick``: called with each tick's sample after the step (e.g. to log ground truth in a simulation);
+    ``frame_motion``: the moving frame the move is written in (module docstring; None: the world's).
     Raises :class:`wbc.ConfigError` for an unusable set-up (before anything is commanded, or after commanding zero
     velocity if an arm-only move's controller turns out to move the base) and :class:`wbc.ConstraintSpecError` for
     a constraint whose frame the model lacks.
@@ -71,7 +80,8 @@ def run_move(robot: RobotInterface, controller, model: RobotModel, primitive: Pr
     the robot itself drives tick by tick instead.
     """
     run = MoveExecution(robot, controller, model, primitive, constraints, timeout=timeout, safety_force=safety_force,
-                        arm_only=arm_only, tracking_gain=tracking_gain, record=record, on_tick=on_tick)
+                        arm_only=arm_only, tracking_gain=tracking_gain, record=record, on_tick=on_tick,
+                        frame_motion=frame_motion)
     try:
         while not run.done:
             run.command()
@@ -94,7 +104,8 @@ class MoveExecution:
     def __init__(self, robot: RobotInterface, controller, model: RobotModel, primitive: Primitive,
                  constraints: Sequence[Condition] = (), *, timeout: float = 30.0,
                  safety_force: float = SAFETY_FORCE, arm_only: bool = True, tracking_gain: float | None = None,
-                 record: bool = True, on_tick: Callable[[MoveSample], None] | None = None) -> None:
+                 record: bool = True, on_tick: Callable[[MoveSample], None] | None = None,
+                 frame_motion: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None) -> None:
         if not isinstance(model, RobotModel):
             raise ConfigError(f"model must be a wbc.RobotModel; got {type(model).__name__}")
         if not isinstance(primitive, Primitive):
@@ -134,6 +145,10 @@ class MoveExecution:
         self.robot, self.controller, self.model, self.primitive = robot, controller, model, primitive
         self.arm_only = arm_only
         self.on_tick = on_tick
+        if frame_motion is not None and not callable(frame_motion):
+            raise ConfigError("frame_motion must be a callable t -> (d, v) (the moving frame's translation [m] and "
+                              "velocity [m/s] since the move's start)")
+        self.frame_motion = None if self.joint_space else frame_motion
         self.dt = float(robot.control_period)
         self.base_repeat = max(1, int(round(BASE_HOLD_PERIOD / self.dt)))
 
@@ -188,7 +203,15 @@ class MoveExecution:
         else:
             T = model.fk(q)                 # the pose alone: a fifth of the cost of the Jacobian pass
         frames = {f: model.fk(q, f) for f in self.named}
-        return MoveSample(robot.time(), T, robot.ee_wrench("ee"), twist, self.T_start, frames, q.copy())
+        t = robot.time()
+        if self.frame_motion is not None:   # into the moving frame the move is written in
+            d, v = self.frame_motion(t)
+            T[:3, 3] -= d
+            if twist is not None:
+                twist[:3] -= v
+            for F in frames.values():
+                F[:3, 3] -= d
+        return MoveSample(t, T, robot.ee_wrench("ee"), twist, self.T_start, frames, q.copy())
 
     def _stop(self) -> None:
         self.robot.command_arm_velocity(self.zero_arm)
@@ -231,6 +254,13 @@ class MoveExecution:
             T_ref, tw = self.regset.apply(sample, T_ref, tw)
             if self.regset.active.any():
                 self.regulated += 1
+        self._T_ref = T_ref                 # in the move's own frame, as the trace keeps the measured pose
+        if self.frame_motion is not None and not self.joint_space:   # out of the moving frame
+            d, v = self.frame_motion(robot.time())
+            T_ref = T_ref.copy()
+            T_ref[:3, 3] += d
+            tw = np.array(tw, dtype=float)
+            tw[:3] += v
         if self.joint_space:
             qd_arm = primitive.joint_command(t, q[self.arm_idx])
             self.v_base[:] = 0.0
@@ -252,7 +282,6 @@ class MoveExecution:
                 self.v_base[:] = v[:nb]
             qd_arm = v[nb:]
         self._first = False
-        self._T_ref = T_ref
         robot.command_arm_velocity(qd_arm)
         if nb == 2 and not self.arm_only:
             robot.command_base(float(self.v_base[0]), float(self.v_base[1]))

@@ -163,19 +163,70 @@ def trial_world(world, seed: int):
                       f"({', '.join(VARIATIONS)}, or several joined by '+') or a wbc.sim.world.World")
 
 
-def trial_scene(world):
-    """The scene realising ``world``: the default scene (built once) for the nominal world, else built for it."""
-    if world.is_nominal:
+def trial_scene(world, line: bool = False):
+    """The scene realising ``world``: the default scene (built once) for the nominal world, else built for it;
+    ``line``: with the board on the line's carrier (:class:`wbc.sim.scene.SceneConfig`'s ``line``)."""
+    if world.is_nominal and not line:
         return default_scene()
     from wbc.sim import build_scene
 
-    return build_scene(world=world)
+    return build_scene(world=None if world.is_nominal else world, line=line)
+
+
+def trial_line(line_speed: float, line_stops: bool, seed: int):
+    """The trial's :class:`wbc.sim.line.LineMotion`: ``line_speed`` [m/s] (0: the still board) with its ripple and,
+    with ``line_stops``, its stops drawn from [seed, 8]."""
+    from wbc.sim.line import MAX_LINE_SPEED, LineMotion
+
+    if isinstance(line_speed, bool) or not isinstance(line_speed, (int, float)) or not (
+            0.0 <= line_speed <= MAX_LINE_SPEED):
+        raise ConfigError(f"line_speed must be a speed in [0, {MAX_LINE_SPEED:g}] m/s; got {line_speed!r}")
+    if line_stops and line_speed == 0.0:
+        raise ConfigError("line_stops needs a moving line: give a line_speed above 0")
+    if line_speed == 0.0:
+        return LineMotion.still()
+    return LineMotion.draw(float(line_speed), np.random.default_rng([seed, 8]), stops=bool(line_stops))
+
+
+class ContactTracking:
+    """Ground truth for the record only: the plug tip's offset from the target hole across the hole's axis [m]
+    while the tip is within :data:`CONTACT_BAND` of the board's surface (in contact or about to be), sampled every
+    :data:`TRACK_EVERY` control periods."""
+
+    def __init__(self, plant) -> None:
+        from wbc.sim import GroundTruth
+
+        self.gt = GroundTruth(plant)
+        self.samples: list[float] = []
+        self._k = 0
+
+    def on_step(self) -> None:
+        self._k += 1
+        if self._k % TRACK_EVERY:
+            return
+        T = self.gt.hole_pose("target")
+        e = T[:3, :3].T @ (self.gt.ee_pose()[:3, 3] - T[:3, 3])
+        if abs(e[2]) <= CONTACT_BAND:
+            self.samples.append(math.hypot(e[0], e[1]))
+
+    def summary(self) -> dict | None:
+        if not self.samples:
+            return None
+        x = np.array(self.samples)
+        return {"median_mm": float(1e3 * np.median(x)), "p95_mm": float(1e3 * np.percentile(x, 95)),
+                "max_mm": float(1e3 * x.max()), "samples": len(x)}
+
+
+#: the plug tip within this of the board's surface counts as in contact for the tracking error [m]
+CONTACT_BAND = 0.005
+#: the tracking error is sampled every this many control periods
+TRACK_EVERY = 10
 
 
 def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, vision: str = "project",
               controller: str = "qp", say=None, on_tree=None, max_sim_time: float = 150.0,
               max_wall_time: float = 900.0, faults=None, on_step=None, force_model=None, world="varied",
-              params=None) -> dict:
+              params=None, line_speed: float = 0.0, line_stops: bool = False) -> dict:
     """Run one trial; returns its JSON-ready record: ``success``, ``attempts``, ``sim_time_s``, ``attempt_times_s``,
     ``seed``, ``strategy``, ``start``, ``hole`` (ground truth: the hole the plug is in, or None), ``reason`` (why it
     failed; None on success), ``controller``, ``vision``, ``wall_time_s``, ``plug_held_by_gripper`` (ground truth at
@@ -198,7 +249,11 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     ``force_model`` (default: drawn from the seed when the world's force-model variation is on). ``world``:
     the trial's world (:func:`trial_world`: "varied" drawn from the seed, "nominal", or a
     :class:`wbc.sim.world.World`); the record's ``world`` is its :meth:`~wbc.sim.world.World.to_dict`. ``params``:
-    the strategy's :class:`wbc.executive.StrategyParams` (None: the defaults)."""
+    the strategy's :class:`wbc.executive.StrategyParams` (None: the defaults). ``line_speed`` [m/s] (0 to 0.25;
+    default 0, the still board) puts the board on a moving line (:func:`trial_line`, with seeded stops when
+    ``line_stops``); the robot is told neither; the record's ``line`` is the line's
+    :meth:`~wbc.sim.line.LineMotion.to_dict` (None for a still board) and ``contact_tracking`` the plug's offset
+    from the hole across its axis while at the surface (:class:`ContactTracking`; None when it never got there)."""
     from wbc.sim import GroundTruth, Plant, arm_posture
 
     if strategy not in STRATEGIES:
@@ -217,13 +272,16 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
         from wbc.sim import ForceModel
 
         force_model = ForceModel.draw(np.random.default_rng([seed, 7]))
-    scene = trial_scene(world)
+    line = trial_line(line_speed, line_stops, seed)
+    scene = trial_scene(world, line=line.moving)
     rates = as_rates(faults)
     plant_faults, message_loss = (rates.draw(seed, horizon=max_sim_time) if isinstance(rates, FaultRates)
                                   else (None, 0.0))
     targeted = rates.scheduler(seed, strategy) if rates is not None and not isinstance(rates, FaultRates) else None
     plant = Plant.from_scene(scene, seed=seed, base_pose=start_base_pose(scene, start),
-                             arm_q=arm_posture("stow"), faults=plant_faults, force_model=force_model)
+                             arm_q=arm_posture("stow"), faults=plant_faults, force_model=force_model,
+                             line=line if line.moving else None)
+    tracking = ContactTracking(plant)
     robot = None if force_model is None else force_sensing(plant, scene)
     truth: dict = {}
     T_hole = scene.hole_pose("target")
@@ -243,21 +301,19 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
         ex = Executive(ctx, root, max_sim_time=max_sim_time, max_wall_time=max_wall_time)
         if on_tree is not None:
             on_tree(ex.show())
-        step_hook = on_step
-        if targeted is not None:
-            def step_hook(plant, ctx):
+        def step_hook(plant, ctx):
+            tracking.on_step()
+            if targeted is not None:
                 targeted.on_step(plant, ctx)
-                if on_step is not None:
-                    on_step(plant, ctx)
-        if step_hook is None:
-            res = ex.run()
-        else:
-            ex.begin()
-            try:
-                while ex.step():
-                    step_hook(plant, ctx)
-            finally:
-                res = ex.finish()
+            if on_step is not None:
+                on_step(plant, ctx)
+
+        ex.begin()
+        try:
+            while ex.step():
+                step_hook(plant, ctx)
+        finally:
+            res = ex.finish()
         gt = GroundTruth(plant)
         st = gt.plug_state()
         hole = st.inserted_hole
@@ -283,6 +339,7 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
                 "faults": (fault_summary(plant, ctx.log, plant.time(), bool(success), claimed=bool(res.success),
                                          placed=targeted.placed if targeted is not None else None)
                            if rates is not None else None),
+                "line": line.to_dict() if line.moving else None, "contact_tracking": tracking.summary(),
                 "phases": [p.to_dict() for p in ctx.log.phases],
                 "attempt_results": [a.to_dict() for a in ctx.log.attempts],
                 "events": [[t, e] for t, e in ctx.log.events],
