@@ -175,6 +175,16 @@ class LineFollower:
         v = R.T @ v_dr - np.array([self.v - self.omega * p[1], self.omega * p[0], 0.0])
         return p, v
 
+    def _drift(self) -> np.ndarray:
+        """The hole's velocity relative to the base [m/s] from the two translations only (the board's tracked one
+        less the base's commanded one), in the base frame: what the along-track PID and the steering act on. The
+        base's own turn moves the hole too (omega z x p), but fed back within the period it would close an
+        algebraic loop (the turn asked from the rate the turn makes): the turn is the steering's output, not its
+        input."""
+        est = self._est
+        v_dr = est.twist[:3] + np.cross(est.twist[3:], est.T[:3, :3] @ self.p_tag_hole)
+        return self._rot(self._dr[2]).T @ v_dr - np.array([self.v, 0.0, 0.0])
+
     def board_pose(self, t: float) -> np.ndarray | None:
         """T_base_board (4, 4) at robot time ``t`` (now): the last estimate's orientation, its position carried on
         at its velocity, seen from the dead-reckoned base (None before a reading)."""
@@ -244,7 +254,8 @@ class LineFollower:
         h = self.hole(now)
         if h is None:
             return self.v, self.omega
-        p, vrel = h
+        p, _ = h
+        vrel = self._drift()
         self._track_normal(p, dt)
         e_x, e_y = p[0] - self.station[0], p[1] - self.station[1]
         self._integral += e_x * dt

@@ -206,7 +206,9 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
         Following(ctx), retreat(ctx),
         py_trees.decorators.FailureIsSuccess(name="stow arm (best effort)", child=arm_pose(
             ctx, ctx.arm_posture("stow"), "stow arm after the abort")),
-        StopFollowing(ctx), back_away(ctx, "back away after the abort"), Failed(main)])
+        StopFollowing(ctx),
+        py_trees.decorators.FailureIsSuccess(name="back away (best effort)", child=back_away(
+            ctx, "back away after the abort")), Failed(main)])
     return py_trees.composites.Selector(name=f"{strategy.upper()} trial or leave", memory=True,
                                         children=[main, leave])
 

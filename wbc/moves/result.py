@@ -45,8 +45,9 @@ class ConstraintEvent(NamedTuple):
 @dataclass
 class MoveTrace:
     """One row per control tick (the start sample, then the sample after each step): time [s], measured ee position
-    in the world [m] (the model's forward kinematics of the measured joints), estimated wrench in the ee's axes
-    [N, Nm], the reference position [m] sent to the controller, and whether any regulator acted."""
+    in the move's frame [m] (the model's forward kinematics of the measured joints, in the world, or in the moving
+    frame of a move given one: :class:`wbc.moves.MoveExecution`'s ``frame_motion``), estimated wrench in the ee's
+    axes [N, Nm], the reference position [m] in the same frame, and whether any regulator acted."""
 
     t: list = field(default_factory=list)
     position: list = field(default_factory=list)
