@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import HOME_ARM
+from wbc.sim import GroundTruth, Plant
 
 from wbc.errors import ConfigError
 from wbc.moves import GoToPose, JointPose, MoveExecution, MoveStatus, make_controller, run_move
-from wbc.sim import GroundTruth, Plant
 
 V = np.array([0.02, -0.01, 0.005])          # the frame's velocity [m/s] in the move's world
 

@@ -56,6 +56,9 @@ from wbc.moves import GoToPose, HardStop, MoveResult, MoveSample, MoveStatus, Re
 
 #: spring-backs without a pull felt before them that the check pulls on after, at most
 CHECK_RETRIES = 3
+#: the check's pull-shape verdict: F_z above letgo_force this long [s] before its peak, then this much lower [N]
+CHECK_RISE = 0.04
+CHECK_FALL = 8.0
 
 
 def spiral_for(ctx: RobotContext, plan: SearchPlan) -> Spiral:
@@ -248,16 +251,31 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
     F_z > ``c.check_force`` held for ``c.check_hold`` ("plug_held") or on the tool springing back along -z faster
     than ``c.letgo_speed`` ("let_go"). A spring-back counts as the gripper letting go of a held plug when F_z read
     more than ``c.letgo_force`` earlier in the check; otherwise it is logged and the pull goes on (at most
-    :data:`CHECK_RETRIES` times)."""
+    :data:`CHECK_RETRIES` times). The pull's own shape counts too: F_z above ``c.letgo_force`` for
+    :data:`CHECK_RISE` [s] up to a peak over ``c.check_force``, then fallen by :data:`CHECK_FALL` [N], is a plug the
+    board held until the gripper's spring opened (the fins push a plug that is not retained out of its hole: nothing
+    else pulls back that hard). It matters where the arm is stiff along the tool's axis (reaching sideways beside a
+    moving line): there the pull's force can pass the gripper's 30 N before the estimate has held above
+    ``c.check_force`` for ``c.check_hold``, and the tool springs back too little to read as a spring-back."""
     c = ctx.insertion
-    state = {"stage": "slow", "left": c.pull_distance, "peak": -math.inf, "retries": 0}
+    state = {"stage": "slow", "left": c.pull_distance, "peak": -math.inf, "retries": 0, "above": None,
+             "fell": False}
 
     def log(s: MoveSample) -> None:
-        state["peak"] = max(state["peak"], float(s.wrench_ee[2]))
+        f = float(s.wrench_ee[2])
+        if f > state["peak"]:
+            state["peak"], state["t_peak"] = f, float(s.t)
+        if f > c.letgo_force:
+            state["above"] = state["above"] if state["above"] is not None else float(s.t)
+        elif state["peak"] < c.check_force:
+            state["above"] = None
+        if (state["peak"] >= c.check_force and state["above"] is not None
+                and state["t_peak"] - state["above"] >= CHECK_RISE and f <= state["peak"] - CHECK_FALL):
+            state["fell"] = True
 
     def request() -> MoveRequest:
         if skill.status != Status.RUNNING:          # a new check (not a restart after a halt, nor the next stage)
-            state.update(stage="slow", left=c.pull_distance, peak=-math.inf, retries=0)
+            state.update(stage="slow", left=c.pull_distance, peak=-math.inf, retries=0, above=None, fell=False)
         slow = state["stage"] == "slow"
         speed = c.check_slow_speed if slow else c.pull_speed
         if slow and ctx.follower is not None:         # beside a line the arm reaches sideways, stiffer along the
@@ -277,6 +295,9 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
         for e in res.ended_by:
             if e.name == "let_go" and state["peak"] > c.letgo_force:
                 return True, "plug held: the gripper let go", state["peak"]
+        if state["fell"]:
+            return True, (f"plug held: the gripper let go (the pull rose to {state['peak']:+.1f} N and fell)"), \
+                state["peak"]
         if state["stage"] == "slow" and res.completed:
             return True, "felt nothing yet: pulling on", None
         return False, "plug came back", None
@@ -284,7 +305,7 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
     def then(res: MoveResult, ok: bool) -> MoveRequest | None:
         state["left"] -= float(max(0.0, -res.displacement @ res.T_start[:3, 2]))
         names = {e.name for e in res.ended_by}
-        if "plug_held" in names or ("let_go" in names and ok):
+        if "plug_held" in names or ("let_go" in names and ok) or (ok and state["fell"]):
             if "let_go" in names:
                 ctx.event(f"{name}: the tool sprang back after F_z {state['peak']:+.1f} N: the gripper let go of "
                           "a held plug")
@@ -336,6 +357,5 @@ RELEASE_PEAK = 15.0
 RELEASE_DROP = 10.0
 
 
-__all__ = ["CHECK_RETRIES", "RELEASE_DROP", "RELEASE_PEAK", "ContactHeld", "HeldStop", "approach", "check",
-           "find_hole", "insert", "plan_offset",
-           "push_through", "release", "spiral_for", "touch"]
+__all__ = ["CHECK_FALL", "CHECK_RETRIES", "CHECK_RISE", "RELEASE_DROP", "RELEASE_PEAK", "ContactHeld", "HeldStop",
+           "approach", "check", "find_hole", "insert", "plan_offset", "push_through", "release", "spiral_for", "touch"]
