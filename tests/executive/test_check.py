@@ -125,3 +125,16 @@ def test_a_gripper_that_let_go_during_the_pull_is_recognised(monkeypatch):
     checks, held, pull, st = _run(1, _insertion)
     assert st.inserted_hole == "target" and not held and pull > RELEASE
     assert checks[-1].ok and checks[-1].label == "plug held: the gripper let go"
+
+
+@pytest.mark.slow
+def test_a_let_go_too_soft_to_spring_back_is_recognised_by_the_pull_s_shape(monkeypatch):
+    # a stop made too late on purpose again (F_z held 60 ms), at a pull whose force rises at about 300 N/s (twice
+    # what the arm reaching sideways beside a line gives at its half-speed check), with the spring-back's speed out
+    # of reach (as where the arm is stiff along the tool's axis): the pull held above 10 N up to a peak over 20 N
+    # and then fell says the board held the plug
+    late = InsertionConfig(check_slow_speed=0.006, check_hold=0.06, letgo_speed=10.0)
+    monkeypatch.setattr(sys.modules[__name__], "InsertionConfig", lambda: late)
+    checks, held, pull, st = _run(1, _insertion)
+    assert st.inserted_hole == "target" and not held and pull > RELEASE
+    assert checks[-1].ok and checks[-1].label.startswith("plug held: the gripper let go (the pull rose to")

@@ -7,15 +7,20 @@ insertion alone from a given rough alignment (:func:`force_insertion_tree`, whic
         turn to a glimpse -> search again     if one camera only saw it: turn the base that way, search again
       approach (parallel: succeeds with the sequence)
         keep in view: board                   monitor (never ends while the tag can be found)
-        sequence: face the board (if far to a side) -> average readings -> drive up -> average near readings ->
-                  refine the park (if off)
+        sequence: face the board (if far to a side) -> average readings (which also tell a moving board) ->
+                  park (selector): beside a moving board: drive alongside -> follow the line (settled);
+                                   else: drive up -> average near readings -> refine the park (if off)
       deploy (parallel): keep in view: board | deploy arm -> move in (retried after a guard trip, move_in_tries)
       insert (parallel: succeeds with the sequence)
         keep in view: board + wrist           monitor, with a recovery search when a tag is lost
         sequence: [attempt clock] -> VS far waypoint (base + arm) ->
                   attempts (<= max_attempts) of the strategy's attempt -> release (pulled again if the first seems
                   held, up to release_tries)
-      stow arm -> back away -> claim the result (fails when vision saw the plug in a neighbouring hole)
+      stow arm -> stop following (beside a line) -> back away -> claim the result (fails when vision saw the plug
+      in a neighbouring hole)
+    or, when that fails beside a line: retreat from the board -> stow arm -> stop following -> back away -> fail
+    with the trial's own reason. Each monitored parallel also watches the line (an abort fails it,
+    :class:`wbc.executive.line_follower.LineWatch`).
 
 Attempts (sequence, memory):
 * ``vs``: VS near waypoint (arm) -> push through the hole to the waypoint beyond it (stopped at F_z <=
