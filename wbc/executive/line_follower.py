@@ -6,15 +6,17 @@ and the board on its left (the head's side; the arm reaches across to it). From 
 * **Tracking.** Every new reading of the board tag (T_base_board at the frame's capture time,
   :class:`wbc.executive.vision_tracker.TagView`) is placed in a frame dead-reckoned from the follower's own
   commands (the base's pose at the capture time, integrated from the (v, omega) it was sent) and goes into a
-  :class:`wbc.perception.BoardTracker` with the reading's own covariance (:func:`wbc.perception.reading_covariance`):
+  :class:`wbc.perception.BoardTracker` with the reading's own covariance (:func:`wbc.perception.reading_covariance`,
+  scaled by :data:`READING_INFLATION`):
   there a board on a steady line is a constant-velocity target whatever the base's own changes of speed (tracked in
   the base's frame, each of them reads as the board's, and the gate rejected them), and the board's pose *relative to
   the base* and its rate follow at any robot time from the dead-reckoned base, the image's age compensated. The
   base's true motion differs from its commands only slowly (its servo's lag, the wheels): that difference is the
   board's slow apparent drift in the tracker's frame.
 * **The base's command**, every control period: along the heading, a PID on the hole's along-track offset from the
-  mount's station (the hole level with the arm's shoulder, ``along`` [m] ahead of it), e_x [m], with the tracked
-  relative speed as its derivative: v = kp e_x + ki integral(e_x) + kd e_x', the integral started at the line's speed
+  station (``station``: where the hole should stand in the base frame), e_x [m], its derivative the hole's drift from
+  the two translations (the tracked board's less the base's commanded, :meth:`_drift`; at most
+  :data:`MAX_RATE_TERM`): v = kp e_x + ki integral(e_x) + kd e_x', the integral started at the line's speed
   estimated before the base moved (so the base sets off at the line's pace), then cut to the base's speed and
   acceleration limits; the turn rate steers the hole's tracked lateral rate (the base's drift across the line)
   towards a slow closing of the lateral offset, omega = k_h (y' - u) / v with u = -k_l e_y (at most what a lean of
