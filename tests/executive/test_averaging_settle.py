@@ -149,3 +149,15 @@ def test_a_standing_board_writes_no_line_velocity():
     frames = {k: _pose(2.0, 0.3 + 0.01 * k) for k in range(5)}             # drifting across x: not the line's axis
     assert _run(ctx, skill, frames, 10) == Status.SUCCESS
     assert _line_velocity() is None and not any("move" in e for e in ctx.events)
+
+
+def test_the_near_averaging_does_not_look_for_a_line():
+    """In front of a board already found standing, the near averaging takes its readings' mean, moving or not."""
+    ctx = FakeCtx(StrategyParams())
+    skill = AverageBoardPose("average near readings", ctx, detect_line=False)
+    frames = {k: _pose(2.0 + 0.01 * k, 0.3) for k in range(5)}              # 0.1 m/s along the board's x
+    assert _run(ctx, skill, frames, 10) == Status.SUCCESS
+    assert "over 5 readings" in ctx.events[-1] and not any("move" in e for e in ctx.events)
+    bb = py_trees.blackboard.Client(name="test line reader 2")
+    bb.register_key("/wbc/line_velocity", access=py_trees.common.Access.READ)
+    assert not bb.exists("/wbc/line_velocity")

@@ -63,11 +63,13 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
     ``params.line_min_speed``, the averaging watches on for ``params.line_watch`` [s] of readings and fits again;
     a board still moving then is written as moving (the blackboard's ``/wbc/line_velocity``, (3,) [m/s] in the
     odometry frame, and ``/wbc/T_odom_board`` the fitted pose at the end of the watch), otherwise
-    ``/wbc/line_velocity`` is None and the estimate is the readings' mean."""
+    ``/wbc/line_velocity`` is None and the estimate is the readings' mean. ``detect_line=False`` (the near
+    averaging, in front of a board already found standing): the mean alone, ``/wbc/line_velocity`` untouched."""
 
-    def __init__(self, name: str, ctx: RobotContext) -> None:
+    def __init__(self, name: str, ctx: RobotContext, detect_line: bool = True) -> None:
         super().__init__(name=name)
         self.ctx = ctx
+        self.detect_line = bool(detect_line)
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
         self.bb.register_key("/wbc/line_velocity", access=Access.WRITE)
@@ -113,6 +115,8 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
             return self._settle()
         p = ctx.params
         if not self._watching:
+            if not self.detect_line:
+                return self._still(n)
             _, v = self._fit()
             if float(np.linalg.norm(v)) <= p.line_min_speed:
                 return self._still(n)
@@ -139,7 +143,8 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
     def _still(self, n: int) -> Status:
         T = mean_pose(self._poses)
         self.bb.set("/wbc/T_odom_board", T, overwrite=True)
-        self.bb.set("/wbc/line_velocity", None, overwrite=True)
+        if self.detect_line:
+            self.bb.set("/wbc/line_velocity", None, overwrite=True)
         spread = float(np.max(np.linalg.norm(np.array(self._poses)[:, :3, 3] - T[:3, 3], axis=1)))
         self.feedback_message = f"board tag averaged over {n} readings (spread {1e3 * spread:.0f} mm)"
         self.ctx.event(self.feedback_message)
@@ -157,7 +162,8 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
             self.feedback_message = f"no board reading in {wait}: going on with the last estimate"
         else:
             return Status.RUNNING
-        self.bb.set("/wbc/line_velocity", None, overwrite=True)
+        if self.detect_line:
+            self.bb.set("/wbc/line_velocity", None, overwrite=True)
         ctx.event(self.feedback_message)
         return Status.SUCCESS
 

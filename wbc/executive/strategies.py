@@ -170,7 +170,7 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     # averaging's fit): park beside it, heading along the line, and follow it
     still = py_trees.composites.Sequence(name="park in front of the board", memory=True, children=[
         OnLine(want=False), drive_up(ctx),
-        _timed(AverageBoardPose("average near readings", ctx), p.averaging_timeout, ctx),
+        _timed(AverageBoardPose("average near readings", ctx, detect_line=False), p.averaging_timeout, ctx),
         drive_up(ctx, "refine the park", within=p.park_tolerance)])
     line = py_trees.composites.Sequence(name="park beside the moving board", memory=True, children=[
         OnLine(want=True), drive_alongside(ctx), FollowLine(ctx)])
