@@ -13,6 +13,7 @@ import pytest
 
 from wbc.executive import StrategyParams
 from wbc.executive.line_follower import LineFollower, LineWatch
+from wbc.moves.drive_path import planar_pose
 
 DT = 0.002
 LATENCY = 0.08
@@ -24,13 +25,6 @@ R_BOARD = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 T_BASE_LEFT = np.eye(4)
 T_BASE_LEFT[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
-
-def _planar(x, y, yaw):
-    T = np.eye(4)
-    c, s = math.cos(yaw), math.sin(yaw)
-    T[:2, :2] = [[c, -s], [s, c]]
-    T[:3, 3] = (x, y, 0.0)
-    return T
 
 
 class World:
@@ -53,7 +47,7 @@ class World:
         return next((b for tb, b in reversed(self.history) if tb <= t + 1e-12), self.history[0][1])
 
     def hole_in_base(self, t: float) -> np.ndarray:
-        return (np.linalg.inv(_planar(*self.base_at(t))) @ self.T_world_board(t))[:3, 3]
+        return (np.linalg.inv(planar_pose(*self.base_at(t))) @ self.T_world_board(t))[:3, 3]
 
     def step(self, v: float, omega: float) -> None:
         x, y, yaw = self.base
@@ -64,7 +58,7 @@ class World:
     def reading(self):
         """A view of the board taken LATENCY ago, 1 mm and 0.3 deg of noise."""
         stamp = self.t - LATENCY
-        T = np.linalg.inv(_planar(*self.base_at(stamp))) @ self.T_world_board(stamp)
+        T = np.linalg.inv(planar_pose(*self.base_at(stamp))) @ self.T_world_board(stamp)
         T[:3, 3] += self.rng.normal(0.0, 0.001, 3)
         w = self.rng.normal(0.0, math.radians(0.3), 3)
         th = np.linalg.norm(w)

@@ -4,14 +4,13 @@ against the plant's truth, with the base parked beside a line that stops and res
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from wbc.sim import GroundTruth, Plant, PlantConfig, arm_posture, build_scene
 from wbc.sim.line import LINE_ACCEL, LineMotion
 from wbc.sim.scene import SceneConfig
 
+from wbc.moves.drive_path import planar_pose
 from wbc.perception.board_tracker import BoardTracker, reading_covariance
 from wbc.trials.strategy_trial import robot_side
 
@@ -19,13 +18,6 @@ LATENCY = 0.08
 SPEED = 0.1
 STOP = (3.0, 2.0)          # the line stops at 3 s for 2 s (the board leaves the parked cameras after about 8 s)
 
-
-def _planar(x, y, yaw):
-    T = np.eye(4)
-    c, s = math.cos(yaw), math.sin(yaw)
-    T[:2, :2] = [[c, -s], [s, c]]
-    T[:3, 3] = (x, y, 0.0)
-    return T
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +42,7 @@ def run():
         cov = reading_covariance(T_left_tag, view.T_base_board[:3, :3] @ T_left_tag[:3, :3].T)
         tracker.update(view.stamp, view.T_base_board, cov)
         now = plant.time()
-        T_base_world = np.linalg.inv(_planar(*gt.base_pose()))
+        T_base_world = np.linalg.inv(planar_pose(*gt.base_pose()))
         est = tracker.estimate(now)
         rows.append({"t": now, "age": now - view.stamp, "est": est.T[:3, 3].copy(),
                      "raw": view.T_base_board[:3, 3].copy(),

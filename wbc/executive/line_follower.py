@@ -47,6 +47,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from wbc.moves.drive_path import planar_pose
 from wbc.perception.board_tracker import BoardTracker, reading_covariance
 
 #: the follower's gains: kp [1/s], ki [1/s^2], kd [-] on the along-track offset; heading [1/s] on the lateral rate
@@ -109,8 +110,8 @@ class LineFollower:
         #: hold the heading (no turn at all) while the tool works on the board: any turn swings the tool along its
         #: axis, into or out of the board (set by the context for each move, from its request's ``contact``)
         self.steady = False
-        self.errors: list[tuple[float, float, float]] = []      # (t, e_x, e_y) at each accepted reading
         self._est = None
+        self._hole_dr: tuple[np.ndarray, np.ndarray] | None = None
         #: the base's pose (x, y, yaw) dead-reckoned from the follower's own commands since it started, and its
         #: last second: the frame the board is tracked in, where a board on a steady line is a steady target
         #: whatever the base's own speed changes (in the base's frame, each of them would read as the board's)
@@ -122,7 +123,6 @@ class LineFollower:
         self._t_last = ctx.now()
         self._t_saturated: float | None = None
         self._t_far: float | None = None
-        self.t_start = ctx.now()
 
     # ------------------------------------------------------------------ tracking
     def _dr_at(self, t: float) -> tuple[float, float, float]:
@@ -134,23 +134,22 @@ class LineFollower:
 
     @staticmethod
     def _rot(yaw: float) -> np.ndarray:
-        c, s = math.cos(yaw), math.sin(yaw)
-        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return planar_pose(0.0, 0.0, yaw)[:3, :3]
 
     def feed(self, view) -> None:
         """Take a new tag view (its board reading, if it has one), into the dead-reckoned frame."""
         if view is None or view.T_base_board is None or view.stamp <= self._stamp:
             return
         self._stamp = view.stamp
-        x, y, yaw = self._dr_at(view.stamp)
-        T_dr_base = np.eye(4)
-        T_dr_base[:3, :3] = self._rot(yaw)
-        T_dr_base[:3, 3] = (x, y, 0.0)
+        T_dr_base = planar_pose(*self._dr_at(view.stamp))
         T_left_tag = view.reading.tags[self.ctx.tracker.pipeline.board].T_left_tag
         R_dr_left = T_dr_base[:3, :3] @ view.T_base_board[:3, :3] @ T_left_tag[:3, :3].T
         cov = READING_INFLATION * reading_covariance(T_left_tag, R_dr_left)
         if self.tracker.update(view.stamp, T_dr_base @ view.T_base_board, cov):
             est = self._est = self.tracker.estimate(view.stamp)
+            # the hole in the dead-reckoned frame at the estimate's time, and its velocity there (once per reading)
+            v_dr = est.twist[:3] + np.cross(est.twist[3:], est.T[:3, :3] @ self.p_tag_hole)
+            self._hole_dr = (est.T[:3, :3] @ self.p_tag_hole + est.T[:3, 3], v_dr)
             # the board's axes, smoothed: a tag's tilt reads a degree or more off at a metre, and 0.05 of tilt in
             # the normal is 5 mm/s of false travel at 0.1 m/s, or 50 mm of false depth across the base's 0.9 m
             if self._axes is None:
@@ -169,8 +168,8 @@ class LineFollower:
         est = self._est
         if est is None:
             return None
-        v_dr = est.twist[:3] + np.cross(est.twist[3:], est.T[:3, :3] @ self.p_tag_hole)
-        p_dr = est.T[:3, :3] @ self.p_tag_hole + est.T[:3, 3] + v_dr * (t - est.t)
+        p_at, v_dr = self._hole_dr
+        p_dr = p_at + v_dr * (t - est.t)
         x, y, yaw = self._dr
         R = self._rot(yaw)
         p = R.T @ (p_dr - np.array([x, y, 0.0]))
@@ -183,9 +182,7 @@ class LineFollower:
         base's own turn moves the hole too (omega z x p), but fed back within the period it would close an
         algebraic loop (the turn asked from the rate the turn makes): the turn is the steering's output, not its
         input."""
-        est = self._est
-        v_dr = est.twist[:3] + np.cross(est.twist[3:], est.T[:3, :3] @ self.p_tag_hole)
-        return self._rot(self._dr[2]).T @ v_dr - np.array([self.v, 0.0, 0.0])
+        return self._rot(self._dr[2]).T @ self._hole_dr[1] - np.array([self.v, 0.0, 0.0])
 
     def board_pose(self, t: float) -> np.ndarray | None:
         """T_base_board (4, 4) at robot time ``t`` (now): the last estimate's orientation, its position carried on
@@ -195,11 +192,7 @@ class LineFollower:
             return None
         T = est.T.copy()
         T[:3, 3] += est.twist[:3] * (t - est.t)
-        x, y, yaw = self._dr
-        T_dr_base = np.eye(4)
-        T_dr_base[:3, :3] = self._rot(yaw)
-        T_dr_base[:3, 3] = (x, y, 0.0)
-        return np.linalg.inv(T_dr_base) @ T
+        return np.linalg.inv(planar_pose(*self._dr)) @ T
 
     def board_axis(self) -> np.ndarray | None:
         """The board's x axis (the line's direction) in the base frame, smoothed over :data:`AXES_SMOOTH_S`."""
@@ -224,9 +217,7 @@ class LineFollower:
         n = self.normal().copy()
         P = np.eye(3) - np.outer(n, n)
         N0 = self.normal_travel
-        yaw = self.ctx.robot.base_odometry()[2]
-        c, s = math.cos(yaw), math.sin(yaw)
-        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        R = self._rot(self.ctx.robot.base_odometry()[2])
         zero = np.zeros(3)
 
         def motion(t: float):
