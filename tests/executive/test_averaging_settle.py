@@ -75,8 +75,9 @@ def test_enough_readings_give_their_mean_before_settling():
     ctx = FakeCtx(StrategyParams())
     skill = AverageBoardPose("average board readings", ctx)
     frames = {k: _pose(2.0 + 0.01 * (k % 2), 0.3) for k in range(5)}     # a spread, not a motion
-    assert _run(ctx, skill, frames, 10) == Status.SUCCESS
-    assert ctx.t < 1.0 and "over 5 readings" in ctx.events[-1]
+    assert _run(ctx, skill, frames, 30) == Status.SUCCESS
+    # the readings stopped coming: the watch for a line ends on time, with the mean of the five
+    assert ctx.t == pytest.approx(StrategyParams().line_watch, abs=0.11) and "over 5 readings" in ctx.events[-1]
     want = mean_pose([ctx.T_odom_base() @ T for T in frames.values()])
     assert np.allclose(_board_estimate().get("/wbc/T_odom_board"), want)
 
@@ -144,11 +145,14 @@ def test_a_board_moving_along_its_x_is_watched_and_written_as_moving():
 
 
 def test_a_standing_board_writes_no_line_velocity():
-    ctx = FakeCtx(StrategyParams())
+    p = StrategyParams()
+    ctx = FakeCtx(p)
     skill = AverageBoardPose("average board readings", ctx)
-    frames = {k: _pose(2.0, 0.3 + 0.01 * k) for k in range(5)}             # drifting across x: not the line's axis
-    assert _run(ctx, skill, frames, 10) == Status.SUCCESS
+    frames = {k: _pose(2.0, 0.3 + 0.001 * k) for k in range(40)}           # drifting across x: not the line's axis
+    assert _run(ctx, skill, frames, 40) == Status.SUCCESS
     assert _line_velocity() is None and not any("move" in e for e in ctx.events)
+    assert ctx.t >= p.line_watch - 1e-9                 # a standing board is watched too: a few readings cannot tell
+    assert "over 16 readings" in ctx.events[-1]
 
 
 def test_the_near_averaging_does_not_look_for_a_line():

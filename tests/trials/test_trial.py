@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import wbc
+from wbc.executive import StrategyParams
 from wbc.trials.strategy_trial import START_LIMITS, run_trial
 
 REQUIRED = ("success", "attempts", "sim_time_s", "attempt_times_s", "seed", "strategy", "start", "hole", "reason")
@@ -54,12 +55,17 @@ def test_a_start_from_which_the_tag_is_never_seen_ends_with_that_reason():
 @pytest.mark.slow
 def test_a_tag_glimpsed_by_one_camera_turns_the_base_and_is_found():
     """Facing away to the right, the right camera sees the board only behind the stowed arm: the first search
-    glimpses it with one camera, the base turns that way, and the second search finds it."""
+    glimpses it with one camera and gives up search_glimpse_patience later, the base turns that way, and the
+    search ahead finds it."""
     # the geometry of the nominal world (a moved board changes what each camera sees from this start)
     r = run_trial("vs-fi", (2.0, 0.0, 90.0), seed=13, vision="project", world="nominal")
-    texts = [e for _, e in r["events"]]
-    assert texts[0] == "visual search: board tag not seen anywhere in the search"
-    assert texts[1].startswith("turn to a glimpse of the tag: turned") and texts[2].startswith("search again: board")
+    ev = [(t, e) for t, e in r["events"]]
+    texts = [e for _, e in ev]
+    assert texts[0].startswith("visual search: board tag glimpsed by the")
+    assert texts[1] == "visual search: board tag seen by one camera only"
+    assert ev[1][0] - ev[0][0] == pytest.approx(StrategyParams().search_glimpse_patience, abs=0.05)
+    assert texts[2].startswith("turn to a glimpse of the tag: turned")
+    assert any(e.startswith("search ahead: board tag found") for e in texts[3:5])
     assert r["success"], r["reason"]
 
 

@@ -59,12 +59,14 @@ def mean_pose(poses: list[np.ndarray]) -> np.ndarray:
 
 class AverageBoardPose(py_trees.behaviour.Behaviour):
     """Average ``ctx.params.readings`` board-tag readings (see the module docstring). The readings also say whether
-    the board moves (a line): when the speed fitted to them along the board's x axis exceeds
-    ``params.line_min_speed``, the averaging watches on for ``params.line_watch`` [s] of readings and fits again;
-    a board still moving then is written as moving (the blackboard's ``/wbc/line_velocity``, (3,) [m/s] in the
-    odometry frame, and ``/wbc/T_odom_board`` the fitted pose at the end of the watch), otherwise
-    ``/wbc/line_velocity`` is None and the estimate is the readings' mean. ``detect_line=False`` (the near
-    averaging, in front of a board already found standing): the mean alone, ``/wbc/line_velocity`` untouched."""
+    the board moves (a line): the averaging watches on until its readings span ``params.line_watch`` [s] and fits their
+    speed along the board's x axis (a few readings cannot tell: five far readings span about 0.3 s, over which a 0.1
+    m/s board moves 30 mm against their ~25 mm spread, and a fit of them called such a board still in 4 of 40 line
+    trials); a board faster than ``params.line_min_speed`` is written as moving (the blackboard's
+    ``/wbc/line_velocity``, (3,) [m/s] in the odometry frame, and ``/wbc/T_odom_board`` the fitted pose at the end
+    of the watch), otherwise ``/wbc/line_velocity`` is None and the estimate is the readings' mean.
+    ``detect_line=False`` (the near averaging, in front of a board already found standing): the mean alone,
+    ``/wbc/line_velocity`` untouched."""
 
     def __init__(self, name: str, ctx: RobotContext, detect_line: bool = True) -> None:
         super().__init__(name=name)
@@ -114,16 +116,15 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
                 return Status.RUNNING
             return self._settle()
         p = ctx.params
+        if not self.detect_line:
+            return self._still(n)
         if not self._watching:
-            if not self.detect_line:
-                return self._still(n)
-            _, v = self._fit()
-            if float(np.linalg.norm(v)) <= p.line_min_speed:
-                return self._still(n)
             self._watching = True
-            ctx.event(f"the board seems to move ({1e3 * float(np.linalg.norm(v)):.0f} mm/s): watching it "
-                      f"{p.line_watch:g} s")
-        if self._local[-1][0] - self._local[0][0] < p.line_watch:
+            _, v = self._fit()
+            if float(np.linalg.norm(v)) > p.line_min_speed:
+                ctx.event(f"the board seems to move ({1e3 * float(np.linalg.norm(v)):.0f} mm/s): watching it "
+                          f"{p.line_watch:g} s")
+        if ctx.now() - self._local[0][0] < p.line_watch:        # readings that stop coming end it on time too
             self.feedback_message = f"watching the board ({len(self._local)} readings)"
             return Status.RUNNING
         T, v = self._fit()
@@ -218,6 +219,46 @@ def face_board(ctx: RobotContext, name: str = "face the board", within: float | 
         return _turn_by(ctx, bearing)
 
     skill = MoveSkill(name, ctx, request, completed("facing the board", "turn failed"))
+    skill.bb.register_key("/wbc/T_odom_board", access=Access.READ)
+    return skill
+
+
+def approach_goal(T_ref_hole: np.ndarray, base_xy, approach_range: float, far: float,
+                  oblique: float) -> tuple[np.ndarray | None, float, float]:
+    """(goal, r, off) of :func:`approach_far_board`: the base's distance ``r`` [m] from the hole on the floor and the
+    angle ``off`` [rad] of its direction from the hole's floor normal; the goal (x, y, yaw) ``approach_range`` [m] out
+    on that normal, facing the board, or None when ``r <= far`` and ``off <= oblique``."""
+    n = floor_normal(T_ref_hole)
+    d = np.array([base_xy[0] - T_ref_hole[0, 3], base_xy[1] - T_ref_hole[1, 3], 0.0])
+    r = float(np.linalg.norm(d))
+    off = math.acos(max(-1.0, min(1.0, float(d @ n) / max(r, 1e-9))))
+    if r <= far and off <= oblique:
+        return None, r, off
+    g = T_ref_hole[:3, 3] + approach_range * n
+    return np.array([g[0], g[1], math.atan2(-n[1], -n[0])]), r, off
+
+
+def approach_far_board(ctx: RobotContext, name: str = "approach the far board") -> MoveSkill:
+    """Drive to ``params.approach_range`` [m] in front of the board's estimate (blackboard ``/wbc/T_odom_board``, the
+    search's reading; the goal on the hole's normal, facing the board, like :func:`park_goal` further out) when the
+    base is further from the hole than ``params.approach_far`` [m] or sees the board more than
+    ``params.approach_oblique`` [rad] off its normal: from there stereo readings of the tag come too seldom for the
+    averaging (one in 8 s from 2.7 m and 44 deg off the normal in a line trial, where the board moving away was then
+    lost; 5 in 0.3 s from 2.3 m and 20 deg), and a drive-up from one reading goes where the board was. Nothing is
+    done for a board already near and in front."""
+    skill: MoveSkill
+
+    def request() -> MoveRequest | NoMove:
+        x, y, _, _ = ctx.robot.base_odometry()
+        T_hole = skill.bb.get("/wbc/T_odom_board") @ ctx.board.T_tag_hole
+        p = ctx.params
+        goal, r, off = approach_goal(T_hole, (x, y), p.approach_range, p.approach_far, p.approach_oblique)
+        if goal is None:
+            return NoMove(True, f"the board is {r:.2f} m away, {math.degrees(off):.0f} deg off its normal: near "
+                                "enough")
+        return _drive(ctx, goal, math.hypot(goal[0] - x, goal[1] - y), 2 * math.pi)
+
+    skill = MoveSkill(name, ctx, request, completed("in front of the board", "approach failed"))
     skill.bb.register_key("/wbc/T_odom_board", access=Access.READ)
     return skill
 
@@ -335,5 +376,6 @@ def move_in(ctx: RobotContext, name: str = "move in") -> MoveSkill:
     return MoveSkill(name, ctx, request, completed("moved in", "move-in stopped"))
 
 
-__all__ = ["AverageBoardPose", "arm_pose", "back_away", "deploy_arm", "deploy_posture", "drive_up", "face_board",
-           "floor_normal", "mean_pose", "move_in", "park_goal", "turn_to_glimpse"]
+__all__ = ["AverageBoardPose", "approach_far_board", "approach_goal", "arm_pose", "back_away", "deploy_arm",
+           "deploy_posture", "drive_up", "face_board", "floor_normal", "mean_pose", "move_in",
+           "park_goal", "turn_to_glimpse"]

@@ -7,10 +7,12 @@ the first reading taken since it began (on the way between stops too: each readi
 taken at) in which the watched tags have poses. Its default pattern sweeps the pans of ``search_pans`` outwards from
 straight ahead, right then left, at each of ``search_tilts`` in turn; a recovery search (``around_estimate=True``)
 visits the offsets ``recovery_pans`` x ``recovery_tilts`` around the direction where the tags are expected, and
-needs every tag the monitor watches.
+needs every tag the monitor watches; ``max_pan`` [rad] keeps the default pattern's pans within it (a search ahead).
 It fails when the pattern is exhausted ("board tag not seen"); a board tag seen meanwhile by one camera only is
 noted on the blackboard (``/wbc/board_glimpse``, its direction as an odometry-frame yaw from the tag's pixel centre
-through that camera's intrinsics and the head's kinematics), for :func:`wbc.executive.drive_up.turn_to_glimpse`.
+through that camera's intrinsics and the head's kinematics), for :func:`wbc.executive.drive_up.turn_to_glimpse`, and
+the default pattern gives up ``search_glimpse_patience`` [s] after the first glimpse unless a stereo view came
+meanwhile ("board tag seen by one camera only": turning the base costs less than the rest of the sweep).
 
 :class:`TagsInView` is the monitor's condition: SUCCESS while the tags it watches had poses within ``lost_after`` [s]
 (then it keeps the head on them, moving it as little as keeps each tag's expected direction within ``view_zone``
@@ -84,9 +86,10 @@ class VisualSearch(py_trees.behaviour.Behaviour):
     """Pan and tilt until the tags are seen (see the module docstring)."""
 
     def __init__(self, name: str, ctx: RobotContext, watch: tuple[str, ...] = ("board",),
-                 around_estimate: bool = False) -> None:
+                 around_estimate: bool = False, max_pan: float | None = None) -> None:
         super().__init__(name=name)
         self.ctx, self.watch, self.around = ctx, tuple(watch), around_estimate
+        self.max_pan = None if max_pan is None else float(max_pan)
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
         self.bb.register_key("/wbc/board_glimpse", access=Access.WRITE)
@@ -99,7 +102,7 @@ class VisualSearch(py_trees.behaviour.Behaviour):
             pan0, tilt0 = geo.aim(target) if target is not None else ctx.robot.pan_tilt()
             stops = [(pan0 + dp, tilt0 + dt) for dp in p.recovery_pans for dt in p.recovery_tilts]
         else:                                       # a sweep per tilt, outwards from the middle, to and fro
-            pans = sorted(p.search_pans)
+            pans = sorted(v for v in p.search_pans if self.max_pan is None or abs(v) <= self.max_pan)
             right = [v for v in pans if v <= 0.0][::-1]
             left = [v for v in pans if v > 0.0]
             stops = []
@@ -117,6 +120,7 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         self._stops = self._pattern()
         self._t0 = self.ctx.now()
         self._last_glimpse = -math.inf
+        self._first_glimpse = None
         self._k = -1
         self._arrived = None
         self.ctx.tracker.rate = SERVO_RATE
@@ -145,6 +149,10 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         d = T[:3, :3] @ d_cam
         yaw = self.ctx.robot.base_odometry()[2] + math.atan2(d[1], d[0])
         self.bb.set("/wbc/board_glimpse", yaw, overwrite=True)
+        if self._first_glimpse is None:
+            self._first_glimpse = self.ctx.now()
+            self.ctx.event(f"{self.name}: board tag glimpsed by the {'left' if obs.seen_left else 'right'} camera "
+                           f"only, {math.degrees(math.atan2(d[1], d[0])):+.0f} deg from the base's heading")
 
     def _seen(self, view) -> bool:
         if view is None or view.stamp < self._t0:
@@ -171,6 +179,11 @@ class VisualSearch(py_trees.behaviour.Behaviour):
             return Status.SUCCESS
         if self._k >= len(self._stops):
             self.feedback_message = f"{' and '.join(self.watch)} tag not seen anywhere in the search"
+            ctx.event(f"{self.name}: {self.feedback_message}")
+            return Status.FAILURE
+        if (not self.around and self._first_glimpse is not None
+                and ctx.now() - self._first_glimpse >= ctx.params.search_glimpse_patience):
+            self.feedback_message = "board tag seen by one camera only"
             ctx.event(f"{self.name}: {self.feedback_message}")
             return Status.FAILURE
         target = self._stops[self._k]

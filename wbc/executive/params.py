@@ -63,8 +63,11 @@ class StrategyParams:
     ``drive_tolerance`` (distance [m], angle [rad]) of every base drive, timed out ``drive_timeout_margin`` [s]
     after the path's own time at those peak speeds (1.875 L / v for a length or angle L: the quintic blend's peak,
     :data:`wbc.moves.primitive.QUINTIC_PEAK`); ``face_within`` [rad]: the board
-    is faced first when it lies further off the heading; ``move_in`` [m] along the tool's axis at ``move_in_speed``
-    [m/s] after the deploy, under ``move_in_force`` [N] on |F| in every direction, tried ``move_in_tries`` times;
+    is faced first when it lies further off the heading; the base drives to ``approach_range`` [m] in front of a board
+    further than ``approach_far`` [m] or seen more than ``approach_oblique`` [rad] off its normal before the averaging
+    (:func:`wbc.executive.drive_up.approach_far_board`);
+    ``move_in`` [m] along the tool's axis at ``move_in_speed`` [m/s] after the deploy, under ``move_in_force`` [N]
+    on |F| in every direction, tried ``move_in_tries`` times;
     ``back_away`` [m]; ``deploy_arm`` / ``stow_arm`` the arm's joint postures [rad], None (the default) for the
     robot description's ``deploy`` / ``stow`` postures (its MJCF keyframes, :meth:`wbc.RobotModel.posture`; the
     context resolves them, :meth:`RobotContext.arm_posture`), moved to at ``arm_speed`` [rad/s] within
@@ -88,7 +91,10 @@ class StrategyParams:
     same world), and the force estimate must see the pull before the gripper's 30 N opens it.
 
     Head: the visual search's ``search_pans`` and ``search_tilts`` [rad], ``search_dwell`` [s] per stop once the head
-    is within ``search_arrival`` [rad] of it, each search bounded by ``search_timeout`` [s]; a recovery search
+    is within ``search_arrival`` [rad] of it, each search bounded by ``search_timeout`` [s] and given up
+    ``search_glimpse_patience`` [s] after one camera alone first saw the board's tag with no stereo view since (the
+    base then turns towards the glimpse: a full sweep takes about 25 s, a turn 2-5 s, and a board on a line moves
+    on meanwhile), and the search after that turn keeps its pans within ``search_ahead_pan`` [rad]; a recovery search
     visits ``recovery_pans`` x ``recovery_tilts`` [rad] about the expected direction; ``lost_after`` [s] without a
     pose before a watched tag counts as lost; ``view_zone`` (pan, tilt) [rad] half-widths about the optical axis
     within which a tag is left where it is in the image (the cameras' half fields of view are about 33 and 26 deg);
@@ -131,6 +137,9 @@ class StrategyParams:
     drive_tolerance: tuple[float, float] = (0.03, math.radians(3.0))
     drive_timeout_margin: float = 5.0
     face_within: float = 0.35
+    approach_range: float = 2.0
+    approach_far: float = 2.5
+    approach_oblique: float = 0.7
     line_min_speed: float = 0.02
     line_watch: float = 1.5
     line_station: tuple[float, float] = (0.2, 0.93)
@@ -162,6 +171,8 @@ class StrategyParams:
     search_dwell: float = 0.3
     search_arrival: float = 0.02
     search_timeout: float = 60.0
+    search_glimpse_patience: float = 2.0
+    search_ahead_pan: float = 0.75
     recovery_pans: tuple[float, ...] = (0.0, 0.3, -0.3, 0.6, -0.6)
     recovery_tilts: tuple[float, ...] = (0.0, 0.25, -0.25)
     lost_after: float = 1.0
@@ -178,7 +189,7 @@ class StrategyParams:
                      "through_depth", "through_speed", "angle_tolerance", "kp", "servo_speed", "servo_speed_whole",
                      "servo_turn",
                      "servo_step_timeout", "hold_time", "lost_time", "servo_timeout", "vf_timeout", "vf_travel",
-                     "vf_speed", "park_distance",
+                     "vf_speed", "park_distance", "approach_range", "approach_far", "approach_oblique",
                      "averaging_settle",
                      "averaging_timeout", "drive_speed", "drive_turn", "drive_timeout_margin", "face_within",
                      "line_min_speed", "line_watch", "line_max_speed", "line_max_accel", "line_settle",
@@ -186,7 +197,8 @@ class StrategyParams:
                      "line_settle_time", "line_settle_timeout", "line_reach", "line_outrun_time", "line_lost_time",
                      "line_retreat", "line_check_slowdown",
                      "move_in", "move_in_speed", "move_in_force", "back_away", "arm_speed", "arm_timeout",
-                     "deploy_standoff", "search_dwell", "search_arrival", "search_timeout", "lost_after",
+                     "deploy_standoff", "search_dwell", "search_arrival", "search_timeout", "search_glimpse_patience",
+                     "search_ahead_pan", "lost_after",
                      "head_deadband", "ack_timeout", "halt_patience", "halt_retry", "halt_settle"):
             v = getattr(self, name)
             if not (_number(v) and v > 0):

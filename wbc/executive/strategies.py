@@ -4,10 +4,11 @@ insertion alone from a given rough alignment (:func:`force_insertion_tree`, whic
     trial (sequence, memory)
       find the board (selector, memory)
         visual search                         pan and tilt until the board tag is seen by both cameras
-        turn to a glimpse -> search again     if one camera only saw it: turn the base that way, search again
+        turn to a glimpse -> search ahead     if one camera only saw it: turn the base that way, search ahead
       approach (parallel: succeeds with the sequence)
         keep in view: board                   monitor (never ends while the tag can be found)
-        sequence: face the board (if far to a side) -> average readings (which also tell a moving board) ->
+        sequence: face the board (if far to a side) -> approach it (if far) -> average readings (which also tell
+                  a moving board) ->
                   park (selector): beside a moving board: drive alongside -> follow the line (settled);
                                    else: drive up -> average near readings -> refine the park (if off)
       deploy (parallel): keep in view: board | deploy arm -> move in (retried after a guard trip, move_in_tries)
@@ -55,6 +56,7 @@ from wbc.executive.attempts import Attempts
 from wbc.executive.context import RobotContext
 from wbc.executive.drive_up import (
     AverageBoardPose,
+    approach_far_board,
     arm_pose,
     back_away,
     deploy_arm,
@@ -161,11 +163,12 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     if strategy not in STRATEGIES:
         raise ConfigError(f"unknown strategy {strategy!r}; valid: {', '.join(STRATEGIES)}")
     p, c = ctx.params, ctx.insertion
-    # a search that only glimpsed the tag with one camera turns the base towards it and searches again
+    # a search that only glimpsed the tag with one camera turns the base towards it and searches ahead
     search = py_trees.composites.Selector(name="find the board", memory=True, children=[
         _timed(VisualSearch("visual search", ctx, ("board",)), p.search_timeout, ctx),
-        py_trees.composites.Sequence(name="turn and search again", memory=True, children=[
-            turn_to_glimpse(ctx), _timed(VisualSearch("search again", ctx, ("board",)), p.search_timeout, ctx)])])
+        py_trees.composites.Sequence(name="turn and search ahead", memory=True, children=[
+            turn_to_glimpse(ctx), _timed(VisualSearch("search ahead", ctx, ("board",), max_pan=p.search_ahead_pan),
+                                         p.search_timeout, ctx)])])
     # a still board: drive up in front of it and refine the park from near readings; a moving one (the far
     # averaging's fit): park beside it, heading along the line, and follow it
     still = py_trees.composites.Sequence(name="park in front of the board", memory=True, children=[
@@ -175,7 +178,8 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     line = py_trees.composites.Sequence(name="park beside the moving board", memory=True, children=[
         OnLine(want=True), drive_alongside(ctx), FollowLine(ctx)])
     drive = py_trees.composites.Sequence(name="approach", memory=True, children=[
-        face_board(ctx), _timed(AverageBoardPose("average board readings", ctx), p.averaging_timeout, ctx),
+        face_board(ctx), approach_far_board(ctx),
+        _timed(AverageBoardPose("average board readings", ctx), p.averaging_timeout, ctx),
         py_trees.composites.Selector(name="park", memory=True, children=[line, still])])
     # FI's spiral starts from the far waypoint: across the board it must be nearer the target than half the spacing
     far = _timed(VisualServo("VS far waypoint", ctx, _waypoint(ctx, p.far_standoff, strategy == "fi"),
