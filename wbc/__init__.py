@@ -29,6 +29,7 @@ from wbc.lazy_exports import lazy_exports
 from wbc.model.arm_ik import solve_arm
 from wbc.model.base_model import BASE_MODELS, BaseModel
 from wbc.model.manipulability import manipulability_gradient_of, manipulability_of
+from wbc.model.obstacle import Obstacle
 from wbc.model.robot_model import Kinematics, RobotModel, set_mjcf_reference  # noqa: F401 (set_mjcf_reference)
 from wbc.moves import GoToPose, JointPose, MoveResult, MoveStatus, Spiral, Velocity, make_controller, run_move
 from wbc.robot_interface import RobotInterface
@@ -60,6 +61,7 @@ __all__ = [
     "ModelWarning",
     "MoveResult",
     "MoveStatus",
+    "Obstacle",
     "PlacoController",
     "PortInUseError",
     "QP",

@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.errors import ConfigError, ModelError, ModelWarning
+from wbc.model.collision_geometry import MjcfGeom
 from wbc.model.description import HUGE, angle_joints, composite_joints
 
 if TYPE_CHECKING:
@@ -216,11 +217,13 @@ def _join_values(values: Mapping[str, float]) -> str:
     return ", ".join(f"{k}={v:.3f}" for k, v in values.items())
 
 
-def read_mjcf(path: str) -> tuple[pin.Model, Mapping[str, tuple[str, ...]] | None, dict[str, dict[str, float]]]:
+def read_mjcf(path: str) -> tuple[pin.Model, Mapping[str, tuple[str, ...]] | None, dict[str, dict[str, float]],
+                                   tuple[MjcfGeom, ...]]:
     """Pinocchio's model of an MJCF file, corrected and checked against the registered reference (MuJoCo's
     reading; :func:`set_mjcf_reference`), with the velocity limits of its ``velocity_limit:<joint>`` custom
-    numerics; {body: its joints} from the reference (None when unchecked); and the file's named keyframes,
-    {name: {joint: value}} (empty when unchecked).
+    numerics; {body: its joints} from the reference (None when unchecked); the file's named keyframes,
+    {name: {joint: value}} (empty when unchecked); and the geoms of its bodies as MuJoCo compiled them (the
+    reference's ``geoms``; empty when unchecked or when a replacement reference has none).
 
     Continuous joints become one-angle joints; jointless bodies under ``<worldbody>`` get back the placement
     Pinocchio 3.8 drops; then a :class:`ModelError` refuses a model that lacks joints MuJoCo has or whose bodies and
@@ -235,6 +238,7 @@ def read_mjcf(path: str) -> tuple[pin.Model, Mapping[str, tuple[str, ...]] | Non
     model = angle_joints(model)
     body_joints = None
     keyframes: dict[str, dict[str, float]] = {}
+    geoms: tuple[MjcfGeom, ...] = ()
     if _MJCF_REFERENCE is None:
         warnings.warn(ModelWarning(f"MJCF {path!r} is loaded unchecked: no MuJoCo reference is registered "
                                    "(wbc.model.description.set_mjcf_reference)"), stacklevel=3)
@@ -244,7 +248,8 @@ def read_mjcf(path: str) -> tuple[pin.Model, Mapping[str, tuple[str, ...]] | Non
         _check_against_reference(model, ref, path)
         body_joints = ref.body_joints
         keyframes = dict(ref.keyframes)
+        geoms = tuple(getattr(ref, "geoms", ()))
     for name, limit in _mjcf_velocity_limits(path).items():
         if model.existJointName(name) and model.joints[model.getJointId(name)].nv == 1:
             model.velocityLimit[model.idx_vs[model.getJointId(name)]] = limit
-    return model, body_joints, keyframes
+    return model, body_joints, keyframes, geoms

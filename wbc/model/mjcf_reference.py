@@ -14,7 +14,9 @@ MuJoCo (only to read it: the plant's MuJoCo state is wbc.sim's) and answers:
   ``<frame>`` element and only the first body tree under ``<worldbody>``);
 * :meth:`poses`: the world poses of the named bodies and sites for a configuration given by joint name;
 * :attr:`keyframes`: the file's named keyframes (``<keyframe><key name=... qpos=...>``), each as {joint: value}
-  over the named hinge and slide joints: the description's named postures.
+  over the named hinge and slide joints: the description's named postures;
+* :attr:`geoms`: every geom of a named body as compiled (type, sizes, pose in its body, collision bits, group, a
+  mesh's vertices), from which wbc.model.collision_geometry builds the controller's collision shapes.
 
 Joint positions mean what they mean in MuJoCo's ``qpos``: a value ``x`` for a hinge with ``ref="r"`` is ``qpos = x``.
 """
@@ -28,6 +30,7 @@ import mujoco
 import numpy as np
 
 from wbc.errors import ModelError
+from wbc.model.collision_geometry import MjcfGeom
 
 _HINGE_SLIDE = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 
@@ -98,6 +101,23 @@ class MjcfReference:
         self.keyframes: dict[str, dict[str, float]] = {
             m.key(k).name: {name: float(m.key_qpos[k, adr]) for name, adr in self._qposadr.items()}
             for k in range(m.nkey) if m.key(k).name}
+        self.geoms: tuple[MjcfGeom, ...] = tuple(self._geom(g) for g in range(m.ngeom)
+                                                 if m.body(int(m.geom_bodyid[g])).name)
+
+    def _geom(self, g: int) -> MjcfGeom:
+        """Geom g of the compiled model (named "<body>/geom<k>", k its rank in its body, when the file names none)."""
+        m = self._m
+        b = int(m.geom_bodyid[g])
+        body = m.body(b).name
+        name = m.geom(g).name or f"{body}/geom{g - int(m.body_geomadr[b])}"
+        kind = mujoco.mjtGeom(int(m.geom_type[g])).name.removeprefix("mjGEOM_").lower()
+        vertices = None
+        if kind == "mesh" and int(m.geom_dataid[g]) >= 0:
+            mesh = int(m.geom_dataid[g])
+            adr, n = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+            vertices = np.array(m.mesh_vert[adr:adr + n], dtype=float)
+        return MjcfGeom(name, body, kind, tuple(float(x) for x in m.geom_size[g]), _pose(m.geom_pos[g], m.geom_quat[g]),
+                        int(m.geom_contype[g]), int(m.geom_conaffinity[g]), int(m.geom_group[g]), vertices)
 
     def poses(self, q: Mapping[str, float]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         """World poses (4, 4) of the named bodies and of the named sites, ``({body: T_world_body}, {site: ...})``,

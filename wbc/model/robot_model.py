@@ -23,11 +23,12 @@ import pinocchio as pin
 
 from wbc.errors import ModelError, TargetError, unknown_name
 from wbc.geometry.linalg import all_finite
-from wbc.model import description
+from wbc.model import collision_geometry, description
 from wbc.model.base_model import BaseModel, base_model
 from wbc.model.kinematics import Kinematics, KinematicsBuffers, RobotInfo, integrate_checked, kin_offsets, whole_body
 from wbc.model.manipulability import manipulability_gradient, manipulability_gradient_chain, manipulability_of
 from wbc.model.mjcf_check import read_mjcf, set_mjcf_reference
+from wbc.model.obstacle import Obstacle
 
 __all__ = ["Kinematics", "RobotModel", "set_mjcf_reference"]
 
@@ -41,7 +42,8 @@ class RobotModel:
                  base: str | None = None, arm_joints: Sequence[str] | None = None,
                  velocity_limits: dict[str, float] | None = None, source: str = "", *,
                  body_joints: Mapping[str, Sequence[str]] | None = None,
-                 keyframes: Mapping[str, Mapping[str, float]] | None = None) -> None:
+                 keyframes: Mapping[str, Mapping[str, float]] | None = None,
+                 collision: collision_geometry.GeometrySource | None = None) -> None:
         """The controller's model over ``full_model`` (every joint of the description).
 
         ``ee_frame``: the controlled frame; where a link and a joint share the name, the link's. ``base_joints``: the
@@ -52,7 +54,9 @@ class RobotModel:
         gets DEFAULT_REVOLUTE_VELOCITY or DEFAULT_PRISMATIC_VELOCITY and one :class:`ModelWarning` names them all.
         ``body_joints``: {body: its joints} from the description, to name the joints Pinocchio merged into a
         composite joint in errors. ``keyframes``: the description's named configurations, {name: {joint: value}}; those
-        that give every arm joint become the arm's named postures (:attr:`postures`). URDF ``continuous`` joints become
+        that give every arm joint become the arm's named postures (:attr:`postures`). ``collision``: builds the
+        description's collision geometry over ``full_model`` (wbc.model.collision_geometry; read on first use of
+        :attr:`collision`). URDF ``continuous`` joints become
         one-angle revolute joints with limits +-inf; limits of magnitude >= 1e300 are held as +-inf. Raises
         :class:`ModelError` for what cannot be used.
         """
@@ -136,6 +140,9 @@ class RobotModel:
         contiguous = len(ai) > 0 and np.array_equal(ai, np.arange(ai[0], ai[0] + len(ai)))
         self._arm_slice = slice(int(ai[0]), int(ai[0]) + len(ai)) if contiguous else None
         self._buffers = KinematicsBuffers(self._kbuf, self._rinfo, self._ee_R, self._ee_t, self._kin)
+        self._full_model, self._collision_source = full_model, collision
+        self._collision: collision_geometry.CollisionGeometry | None = None
+        self._distances: dict[tuple[tuple[Obstacle, ...], bool], collision_geometry.PairDistances] = {}
 
     # ---------------------------------------------------------------- layout
     @property
@@ -169,13 +176,18 @@ class RobotModel:
         """Model from a URDF file; joint limits (position, velocity, effort) come from its <limit> tags."""
         path = str(path)
         return cls(description.read_urdf(path), ee_frame, base_joints, base, arm_joints, velocity_limits,
-                   source=path)
+                   source=path, collision=collision_geometry.urdf_geometry(path))
 
     @classmethod
     def from_mjcf(cls, path: str | pathlib.Path, ee_frame: str, base_joints: Sequence[str] | None = None,
                   base: str | None = None, arm_joints: Sequence[str] | None = None,
-                  velocity_limits: dict[str, float] | None = None) -> RobotModel:
+                  velocity_limits: dict[str, float] | None = None,
+                 collision_groups: Sequence[int] | None = None) -> RobotModel:
         """Model from an MJCF file; velocity limits from its ``velocity_limit:<joint>`` custom numerics.
+
+        Collision geometry (:attr:`collision`): the robot's geoms MuJoCo collides (``contype`` or ``conaffinity``
+        nonzero), or with ``collision_groups`` (e.g. ``(1,)``) the geoms of those MuJoCo geom groups whatever
+        their collision bits (a robot whose links the plant does not collide, such as the mobile WAM's arm).
 
         The Pinocchio model is corrected and checked against MuJoCo's reading of the same file
         (:func:`wbc.model.mjcf_check.read_mjcf`): jointless bodies under ``<worldbody>`` get back the placement
@@ -183,9 +195,10 @@ class RobotModel:
         and sites are more than 1e-6 m or 1e-6 rad from MuJoCo's at the neutral and three seeded configurations.
         """
         path = str(path)
-        model, body_joints, keyframes = read_mjcf(path)
+        model, body_joints, keyframes, geoms = read_mjcf(path)
         return cls(model, ee_frame, base_joints, base, arm_joints, velocity_limits, source=path,
-                   body_joints=body_joints, keyframes=keyframes)
+                   body_joints=body_joints, keyframes=keyframes,
+                   collision=collision_geometry.mjcf_geometry(geoms, path, collision_groups))
 
     def posture(self, name: str) -> np.ndarray:
         """The arm's named posture ``name`` from the description's keyframes, (n_arm,) joint positions [rad or m] in
@@ -328,6 +341,44 @@ class RobotModel:
         if self.base is not None:
             dB[self.base_idx, : self.n_base] = self.base.dS_dyaw(q[self._yaw_i])
         return dB
+
+    # ---------------------------------------------------------------- collision geometry
+    @property
+    def collision(self) -> collision_geometry.CollisionGeometry:
+        """The description's collision shapes over this model and the self pairs checked, with the rule that picks
+        them (:class:`wbc.model.collision_geometry.CollisionGeometry`); built on first use."""
+        if self._collision is None:
+            base = [self.model.getJointId(n) for n in self.base_joints]
+            self._collision = collision_geometry.robot_geometry(self._full_model, self.model,
+                                                                self._collision_source, base, self.source)
+        return self._collision
+
+    @property
+    def collision_pairs(self) -> tuple[tuple[str, str], ...]:
+        """The self-collision pairs checked, (shape name, shape name), by the rule of
+        wbc.model.collision_geometry (not the same or adjacent bodies, not both on the base, not always touching)."""
+        return self.collision.pairs
+
+    def pair_distances(self, obstacles: Sequence[Obstacle] = (),
+                       self_collision: bool = False) -> collision_geometry.PairDistances:
+        """The distance machinery for the robot's shapes and ``obstacles`` (the self pairs too with
+        ``self_collision``); the last eight sets asked for are kept (each holds its per-tick buffers)."""
+        key = (tuple(obstacles), bool(self_collision))
+        found = self._distances.pop(key, None)
+        if found is None:
+            base = self.model.getJointId(self.base_joints[2]) if self.base is not None else 0
+            found = collision_geometry.PairDistances(self.collision, key[0], key[1], base)
+            if len(self._distances) >= 8:
+                del self._distances[next(iter(self._distances))]
+        self._distances[key] = found
+        return found
+
+    def min_distance(self, q: np.ndarray, obstacles: Sequence[Obstacle] = (), self_collision: bool = False
+                     ) -> float:
+        """The least signed distance [m] between the robot's collision shapes and ``obstacles`` at q (with
+        ``self_collision``, over the self pairs as well): negative when they overlap, +inf when there is no pair.
+        Every pair gets an exact (coal) distance query."""
+        return self.pair_distances(obstacles, self_collision).min_distance(self.check_q(q))
 
     # ---------------------------------------------------------------- configurations
     def neutral(self) -> np.ndarray:
