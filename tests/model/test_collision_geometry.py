@@ -84,7 +84,7 @@ def test_base_shapes_are_not_paired_with_each_other_on_the_mobile_wam():
 
 
 def test_mjcf_contact_geoms_are_the_default_and_sit_where_mujoco_puts_them():
-    mujoco = pytest.importorskip("mujoco")
+    import mujoco
     robot = wbc.sim.mobile_wam("differential")          # contype/conaffinity geoms only: the chassis and the deck
     assert robot.collision.names == ("chassis", "deck")
     arm = wbc.RobotModel.from_mjcf(MOBILE_WAM_XML, "ee", arm_joints=MOBILE_WAM_ARM_JOINTS, collision_groups=(1,))

@@ -52,6 +52,9 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: seeded configurations (besides the neutral one) at which a self pair must overlap to count as always touching
 ALWAYS_TOUCH_SAMPLES = 50
 
+#: GJK and EPA tolerance of the distance queries (coal's default is 1e-6)
+GJK_TOLERANCE = 1e-9
+
 GeometrySource = Callable[[pin.Model], "pin.GeometryModel | None"]
 
 
@@ -324,6 +327,12 @@ class PairDistances:
             gm.addCollisionPair(pin.CollisionPair(i, j))
         self.geom_model = gm
         self.geom_data = gm.createData()
+        for request in self.geom_data.distanceRequests:
+            # coal's default GJK tolerance (1e-6) leaves the witness points of curved shapes (cylinders) off by
+            # enough to bend a distance's rate by ~0.1 %; 1e-9 costs a few more iterations on such pairs only
+            request.gjk_tolerance = GJK_TOLERANCE
+            request.epa_tolerance = GJK_TOLERANCE
+            request.gjk_max_iterations = 256
         names = [o.name for o in gm.geometryObjects]
         self.pair_names: tuple[str, ...] = tuple(f"{names[i]}|{names[j]}" for i, j in pairs)
         self.first = np.array([i for i, _ in pairs], dtype=int)
@@ -402,3 +411,17 @@ class PairDistances:
         self.update(q)
         m = self.near()
         return float(np.min(self.d[:m])) if m else math.inf
+
+
+def cached_distances(cache: dict, geometry: CollisionGeometry, obstacles: Sequence[Obstacle], self_collision: bool,
+                     base_joint: int, keep: int = 8) -> PairDistances:
+    """The PairDistances of ``obstacles`` (and the self pairs with ``self_collision``) from ``cache``, made and put
+    there when missing; the cache keeps the ``keep`` sets last asked for."""
+    key = (tuple(obstacles), bool(self_collision))
+    found = cache.pop(key, None)
+    if found is None:
+        found = PairDistances(geometry, key[0], key[1], base_joint)
+        if len(cache) >= keep:
+            del cache[next(iter(cache))]
+    cache[key] = found
+    return found

@@ -56,9 +56,8 @@ class RobotModel:
         composite joint in errors. ``keyframes``: the description's named configurations, {name: {joint: value}}; those
         that give every arm joint become the arm's named postures (:attr:`postures`). ``collision``: builds the
         description's collision geometry over ``full_model`` (wbc.model.collision_geometry; read on first use of
-        :attr:`collision`). URDF ``continuous`` joints become
-        one-angle revolute joints with limits +-inf; limits of magnitude >= 1e300 are held as +-inf. Raises
-        :class:`ModelError` for what cannot be used.
+        :attr:`collision`). URDF ``continuous`` joints become one-angle revolute joints with limits +-inf; limits of
+        magnitude >= 1e300 are held as +-inf. Raises :class:`ModelError` for what cannot be used.
         """
         self.source = source
         self.base: BaseModel | None = base_model(base)
@@ -355,29 +354,20 @@ class RobotModel:
 
     @property
     def collision_pairs(self) -> tuple[tuple[str, str], ...]:
-        """The self-collision pairs checked, (shape name, shape name), by the rule of
-        wbc.model.collision_geometry (not the same or adjacent bodies, not both on the base, not always touching)."""
+        """The self pairs checked, (shape, shape), by wbc.model.collision_geometry's rule."""
         return self.collision.pairs
 
     def pair_distances(self, obstacles: Sequence[Obstacle] = (),
                        self_collision: bool = False) -> collision_geometry.PairDistances:
         """The distance machinery for the robot's shapes and ``obstacles`` (the self pairs too with
         ``self_collision``); the last eight sets asked for are kept (each holds its per-tick buffers)."""
-        key = (tuple(obstacles), bool(self_collision))
-        found = self._distances.pop(key, None)
-        if found is None:
-            base = self.model.getJointId(self.base_joints[2]) if self.base is not None else 0
-            found = collision_geometry.PairDistances(self.collision, key[0], key[1], base)
-            if len(self._distances) >= 8:
-                del self._distances[next(iter(self._distances))]
-        self._distances[key] = found
-        return found
+        base = self.model.getJointId(self.base_joints[2]) if self.base is not None else 0
+        return collision_geometry.cached_distances(self._distances, self.collision, obstacles, self_collision, base)
 
     def min_distance(self, q: np.ndarray, obstacles: Sequence[Obstacle] = (), self_collision: bool = False
                      ) -> float:
-        """The least signed distance [m] between the robot's collision shapes and ``obstacles`` at q (with
-        ``self_collision``, over the self pairs as well): negative when they overlap, +inf when there is no pair.
-        Every pair gets an exact (coal) distance query."""
+        """The least signed distance [m] between the robot's shapes and ``obstacles`` at q (and over the self pairs
+        with ``self_collision``; every pair queried): negative when they overlap, +inf without pairs."""
         return self.pair_distances(obstacles, self_collision).min_distance(self.check_q(q))
 
     # ---------------------------------------------------------------- configurations
