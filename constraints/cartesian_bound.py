@@ -20,6 +20,7 @@ class CartesianBound(ConstraintTerm):
     """
 
     priority = 2
+    rows_only = True        # inequality rows alone: the compiled default build takes it
 
     def __init__(self, lower: np.ndarray, upper: np.ndarray, gain: float = 20.0, activation: float = 0.05) -> None:
         lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)

@@ -67,6 +67,8 @@ class Constraint:
 
     Bounds are sparse: ``lb_idx``/``lb_val`` hold only the inputs that have an active lower bound, ``ub_idx``/``ub_val``
     those with an active upper bound, so an unbounded side is absent rather than written as an infinity.
+    ``labels``: one name per inequality row (what the row is about, e.g. the pair of shapes of a collision row), or
+    empty; the QP then calls the rows "<name>[k]".
     """
 
     name: str
@@ -79,6 +81,7 @@ class Constraint:
     lb_val: np.ndarray = field(default_factory=lambda: np.zeros(0))
     ub_idx: np.ndarray = field(default_factory=lambda: _NO_IDX)
     ub_val: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    labels: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.G is None:
@@ -130,6 +133,9 @@ class ConstraintTerm(ABC):
     """
 
     priority: int = 1
+    #: True for a term whose rows are only inequalities G v <= h (never bounds or equalities): the compiled default
+    #: build of QPController (wbc.control.fast_path) takes such terms beside its own
+    rows_only: bool = False
 
     @abstractmethod
     def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:

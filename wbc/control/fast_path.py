@@ -1,13 +1,16 @@
 """The compiled fast path of QPController for its default terms.
 
 When a controller holds exactly the default terms (FrameTask, ManipulabilityTask, PostureTask, BaseTask when there
-is a base, DampingTask; VelocityLimit, JointLimitDamper, optionally LockedJoints; projected hierarchy), this module
+is a base, DampingTask; VelocityLimit, JointLimitDamper, optionally LockedJoints; projected hierarchy), followed by
+any number of row terms (``ConstraintTerm.rows_only``: inequality rows alone, such as CollisionAvoidance), this module
 builds the same QP with one call of :func:`wbc.control.fast_kernel.default_qp`, which composes the terms' own
 compiled functions and also does the kinematics (from Pinocchio's Jacobian to the robot's buffers): the same QP as
 the modular build, without its per-term Python orchestration (README, "Speed"). The term objects stay the source of
 every parameter: their settings are packed again whenever one was assigned (wbc.settings.revision), and their arrays
 are passed to the kernel as they are, so a change takes effect at the next tick. A test checks that both builds give
-the same QP; ``QPController(fast_path=False)`` forces the modular build.
+the same QP; ``QPController(fast_path=False)`` forces the modular build. The row terms are not compiled: the
+controller asks them for their rows after the kernel, over the kinematics the kernel wrote
+(:meth:`DefaultFastPath.extra_rows`).
 """
 
 from __future__ import annotations
@@ -26,16 +29,18 @@ _M, _RATIO, _INTERIOR, _DAMPER = int(Aux.M), int(Aux.RATIO), int(Aux.INTERIOR), 
 
 def default_terms(controller) -> tuple | None:
     """The controller's default term objects (frame, manip, posture, base or None, damping, velocity, damper, locked
-    joints or None), or None if its terms are not exactly the default kinds, optionally with one LockedJoints after
-    them (the arm-only moves' controller); subclasses and other terms use the modular build."""
+    joints or None, the tuple of row terms after them), or None if its terms are not exactly the default kinds,
+    optionally with one LockedJoints after them (the arm-only moves' controller), then any row terms
+    (``rows_only``); subclasses and other terms use the modular build."""
     tasks = controller.tasks
     kinds = [type(t) for t in tasks]
     robot = controller.robot
     want = [FrameTask, ManipulabilityTask, PostureTask] + ([BaseTask] if robot.base is not None else []) + \
         [DampingTask]
     cons = [type(c) for c in controller.constraints]
-    if kinds != want or cons not in ([JointLimitDamper, VelocityLimit],
-                                     [JointLimitDamper, VelocityLimit, LockedJoints]):
+    n_own = 3 if cons[2:3] == [LockedJoints] else 2
+    extras = tuple(controller.constraints[n_own:])
+    if kinds != want or cons[:2] != [JointLimitDamper, VelocityLimit] or not all(c.rows_only for c in extras):
         return None
     if controller.hierarchy != "projected" or robot.arm_slice is None:
         return None
@@ -43,8 +48,9 @@ def default_terms(controller) -> tuple | None:
     base = tasks[3] if robot.base is not None else None
     if base is not None and base.frame_task is not frame:
         return None
-    locked = controller.constraints[2] if len(cons) == 3 else None
-    return frame, manip, posture, base, tasks[-1], controller.constraints[1], controller.constraints[0], locked
+    locked = controller.constraints[2] if n_own == 3 else None
+    return (frame, manip, posture, base, tasks[-1], controller.constraints[1], controller.constraints[0], locked,
+            extras)
 
 
 class DefaultFastPath:
@@ -120,7 +126,7 @@ class DefaultFastPath:
 
     def _pack(self) -> None:
         """Copy the terms' scalar settings into the parameter vector (when :func:`wbc.settings.revision` moved)."""
-        frame, manip, posture, base, damping, vlim, damper, _ = self.terms
+        frame, manip, posture, base, damping, vlim, damper, *_ = self.terms
         robot = self.ctrl.robot
         p, lim = self.p, self.lim
         if vlim.scale != self._scale:

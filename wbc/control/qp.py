@@ -4,8 +4,9 @@
     subject to  G v <= h,   A v = b,   lb <= v <= ub
 
 over the control inputs v (base inputs first, then arm joints). ``rows`` records which constraint term produced
-which inequality and equality rows, so a failed solve can say what it was asked. A controller with a projected
-hierarchy also attaches the primary-only objective (``Hp``, ``cp``: the pose task and the metric, without the
+which inequality and equality rows, so a failed solve can say what it was asked; ``labels`` names each inequality
+row (the term's label for it, e.g. the pair of shapes of a collision row, else "<term>[k]"). A controller with a
+projected hierarchy also attaches the primary-only objective (``Hp``, ``cp``: the pose task and the metric, without the
 secondary tasks), which its two-stage solve uses when a constraint is active.
 """
 
@@ -31,6 +32,7 @@ class QP:
     rows: list[tuple[str, int, int]] = field(default_factory=list)  # (term, inequality rows, equality rows)
     Hp: np.ndarray | None = None
     cp: np.ndarray | None = None
+    labels: list[str] = field(default_factory=list)     # one per row of G
 
     @property
     def n(self) -> int:
@@ -40,7 +42,8 @@ class QP:
         """A deep copy (a controller reuses its QP's arrays from tick to tick)."""
         return QP(self.H.copy(), self.c.copy(), self.G.copy(), self.h.copy(), self.A.copy(), self.b.copy(),
                   self.lb.copy(), self.ub.copy(), self.input_names, list(self.rows),
-                  None if self.Hp is None else self.Hp.copy(), None if self.cp is None else self.cp.copy())
+                  None if self.Hp is None else self.Hp.copy(), None if self.cp is None else self.cp.copy(),
+                  list(self.labels))
 
     def objective(self, v: np.ndarray) -> float:
         return float(0.5 * v @ self.H @ v + self.c @ v)
@@ -58,20 +61,24 @@ class QP:
     def save(self, path: str | pathlib.Path) -> None:
         """Write the problem to an .npz file (every array, the input names and the row origins)."""
         np.savez(path, H=self.H, c=self.c, G=self.G, h=self.h, A=self.A, b=self.b, lb=self.lb, ub=self.ub,
-                 input_names=np.array(self.input_names), rows=np.array([f"{n}:{i}:{e}" for n, i, e in self.rows]))
+                 input_names=np.array(self.input_names), rows=np.array([f"{n}:{i}:{e}" for n, i, e in self.rows]),
+                 labels=np.array(self.labels, dtype=str))
 
     @classmethod
     def load(cls, path: str | pathlib.Path) -> QP:
         z = np.load(path)
         rows = [(s.split(":")[0], int(s.split(":")[1]), int(s.split(":")[2])) for s in z["rows"].tolist()]
+        labels = z["labels"].tolist() if "labels" in z.files else []
         return cls(z["H"], z["c"], z["G"], z["h"], z["A"], z["b"], z["lb"], z["ub"], tuple(z["input_names"].tolist()),
-                   rows)
+                   rows, labels=labels)
 
     def __str__(self) -> str:
         lines = [f"QP over {self.n} inputs {self.input_names}: {len(self.h)} inequality rows, {len(self.b)} equality "
                  "rows, box bounds"]
         for name, ni, ne in self.rows:
             lines.append(f"  {name}: {ni} inequality, {ne} equality")
+        if self.labels:
+            lines.append(f"  inequality rows: {', '.join(self.labels)}")
         with np.printoptions(precision=4, suppress=True, linewidth=120):
             lines.append(f"  c = {self.c}")
             lines.append(f"  lb = {self.lb}")

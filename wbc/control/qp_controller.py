@@ -102,7 +102,9 @@ class QPController:
       hierarchy set by the weights alone, which leaves a steady pose error wherever a secondary task keeps the robot
       moving in the null space;
     * ``fast_path`` (default True): build the QP of the default terms in one compiled pass (wbc.control.fast_path:
-      the same QP, without the per-term orchestration); False forces the modular build;
+      the same QP, without the per-term orchestration), with the inequality rows of any row terms listed after the
+      default ones (``ConstraintTerm.rows_only``, e.g. CollisionAvoidance) stacked on it; False forces the modular
+      build;
     * ``scale_to_limits`` (default True): the uniform scaling described in the module docstring (``last_ratio``
       holds the ratio of the last build, 0 when not computed).
     * ``interior_shortcut`` (default True; with uniform scaling): the scaling solves the objective's
@@ -194,6 +196,7 @@ class QPController:
             rows = [("velocity_limit", 0, 0)] + ([("locked_joints", 0, 0)] if terms[7] is not None else [])
             self._fast_rows = rows
             self._fast_rows_damper = rows + [("joint_limit_damper", 0, 0)]
+        self._fast_extras = terms[8] if self._fast is not None else ()
         self._kin = None
         self.status = "not run"
         self.last_qp: QP | None = None
@@ -240,6 +243,8 @@ class QPController:
             self._metric_diag = fast.metric     # the metric of this build (a view the kernel rewrites)
             qp = self._qp_fast
             qp.rows = self._fast_rows_damper if fast.damper_active else self._fast_rows
+            if self._fast_extras:
+                self._extra_rows(qp)
             self.last_ratio = fast.ratio
             self.last_qp = qp
             return qp
@@ -313,10 +318,7 @@ class QPController:
                 As.append(con)
             rows.append((con.name, ni, ne))
         qp = self._qp
-        if Gs is None:
-            qp.G, qp.h = self._no_rows, self._no_vals
-        else:
-            qp.G, qp.h = np.vstack([k.G for k in Gs]), np.concatenate([k.h for k in Gs])
+        self._stack_inequalities(qp, Gs)
         if As is None:
             qp.A, qp.b = self._no_rows, self._no_vals
         else:
@@ -340,6 +342,30 @@ class QPController:
         self.last_qp = qp
         return qp
 
+    def _stack_inequalities(self, qp: QP, cons: list[Constraint] | None) -> None:
+        """qp.G, qp.h and qp.labels from the terms' inequality rows (none when ``cons`` is None or empty)."""
+        if not cons:
+            qp.G, qp.h, qp.labels = self._no_rows, self._no_vals, []
+            return
+        qp.G, qp.h = np.vstack([k.G for k in cons]), np.concatenate([k.h for k in cons])
+        qp.labels = [label for k in cons for label in
+                     (k.labels if len(k.labels) == len(k.h) else [f"{k.name}[{i}]" for i in range(len(k.h))])]
+
+    def _extra_rows(self, qp: QP) -> None:
+        """The row terms' inequalities added to the compiled build's QP (over the kinematics the kernel wrote)."""
+        cons, rows = [], list(qp.rows)
+        for term in self._fast_extras:
+            con = term.compute(self.robot, self._kin, self._ctx)
+            if con.inactive:
+                continue
+            if con.has_bounds or len(con.b):
+                raise ConfigError(f"{type(term).__name__} declares rows_only but returned bounds or equality rows; "
+                                  "set rows_only = False on it (the modular build takes any rows)")
+            cons.append(con)
+            rows.append((con.name, len(con.h), 0))
+        self._stack_inequalities(qp, cons)
+        qp.rows = rows
+
     # ------------------------------------------------------------------ solve
     def solve(self, qp: QP) -> np.ndarray:
         """Solve a built QP; returns a finite command within the box, falling back to a safe one on failure.
@@ -347,7 +373,7 @@ class QPController:
         The object :meth:`build` returned is solved as it was built (the interior shortcut reuses the build's own
         minimiser); to solve a changed problem, change and pass a copy (``qp.copy()``), which goes to the solver."""
         fast = self._fast
-        if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.interior:
+        if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.interior and not len(qp.h):
             # the unconstrained minimiser is in the box (finite, checked by the kernel): it is the solution, and
             # nothing is left to check or clip
             v = fast.sol.copy()
@@ -365,7 +391,7 @@ class QPController:
         self.last_stages = 1
         if status == "solved":
             # one compiled pass: the largest violation, whether a bound or row is active, and the clip into the box
-            if fast is not None and qp is self._qp_fast:      # a box and no rows, always
+            if fast is not None and qp is self._qp_fast and not len(qp.h):      # a box and no rows
                 worst, active = finalize_box(qp.lb, qp.ub, v, self.last_v, 1e-9)
             else:
                 worst, active = finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)

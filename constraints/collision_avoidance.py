@@ -1,0 +1,103 @@
+"""CollisionAvoidance: a velocity damper on the signed distance of every pair of shapes that comes close (the robot
+and the user's obstacles, and the robot with itself)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
+
+from wbc.errors import ConfigError, ModelError
+from wbc.geometry.validation import positive
+from wbc.model.obstacle import Obstacle
+from wbc.model.robot_model import Kinematics, RobotModel
+
+
+class CollisionAvoidance(ConstraintTerm):
+    """One inequality row per pair of shapes closer than ``d_influence``: the velocity damper (Faverjon and
+    Tournassoud; NEO and the Holistic controller of Haviland and Corke use this form)::
+
+        d_dot >= -gain (d - d_safe) / (d_influence - d_safe)
+
+    with d [m] the pair's signed distance (coal; negative when the shapes overlap), d_dot [m/s] its rate, ``d_safe``
+    [m] the distance the pair is held at, ``d_influence`` [m] the distance below which the row exists and ``gain``
+    [m/s] the approach speed allowed at d = d_influence. The allowed approach speed falls linearly to zero at
+    d_safe; a pair already closer than d_safe must separate. As a QP row over the inputs v (d_dot = g B v, g the
+    distance's gradient over qdot from the witness points and the normal, wbc.model.collision_geometry)::
+
+        -(g B) v <= gain (d - d_safe) / (d_influence - d_safe)
+
+    One tick of length dt moves a pair by at most gain dt (d - d_safe) / (d_influence - d_safe) towards it, less
+    than d - d_safe whenever dt < (d_influence - d_safe) / gain (checked against the control period), so to first
+    order no tick crosses d_safe.
+
+    ``obstacles``: :class:`wbc.Obstacle` values (fixed in the world or attached to the base or a frame; for a
+    base-attached one the base's own motion leaves the distance unchanged and drops out of the row).
+    ``self_collision``: also the robot's self pairs (:attr:`wbc.RobotModel.collision_pairs`). A broad phase of
+    bounding spheres skips the distance query of every pair whose spheres are farther apart than d_influence.
+    Each row is labelled "<shape>|<shape>" in the QP (:attr:`labels` of the Constraint, ``QP.labels``); obstacle
+    shapes are named "obstacle:<name>". Beside the default rows:
+    ``QPController(robot, dt, constraints=default_constraints(robot) + [CollisionAvoidance(robot, obstacles)])``
+    (wbc.control.qp_controller.default_constraints), which keeps the compiled default build. Raises
+    :class:`ConfigError` for parameters out of range and :class:`ModelError` for a robot description without
+    collision geometry.
+    """
+
+    priority = 2
+    rows_only = True        # inequality rows alone (no bounds, no equalities): the compiled default build takes it
+
+    def __init__(self, robot: RobotModel, obstacles: Sequence[Obstacle] = (), d_safe: float = 0.02,
+                 d_influence: float = 0.15, gain: float = 1.0, self_collision: bool = True) -> None:
+        if not isinstance(robot, RobotModel):
+            raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
+        self.d_safe = positive("d_safe [m]", d_safe, allow_zero=True)
+        self.d_influence = positive("d_influence [m]", d_influence)
+        if self.d_safe >= self.d_influence:
+            raise ConfigError(f"need d_safe < d_influence [m]: the damper acts between them; got d_safe={d_safe}, "
+                              f"d_influence={d_influence}. Lower d_safe or raise d_influence")
+        self.gain = positive("gain [m/s]", gain)
+        try:
+            obstacles = tuple(obstacles)
+        except TypeError:
+            raise ConfigError(f"obstacles must be a sequence of wbc.Obstacle; got {obstacles!r}") from None
+        geometry = robot.collision
+        if geometry.empty:
+            raise ModelError(f"{robot.source or 'the robot description'} has no collision geometry, so "
+                             f"{'self-collision' if self_collision else 'no distance to an obstacle'} can be "
+                             "checked: add <collision> elements to its URDF links, give its MJCF geoms a nonzero "
+                             "contype or conaffinity, or load the MJCF with collision_groups=(<geom group>,)")
+        if not obstacles and not self_collision:
+            raise ConfigError("CollisionAvoidance needs obstacles, or self_collision=True")
+        self.robot = robot
+        self.obstacles = obstacles
+        self.self_collision = bool(self_collision)
+        self.distances = robot.pair_distances(obstacles, self.self_collision)
+        self._name = "collision_avoidance"
+        self._inactive = Constraint(self._name, robot.nv)
+
+    @property
+    def pair_names(self) -> tuple[str, ...]:
+        """Every pair checked, "<shape>|<shape>"."""
+        return self.distances.pair_names
+
+    def compute(self, robot: RobotModel, kin: Kinematics, ctx: TickContext) -> Constraint:
+        if robot is not self.robot:
+            raise ConfigError("this CollisionAvoidance was made for another RobotModel; make one per robot")
+        span = self.d_influence - self.d_safe
+        if ctx.dt >= span / self.gain:
+            raise ConfigError(f"dt={ctx.dt} s is too long for the collision damper: need dt < (d_influence - "
+                              f"d_safe) / gain = {span / self.gain} s; lower the gain")
+        pd = self.distances
+        pd.update(kin.q)
+        m = pd.near(self.d_influence)
+        if m == 0:
+            return self._inactive
+        G = -(pd.rate_rows(m) @ kin.B)
+        h = self.gain * (pd.d[:m] - self.d_safe) / span
+        names = pd.pair_names
+        labels = tuple(names[k] for k in pd.index[:m])
+        return Constraint(self._name, robot.nv, G=G, h=h, labels=labels)
+
+    def __repr__(self) -> str:
+        return (f"CollisionAvoidance({len(self.obstacles)} obstacles, self_collision={self.self_collision}, "
+                f"d_safe={self.d_safe}, d_influence={self.d_influence}, gain={self.gain})")
