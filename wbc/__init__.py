@@ -11,6 +11,7 @@ from wbc.control.qp_controller import QPController
 from wbc.control.qp_solvers import available_backends
 from wbc.control.rmrc import RMRC
 from wbc.errors import (
+    ClusterUnreachableError,
     ConfigError,
     ConstraintSpecError,
     ModelError,
@@ -48,6 +49,7 @@ __getattr__ = lazy_exports(__name__, _LAZY, _LAZY)[0]     # dir(wbc) stays the m
 __all__ = [
     "BASE_MODELS",
     "BaseModel",
+    "ClusterUnreachableError",
     "ConfigError",
     "ConstraintSpecError",
     "ForceInsertion",

@@ -30,6 +30,10 @@ class PortInUseError(ConfigError):
     """A viewer's network port is taken by another program (names the port and how to choose another)."""
 
 
+class ClusterUnreachableError(ConfigError):
+    """A Ray cluster named by an address (``--address``) cannot be reached or joined; names the address and why."""
+
+
 class ModelWarning(UserWarning):
     """A robot description was loaded with a stated assumption (a default limit, say) in place of a missing value."""
 
