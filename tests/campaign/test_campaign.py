@@ -76,9 +76,14 @@ def test_a_file_of_another_config_is_refused(tmp_path):
 def test_a_worker_pool_gives_the_same_records(tmp_path):
     serial = run_campaign(_Fake(), range(5), tmp_path / "a.jsonl", progress=False)
     pooled = run_campaign(_Fake(), range(5), tmp_path / "b.jsonl", workers=2, progress=False)
-    strip = [{k: v for k, v in r.items() if k != "lines_before"} for r in serial]
-    assert [{k: v for k, v in r.items() if k != "lines_before"} for r in pooled] == strip
+    strip = [{k: v for k, v in r.items() if k not in ("lines_before", "worker")} for r in serial]
+    assert [{k: v for k, v in r.items() if k not in ("lines_before", "worker")} for r in pooled] == strip
     assert len((tmp_path / "b.jsonl").read_text().splitlines()) == 5
+    # each record names the process that ran it: this one in process, the pool's workers (forked) otherwise
+    assert {r["worker"]["pid"] for r in serial} == {os.getpid()}
+    pool_pids = {r["worker"]["pid"] for r in pooled}
+    assert os.getpid() not in pool_pids and 1 <= len(pool_pids) <= 2
+    assert all(isinstance(r["worker"]["host"], str) and r["worker"]["host"] for r in serial + pooled)
 
 
 def test_markdown_table():

@@ -140,7 +140,7 @@ def test_the_ray_backend_writes_the_same_results(tmp_path, ray_instance):
 
     def key(path):
         recs = _lines(path / "results.jsonl")
-        return {r["trial_id"]: {k: v for k, v in r.items() if k != "wall_time_s"} for r in recs}
+        return {r["trial_id"]: {k: v for k, v in r.items() if k not in ("wall_time_s", "worker")} for r in recs}
 
     assert key(local) == key(remote) and len(key(local)) == 2
 

@@ -5,9 +5,11 @@ flushed as the trial ends, resuming from that file (DESIGN: results and campaign
 ``"seed"`` and the campaign's ``"config"``), a list of seeds and a JSONL path. Seeds already in the file (with the
 same config) are skipped, so an interrupted campaign resumes where it stopped; a file holding records of another
 config is refused (:class:`wbc.ConfigError`) rather than mixed. A torn last line (a crash while writing) is ignored
-and its seed run again. ``workers`` > 1 runs trials in a process pool, or as Ray tasks with ``backend="ray"``
-(:mod:`wbc.campaign.backends`; each worker process builds its own models; records are written by the parent in the
-order trials finish, so the file is the same whichever backend ran it); a tqdm bar shows progress.
+and its seed run again. ``workers`` > 1 runs trials in a process pool, or as Ray tasks with ``backend="ray"``, on a
+local Ray instance or on the existing cluster at ``address`` (:mod:`wbc.campaign.backends`; each worker process
+builds its own models; records are written by the parent in the order trials finish, each trial once, so the file
+is the same whichever backend ran it, but for each record's ``worker``: the ``host`` name and ``pid`` of the process
+that ran it, which the reports group the computing cost by); a tqdm bar shows progress.
 
 :func:`load_records` reads a results file (the last record of a seed wins); :func:`markdown_table` renders rows.
 The force-insertion campaign's summary lives with its trial (:func:`wbc.trials.insertion_trial.summarize`).
@@ -19,9 +21,10 @@ import json
 import math
 import os
 import pathlib
+import socket
 from collections.abc import Callable, Iterable, Sequence
 
-from wbc.campaign.backends import run_tasks
+from wbc.campaign.backends import check_backend, run_tasks
 from wbc.campaign.out_dir import prepare_out_dir
 from wbc.errors import ConfigError
 
@@ -65,27 +68,36 @@ def load_records(path: str | os.PathLike, key: str = "seed") -> dict[int, dict]:
     return out
 
 
+def worker_tag() -> dict:
+    """``{"host": ..., "pid": ...}`` of this process: which worker ran a trial (kept in its record as ``worker``)."""
+    return {"host": socket.gethostname(), "pid": os.getpid()}
+
+
 class _Trial:
-    """Picklable wrapper: runs the trial and returns (seed, record)."""
+    """Picklable wrapper: runs the trial in the worker and returns (seed, record), the record tagged with the worker
+    that ran it (:func:`worker_tag`) unless the trial set ``worker`` itself."""
 
     def __init__(self, trial: Callable[[int], dict]) -> None:
         self.trial = trial
 
     def __call__(self, seed: int) -> tuple[int, dict]:
-        return seed, self.trial(seed)
+        rec = dict(self.trial(seed))
+        rec.setdefault("worker", worker_tag())
+        return seed, rec
 
 
 def run_campaign(trial: Callable[[int], dict], seeds: Iterable[int], path: str | os.PathLike, *,
                  config: dict | None = None, workers: int = 1, progress: bool = True,
                  desc: str = "trials", key: str = "seed", max_trials: int | None = None,
-                 backend: str = "local") -> list[dict]:
+                 backend: str = "local", address: str | None = None) -> list[dict]:
     """Run ``trial`` for every seed not yet in ``path`` and return the records of all ``seeds`` that are done (in
     seed order) (see the module docstring). ``config``: JSON-able description stored in every record and compared on
     resume; ``workers``: processes (1: in this process); ``key``: the record field the seeds go in (e.g.
     "trial_id" when the trial function maps an id to its own seed); ``max_trials``: run at most that many new
     trials this time (a quick run; the rest stay to do); ``backend``: "local" (a process pool) or "ray"
-    (:mod:`wbc.campaign.backends`). The progress bar counts trials done and successes so far (records whose
-    ``success`` is true) and estimates the time left."""
+    (:mod:`wbc.campaign.backends`); ``address``: with "ray", the existing cluster to join (``"auto"``,
+    ``HOST:PORT`` or ``ray://HOST:PORT``; None: a local Ray instance). The progress bar counts trials done and
+    successes so far (records whose ``success`` is true) and estimates the time left."""
     seeds = [int(s) for s in seeds]
     if len(set(seeds)) != len(seeds):
         raise ConfigError("campaign seeds must be distinct")
@@ -94,6 +106,7 @@ def run_campaign(trial: Callable[[int], dict], seeds: Iterable[int], path: str |
     if max_trials is not None and (isinstance(max_trials, bool) or not isinstance(max_trials, int)
                                    or max_trials < 1):
         raise ConfigError(f"max_trials must be a positive integer or None; got {max_trials!r}")
+    check_backend(backend, address, probe=False)
     cfg = _jsonable(config or {})
     p = pathlib.Path(path)
     if p.is_dir():
@@ -140,7 +153,7 @@ def run_campaign(trial: Callable[[int], dict], seeds: Iterable[int], path: str |
                     bar.update(1)
                     bar.set_postfix(successes=successes)
 
-            for _, (seed, rec) in run_tasks(runner, todo, backend=backend, workers=workers):
+            for _, (seed, rec) in run_tasks(runner, todo, backend=backend, workers=workers, address=address):
                 write(seed, rec)
     finally:
         if bar is not None:
