@@ -8,16 +8,19 @@ friction); every variation; every variation plus the targeted faults (:class:`wb
 row is an ordinary grid campaign in its own sub-directory (``DIR/<row>/``: results.jsonl, report.md, resumable), run
 with the same campaign seed, so that trial k of every row starts from the same pose with the same plant seed and, for
 the rows that vary the world, the same draws of the groups they vary: a paired comparison. ``DIR/report.md`` and
-``DIR/summary.json`` hold the table.
+``DIR/summary.json`` hold the table, and the computing cost of each row and of all rows together
+(:mod:`wbc.campaign.cost`, from the rows' results).
 """
 
 from __future__ import annotations
 
 import json
 
+from wbc.campaign.backends import check_backend
+from wbc.campaign.cost import cost_lines, cost_summary, run_info
 from wbc.campaign.out_dir import prepare_out_dir
-from wbc.campaign.runner import markdown_table
-from wbc.campaign.strategies import run_strategy_campaign
+from wbc.campaign.runner import load_records, markdown_table
+from wbc.campaign.strategies import RESULTS, run_strategy_campaign
 from wbc.errors import ConfigError
 
 #: (key, label, world, faults) of each row, in the table's order
@@ -44,15 +47,17 @@ def _rows(rows) -> list[tuple]:
 
 
 def run_ablation(out_dir, *, rows=None, workers: int = 2, vision: str = "project", controller: str = "qp",
-                 seed: int = 0, resume: bool = False, backend: str = "local", max_trials: int | None = None,
-                 progress: bool = True) -> dict:
+                 seed: int = 0, resume: bool = False, backend: str = "local", address: str | None = None,
+                 max_trials: int | None = None, progress: bool = True) -> dict:
     """Run (or continue) the grid for each of ``rows`` (keys of :data:`ROWS`; None: all) into ``out_dir/<key>/``
     and write the ablation's ``report.md`` and ``summary.json`` in ``out_dir`` (with the rows run before into the
     same directory with the same vision, seed and world: ``rows`` can run them a few at a time); returns the
-    summary. ``max_trials`` bounds the new trials of each row this time (a quick run; ``resume`` continues)."""
+    summary. ``max_trials`` bounds the new trials of each row this time (a quick run; ``resume`` continues);
+    ``backend``, ``address``: where the trials run (:func:`wbc.campaign.runner.run_campaign`)."""
     from wbc.campaign.faults import TargetedFaults
 
     chosen = {r[0] for r in _rows(rows)}
+    check_backend(backend, address)
     out = prepare_out_dir(out_dir, "the ablation's results")
     results = {}
     for key, label, world, faults in ROWS:
@@ -60,7 +65,8 @@ def run_ablation(out_dir, *, rows=None, workers: int = 2, vision: str = "project
             f = TargetedFaults().to_dict() if faults == "targeted" else None
             summary = run_strategy_campaign("grid", out / key, workers=workers, vision=vision,
                                             controller=controller, seed=seed, faults=f, resume=resume,
-                                            backend=backend, world=world, max_trials=max_trials, progress=progress)
+                                            backend=backend, address=address, world=world, max_trials=max_trials,
+                                            progress=progress)
         elif (out / key / "summary.json").exists():
             # a row run before into this directory (e.g. with --rows): its report's summary, if it is of this
             # campaign's settings
@@ -72,9 +78,12 @@ def run_ablation(out_dir, *, rows=None, workers: int = 2, vision: str = "project
             continue
         results[key] = {"label": label, "world": world, "fault_mode": faults, "planned": summary["planned"],
                         "done": summary["done"], "excluded": len(summary["excluded"]),
-                        **summary["groups"].get(f"vs-fi/{controller}", {})}
+                        **summary["groups"].get(f"vs-fi/{controller}", {}), "cost": summary.get("cost")}
+    run = run_info(backend, workers, address)
+    records = [r for key in results for r in load_records(out / key / RESULTS, "run_id").values()]
     summary = {"kind": "ablation", "vision": vision, "controller": controller, "seed": seed, "rows": results,
-               "source": {"successes": SOURCE[0], "trials": SOURCE[1], "attempts_per_success": SOURCE[2]}}
+               "source": {"successes": SOURCE[0], "trials": SOURCE[1], "attempts_per_success": SOURCE[2]},
+               "cost": cost_summary(records, run, planned=sum(r["planned"] for r in results.values()))}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     (out / "report.md").write_text(ablation_markdown(summary))
     return summary
@@ -121,6 +130,15 @@ def ablation_markdown(summary: dict) -> str:
     if not any_fail:
         lines.append("Nothing.")
     lines.append("")
+    if "cost" in summary:
+        lines += cost_lines(summary["cost"], "## Computing cost, all rows")
+        header = ["world", "trials timed", "computing per trial, median [s]", "computing total [s]",
+                  "real-time factor, median", "worker processes", "hosts"]
+        crow = [[r["label"], c["timed"], _fmt(c["computing_median_s"], ".2f"), f"{c['computing_total_s']:.1f}",
+                 _fmt(c["real_time_factor_median"], ".1f"), c["worker_processes"], c["hosts"]]
+                for r in summary["rows"].values() if (c := r.get("cost"))]
+        if crow:
+            lines += ["Per row:", "", markdown_table(header, crow), ""]
     return "\n".join(lines)
 
 

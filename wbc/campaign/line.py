@@ -20,6 +20,8 @@ from collections import Counter
 
 import numpy as np
 
+from wbc.campaign.backends import check_backend
+from wbc.campaign.cost import cost_lines, cost_summary, run_info
 from wbc.campaign.out_dir import prepare_out_dir
 from wbc.campaign.report import summarize
 from wbc.campaign.runner import load_records, markdown_table, run_campaign
@@ -91,13 +93,16 @@ def _strategies(strategies) -> tuple[str, ...]:
 def run_line_campaign(out_dir, *, speeds=DEFAULT_SPEEDS, strategies=DEFAULT_STRATEGIES, trials: int = 10,
                       stops: bool = False, world: str = "varied", vision: str = "project", controller: str = "qp",
                       seed: int = 0, workers: int = 2, resume: bool = False, backend: str = "local",
-                      max_trials: int | None = None, progress: bool = True) -> dict:
-    """Run (or continue) the line campaign into ``out_dir`` (module docstring); returns the report's summary."""
+                      address: str | None = None, max_trials: int | None = None, progress: bool = True) -> dict:
+    """Run (or continue) the line campaign into ``out_dir`` (module docstring); returns the report's summary.
+    ``backend``, ``address``: where the trials run (:func:`wbc.campaign.runner.run_campaign`; an address is probed
+    before anything is written)."""
     speeds, strategies = _speeds(speeds), _strategies(strategies)
     trials = positive_int("trials", trials)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError(f"seed must be a non-negative integer; got {seed!r}")
     trial_world(world, 0)
+    check_backend(backend, address)
     out = prepare_out_dir(out_dir)
     config = {"kind": "line", "speeds": list(speeds), "strategies": list(strategies), "trials": trials,
               "stops": bool(stops), "world": world, "vision": vision, "seed": seed}
@@ -106,8 +111,8 @@ def run_line_campaign(out_dir, *, speeds=DEFAULT_SPEEDS, strategies=DEFAULT_STRA
     (out / CONFIG).write_text(json.dumps(config, indent=1) + "\n")
     run_campaign(LineTrial(planned, vision, controller, world, stops), [t["trial_id"] for t in planned],
                  out / RESULTS, config=config, workers=workers, progress=progress, key="trial_id",
-                 max_trials=max_trials, backend=backend, desc=f"line ({controller})")
-    return write_line_report(out, config)
+                 max_trials=max_trials, backend=backend, address=address, desc=f"line ({controller})")
+    return write_line_report(out, config, run=run_info(backend, workers, address))
 
 
 def _median(xs) -> float | None:
@@ -182,14 +187,16 @@ def _plot(path: pathlib.Path, rows: list[dict], strategies) -> None:
     plt.close(fig)
 
 
-def write_line_report(out: pathlib.Path, config: dict) -> dict:
-    """Write ``report.md``, ``line.png`` and ``summary.json`` for the line campaign in ``out``; returns the summary."""
+def write_line_report(out: pathlib.Path, config: dict, run: dict | None = None) -> dict:
+    """Write ``report.md``, ``line.png`` and ``summary.json`` for the line campaign in ``out``; returns the summary
+    (with ``cost``, the computing cost: :func:`wbc.campaign.cost.cost_summary`; ``run``: how this run ran its trials,
+    :func:`wbc.campaign.cost.run_info`)."""
     records = list(load_records(out / RESULTS, "trial_id").values())
     speeds, strategies = config["speeds"], config["strategies"]
     rows = line_rows(records, speeds, strategies)
     planned = len(speeds) * len(strategies) * config["trials"]
     summary = {"kind": "line", "config": config, "planned": planned, "done": len(records), "rows": rows,
-               "breaks": break_sentences(rows, strategies)}
+               "breaks": break_sentences(rows, strategies), "cost": cost_summary(records, run, planned=planned)}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     if rows:
         _plot(out / "line.png", rows, strategies)
@@ -220,6 +227,7 @@ def write_line_report(out: pathlib.Path, config: dict) -> dict:
     if not any(r["reasons"] for r in rows):
         lines.append("None.")
     lines.append("")
+    lines += cost_lines(summary["cost"])
     (out / "report.md").write_text("\n".join(lines))
     return summary
 

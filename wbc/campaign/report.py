@@ -9,6 +9,9 @@ deployment), mean attempts per successful trial. Standard deviations are populat
 The robot's own verdict (:func:`verdict_counts`): how often the hole the robot named by vision (``robot_hole``)
 agrees with the ground truth's ``hole``, how often it could not tell, and the silent failures: trials whose
 executive claimed success (``robot_claimed_success``) while the plug is not in the target hole.
+
+The computing cost (:mod:`wbc.campaign.cost`, the summary's ``cost``): computing time per trial, real-time factor,
+per host and worker process, and how this run ran its trials.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import pathlib
 
 import numpy as np
 
+from wbc.campaign.cost import cost_lines, cost_summary
 from wbc.campaign.faults import FAULTS
 from wbc.campaign.runner import load_records, markdown_table
 
@@ -164,14 +168,19 @@ def _times(path: pathlib.Path, records: list[dict]) -> None:
     plt.close(fig)
 
 
-def write_report(out: pathlib.Path, plan, config: dict) -> dict:
+def write_report(out: pathlib.Path, plan, config: dict, run: dict | None = None) -> dict:
     """Write ``report.md``, ``success_map.png``, ``times.png`` and ``summary.json`` for the campaign in ``out``;
-    returns the summary ({"groups": {"strategy/controller": metrics}, "excluded": [...], "done": n, "planned": n})."""
+    returns the summary ({"groups": {"strategy/controller": metrics}, "excluded": [...], "done": n, "planned": n,
+    "cost": the computing cost, :func:`wbc.campaign.cost.cost_summary`}); ``run``: how this run ran its trials
+    (:func:`wbc.campaign.cost.run_info`)."""
     records = list(load_records(out / "results.jsonl", "run_id").values())
     excluded = list(plan.excluded)
+    # the planned trials of every controller that ran into the directory
+    controllers = max(len({r.get("controller") for r in records}), 1)
     summary = {"kind": plan.kind, "config": config, "planned": len(plan.trials), "done": len(records),
                "groups": {f"{k[0]}/{k[1]}": summarize(v) for k, v in groups(records).items()},
-               "excluded": excluded}
+               "excluded": excluded,
+               "cost": cost_summary(records, run, planned=controllers * len(plan.trials))}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     title = ("Strategy comparison (SPEC 10)" if plan.kind == "compare" else "Reliability grid, VS-FI (SPEC 10)")
     if records:
@@ -225,6 +234,7 @@ def write_report(out: pathlib.Path, plan, config: dict) -> dict:
     lines += [f"- {n}: trial {f['trial_id']} from ({f['start']['x_m']:.2f} m, {f['start']['y_m']:.2f} m, "
               f"{f['start']['heading_deg']:.0f} deg): {f['reason']}" for n, f in fails] or ["None."]
     lines.append("")
+    lines += cost_lines(summary["cost"])
     if excluded:
         lines += ["## Starts left out", ""]
         lines += [f"- ({e['start'][0]:g} m, {e['start'][1]:g} m, {e['start'][2]:g} deg): {e['reason']}"

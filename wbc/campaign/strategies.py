@@ -14,6 +14,8 @@ from __future__ import annotations
 import json
 import pathlib
 
+from wbc.campaign.backends import check_backend
+from wbc.campaign.cost import run_info
 from wbc.campaign.out_dir import prepare_out_dir
 from wbc.campaign.plan import KINDS, CampaignPlan, plan
 from wbc.campaign.runner import run_campaign
@@ -78,12 +80,15 @@ def check_campaign_dir(out: pathlib.Path, config: dict, resume: bool, controller
 def run_strategy_campaign(kind: str, out_dir, *, trials: int = 30, max_trials: int | None = None, workers: int = 2,
                           vision: str = "project", controller: str = "qp", seed: int = 0, faults: dict | None = None,
                           world: str = "varied",
-                          resume: bool = False, backend: str = "local", progress: bool = True) -> dict:
+                          resume: bool = False, backend: str = "local", address: str | None = None,
+                          progress: bool = True) -> dict:
     """Run (or continue) the ``kind`` campaign ("compare" or "grid") into ``out_dir`` and write its report;
     returns the report's summary (see the module docstring and :mod:`wbc.campaign.plan`). ``faults``: the fault
     rates (:class:`wbc.campaign.faults.FaultRates` as a dict; None: no faults). ``world``: "varied" (each trial's
     world drawn from its seed), "nominal", or variation groups (the ablation's rows;
-    :func:`wbc.trials.strategy_trial.trial_world`), kept in the configuration."""
+    :func:`wbc.trials.strategy_trial.trial_world`), kept in the configuration. ``backend``, ``address``: where the
+    trials run (:func:`wbc.campaign.runner.run_campaign`; an address is probed before anything is written), kept
+    out of the configuration (a campaign may resume on another backend) and stated in the report's cost section."""
     from wbc.campaign.report import write_report
 
     if kind not in KINDS:
@@ -95,6 +100,7 @@ def run_strategy_campaign(kind: str, out_dir, *, trials: int = 30, max_trials: i
     if not isinstance(world, str):
         raise ConfigError(f"a campaign's world is a name ({', '.join(WORLDS)} or variation groups); got {world!r}")
     trial_world(world, 0)          # a clear error for a name that is neither, before anything is written
+    check_backend(backend, address)
     out = prepare_out_dir(out_dir)
     config = {"kind": kind, "trials": int(trials) if kind == "compare" else None, "vision": vision, "seed": seed,
               "faults": faults or None, "world": world}
@@ -106,8 +112,8 @@ def run_strategy_campaign(kind: str, out_dir, *, trials: int = 30, max_trials: i
     fn = StrategyTrial(p, vision, controller, faults, world)
     ids = [run_id(controller, t.trial_id) for t in p.trials]
     run_campaign(fn, ids, out / RESULTS, config=config, workers=workers, progress=progress, key="run_id",
-                 max_trials=max_trials, backend=backend, desc=f"{kind} ({controller})")
-    return write_report(out, p, config)
+                 max_trials=max_trials, backend=backend, address=address, desc=f"{kind} ({controller})")
+    return write_report(out, p, config, run=run_info(backend, workers, address))
 
 
 __all__ = ["CONFIG", "RESULTS", "StrategyTrial", "check_campaign_dir", "run_id", "run_strategy_campaign"]
