@@ -133,6 +133,10 @@ def _build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--resume", action="store_true", help="continue the campaign already in DIR")
     camp.add_argument("--backend", choices=("local", "ray"), default="local",
                       help="a local process pool (default) or Ray tasks (pip install '.[ray]')")
+    camp.add_argument("--address", default=None, metavar="ADDR",
+                      help="with --backend ray: join the running Ray cluster at ADDR (auto, the head's HOST:PORT, or "
+                           "ray://HOST:PORT) instead of starting a local one; an address that does not answer is an "
+                           "error within about 10 s, before any trial runs")
     camp.add_argument("--json", action="store_true", help="print the summary as one JSON object on the last line")
     reach = sub.add_parser(
         "reach", help="RMRC reach of the mobile WAM to a target at the edge of the arm's reach",
@@ -372,6 +376,9 @@ def fault_rates(args: argparse.Namespace) -> dict | None:
 def _campaign(args: argparse.Namespace) -> int:
     from wbc.campaign.strategies import run_strategy_campaign
 
+    if args.address is not None and args.backend != "ray":
+        raise ConfigError(f"--address {args.address} joins a Ray cluster: it needs --backend ray (the local backend "
+                          "runs on this machine)")
     if args.kind == "ablation":
         return _ablation(args)
     if args.kind == "line":
@@ -383,11 +390,12 @@ def _campaign(args: argparse.Namespace) -> int:
     summary = run_strategy_campaign(args.kind, args.out, trials=args.trials, max_trials=args.max_trials,
                                     workers=args.workers, vision=args.vision, controller=args.controller,
                                     seed=args.seed, faults=fault_rates(args), resume=args.resume, world=args.world,
-                                    backend=args.backend)
+                                    backend=args.backend, address=args.address)
     print(f"{summary['done']} of {summary['planned']} trials done; report: {pathlib.Path(args.out) / 'report.md'}")
     for name, m in summary["groups"].items():
         print(f"  {name}: {m['successes']} / {m['trials']} successes, {m['failed_attempts']} failed attempts, "
               f"{_fmt_s(m['attempt_time_mean_s'])} s per attempt")
+    _print_cost(summary["cost"])
     if args.json:
         print(json.dumps({k: v for k, v in summary.items() if k != "config"}, allow_nan=False))
     return 0
@@ -409,7 +417,8 @@ def _line(args: argparse.Namespace) -> int:
     summary = run_line_campaign(args.out, speeds=speeds, strategies=strategies, trials=args.trials,
                                 stops=args.line_stops, world=args.world, vision=args.vision,
                                 controller=args.controller, seed=args.seed, workers=args.workers,
-                                resume=args.resume, backend=args.backend, max_trials=args.max_trials)
+                                resume=args.resume, backend=args.backend, address=args.address,
+                                max_trials=args.max_trials)
     print(f"line: {summary['done']} of {summary['planned']} trials done; report: "
           f"{pathlib.Path(args.out) / 'report.md'}")
     for r in summary["rows"]:
@@ -418,6 +427,7 @@ def _line(args: argparse.Namespace) -> int:
               "attempt")
     for t in summary["breaks"]:
         print(f"  {t}")
+    _print_cost(summary["cost"])
     if args.json:
         print(json.dumps({k: v for k, v in summary.items() if k != "config"}, allow_nan=False))
     return 0
@@ -431,11 +441,13 @@ def _ablation(args: argparse.Namespace) -> int:
                           "(choose rows with --rows)")
     rows = None if args.rows is None else [r.strip() for r in args.rows.split(",") if r.strip()]
     summary = run_ablation(args.out, rows=rows, workers=args.workers, vision=args.vision, controller=args.controller,
-                           seed=args.seed, resume=args.resume, backend=args.backend, max_trials=args.max_trials)
+                           seed=args.seed, resume=args.resume, backend=args.backend, address=args.address,
+                           max_trials=args.max_trials)
     print(f"ablation: report {pathlib.Path(args.out) / 'report.md'}")
     for key, r in summary["rows"].items():
         print(f"  {key}: {r.get('successes', 0)} / {r.get('trials', 0)} successes, "
               f"{_fmt_s(r.get('attempts_per_success'))} attempts per success")
+    _print_cost(summary["cost"])
     if args.json:
         print(json.dumps(summary, allow_nan=False))
     return 0
@@ -443,6 +455,14 @@ def _ablation(args: argparse.Namespace) -> int:
 
 def _fmt_s(v) -> str:
     return "-" if v is None else f"{v:.2f}"
+
+
+def _print_cost(cost: dict) -> None:
+    """One line of a campaign's computing cost (:func:`wbc.campaign.cost.cost_summary`)."""
+    if cost["timed"]:
+        print(f"  computing: {_fmt_s(cost['computing_median_s'])} s per trial (median), "
+              f"{cost['computing_total_s']:.0f} s in all; real-time factor {_fmt_s(cost['real_time_factor_median'])}x "
+              f"(median) on {cost['worker_processes']} worker processes, {cost['hosts']} hosts")
 
 
 def _teleop(args: argparse.Namespace) -> int:
