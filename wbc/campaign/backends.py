@@ -201,11 +201,14 @@ def start_ray(num_cpus: int, **kwargs) -> None:
         ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, **kwargs)
 
 
-def _probe(address: str, host: str, port: int, timeout_s: float) -> None:
+def _probe(address: str, host: str, port: int, timeout_s: float, client: bool = False) -> None:
     """Open a TCP connection to ``host:port`` and check that a gRPC (HTTP/2) server answers there, all within
-    ``timeout_s``; else :class:`ClusterUnreachableError` naming ``address`` and what failed."""
+    ``timeout_s``; else :class:`ClusterUnreachableError` naming ``address`` and what failed. ``client``: the port
+    is meant to be Ray's client server (``ray://``), not the head's GCS."""
     deadline = time.monotonic() + timeout_s
     where = f"the Ray cluster at {address!r}"
+    port_is = ("Ray's client server port (10001 by default)" if client
+               else "the head's GCS port (6379 by default; 8265 is the dashboard's)")
     try:
         sock = socket.create_connection((host, port), timeout=timeout_s)
     except socket.gaierror as e:
@@ -216,7 +219,7 @@ def _probe(address: str, host: str, port: int, timeout_s: float) -> None:
     except ConnectionRefusedError:
         raise ClusterUnreachableError(f"cannot reach {where}: nothing listens on port {port} of {host} "
                                       "(connection refused): is the head started (`ray start --head`), and is "
-                                      "this its GCS port (6379 by default)?") from None
+                                      f"this {port_is}?") from None
     except OSError as e:
         raise ClusterUnreachableError(f"cannot reach {where}: {e.strerror or e}") from None
     with sock:
@@ -236,8 +239,7 @@ def _probe(address: str, host: str, port: int, timeout_s: float) -> None:
     if len(reply) < 9 or reply[3] != 0x04:
         raise ClusterUnreachableError(
             f"cannot join {where}: {host} port {port} accepts connections but does not answer as a Ray head (a gRPC "
-            f"server) within {timeout_s:g} s; give the GCS address that `ray start --head` prints (port 6379 by "
-            "default; 8265 is the dashboard's)")
+            f"server) within {timeout_s:g} s; is this {port_is}?")
 
 
 def _resolve_auto() -> str | None:
@@ -285,7 +287,8 @@ def probe_address(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> str:
             return target
         target = resolved
         form, host, port = parse_address(resolved)
-    _probe(address.strip() if target == address.strip() else f"{address.strip()} = {target}", host, port, timeout_s)
+    _probe(address.strip() if target == address.strip() else f"{address.strip()} = {target}", host, port, timeout_s,
+           client=form == "client")
     return target
 
 
