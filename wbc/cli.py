@@ -462,7 +462,7 @@ def _print_cost(cost: dict) -> None:
     if cost["timed"]:
         print(f"  computing: {_fmt_s(cost['computing_median_s'])} s per trial (median), "
               f"{cost['computing_total_s']:.0f} s in all; real-time factor {_fmt_s(cost['real_time_factor_median'])}x "
-              f"(median) on {cost['worker_processes']} worker processes, {cost['hosts']} hosts")
+              f"(median); worker processes: {cost['worker_processes']}, hosts: {cost['hosts']}")
 
 
 def _teleop(args: argparse.Namespace) -> int:
