@@ -56,8 +56,12 @@ from wbc.moves import GoToPose, HardStop, MoveResult, MoveSample, MoveStatus, Re
 
 #: spring-backs without a pull felt before them that the check pulls on after, at most
 CHECK_RETRIES = 3
-#: the check's pull-shape verdict: F_z above letgo_force this long [s] before its peak, then this much lower [N]
+#: the check's pull-shape verdict: F_z above letgo_force this long [s] before a peak of at least CHECK_PEAK [N],
+#: then CHECK_FALL [N] lower. The peak is below the check's own stop (check_force): the force estimate lags the true
+#: pull, and where the true pull opened the gripper at 30 N beside a line the estimate had risen to 19.6 N (from
+#: -32 N at the insertion's end) before it fell to 0
 CHECK_RISE = 0.04
+CHECK_PEAK = 15.0
 CHECK_FALL = 8.0
 
 
@@ -252,11 +256,11 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
     than ``c.letgo_speed`` ("let_go"). A spring-back counts as the gripper letting go of a held plug when F_z read
     more than ``c.letgo_force`` earlier in the check; otherwise it is logged and the pull goes on (at most
     :data:`CHECK_RETRIES` times). The pull's own shape counts too: F_z above ``c.letgo_force`` for
-    :data:`CHECK_RISE` [s] up to a peak over ``c.check_force``, then fallen by :data:`CHECK_FALL` [N], is a plug the
-    board held until the gripper's spring opened (the fins push a plug that is not retained out of its hole: nothing
-    else pulls back that hard). It matters where the arm is stiff along the tool's axis (reaching sideways beside a
-    moving line): there the pull's force can pass the gripper's 30 N before the estimate has held above
-    ``c.check_force`` for ``c.check_hold``, and the tool springs back too little to read as a spring-back."""
+    :data:`CHECK_RISE` [s] up to a peak of :data:`CHECK_PEAK` [N] or more, then fallen by :data:`CHECK_FALL` [N],
+    is a plug the board held until the gripper's spring opened (the fins push a plug that is not retained out of its
+    hole: nothing else pulls back that hard). It matters where the arm is stiff along the tool's axis (reaching
+    sideways beside a moving line): there the pull's force can pass the gripper's 30 N before the estimate has held
+    above ``c.check_force`` for ``c.check_hold``, and the tool springs back too little to read as a spring-back."""
     c = ctx.insertion
     state = {"stage": "slow", "left": c.pull_distance, "peak": -math.inf, "retries": 0, "above": None,
              "fell": False}
@@ -267,9 +271,9 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
             state["peak"], state["t_peak"] = f, float(s.t)
         if f > c.letgo_force:
             state["above"] = state["above"] if state["above"] is not None else float(s.t)
-        elif state["peak"] < c.check_force:
+        elif state["peak"] < CHECK_PEAK:
             state["above"] = None
-        if (state["peak"] >= c.check_force and state["above"] is not None
+        if (state["peak"] >= CHECK_PEAK and state["above"] is not None
                 and state["t_peak"] - state["above"] >= CHECK_RISE and f <= state["peak"] - CHECK_FALL):
             state["fell"] = True
 
@@ -357,5 +361,6 @@ RELEASE_PEAK = 15.0
 RELEASE_DROP = 10.0
 
 
-__all__ = ["CHECK_FALL", "CHECK_RETRIES", "CHECK_RISE", "RELEASE_DROP", "RELEASE_PEAK", "ContactHeld", "HeldStop",
-           "approach", "check", "find_hole", "insert", "plan_offset", "push_through", "release", "spiral_for", "touch"]
+__all__ = ["CHECK_FALL", "CHECK_PEAK", "CHECK_RETRIES", "CHECK_RISE", "RELEASE_DROP", "RELEASE_PEAK", "ContactHeld",
+           "HeldStop", "approach", "check", "find_hole", "insert", "plan_offset", "push_through", "release",
+           "spiral_for", "touch"]
