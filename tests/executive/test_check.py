@@ -6,6 +6,7 @@ during the check of a retained plug gives no false "came back"; the debounced st
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 
 import numpy as np
@@ -15,7 +16,7 @@ from wbc.sim import ForceModel, GroundTruth, Plant, PlantConfig
 from wbc.executive import InsertionConfig
 from wbc.executive.context import RobotContext
 from wbc.executive.executive import Executive
-from wbc.executive.force_skills import HeldStop, check
+from wbc.executive.force_skills import HeldStop, check, pull_shape
 from wbc.executive.search_plan import SearchPlan
 from wbc.executive.strategies import force_insertion_tree
 from wbc.moves import MoveSample, make_controller
@@ -138,3 +139,28 @@ def test_a_let_go_too_soft_to_spring_back_is_recognised_by_the_pull_s_shape(monk
     checks, held, pull, st = _run(1, _insertion)
     assert st.inserted_hole == "target" and not held and pull > RELEASE
     assert checks[-1].ok and checks[-1].label.startswith("plug held: the gripper let go (the pull rose to")
+
+
+def _shape(trace) -> dict:
+    state = {"peak": -math.inf, "t_peak": None, "above": None, "fell": False}
+    for t, f in trace:
+        pull_shape(state, t, f, InsertionConfig().letgo_force)
+    return state
+
+
+def test_the_pull_shape_takes_a_lagging_estimate_s_peak_under_check_force():
+    """Traced beside a line: the estimate rose from -32 N (the insertion's end) at ~150 N/s to 19.6 N, under the
+    check's 20 N, while the true pull opened the gripper at 30 N; then it fell to 0 within 40 ms: a held plug."""
+    rise = [(0.002 * k, -32.0 + 0.3 * k) for k in range(int(51.6 / 0.3) + 1)]         # to 19.6 N
+    t_end = rise[-1][0]
+    fall = [(t_end + 0.002 * k, 19.6 - 0.98 * k) for k in range(1, 21)]             # to 0 N in 40 ms
+    state = _shape(rise + fall)
+    assert max(f for _, f in rise) < InsertionConfig().check_force and state["fell"]
+    assert not _shape(rise)["fell"]                                                   # no fall: not yet
+
+
+def test_the_pull_shape_ignores_spikes_and_a_pull_that_never_rose_far():
+    spike = [(0.002 * k, 45.0 if 100 <= k < 105 else 0.0) for k in range(300)]       # +45 N for 10 ms
+    assert not _shape(spike)["fell"]
+    low = [(0.002 * k, min(0.1 * k, 13.0) if k < 200 else 0.0) for k in range(300)]  # up to 13 N, then let go
+    assert not _shape(low)["fell"]

@@ -249,6 +249,22 @@ class ContactHeld(HeldStop):
         return abs(super().measure(sample) - self.target)
 
 
+def pull_shape(state: dict, t: float, f: float, letgo_force: float) -> None:
+    """One force reading ``f`` [N] (F_z, pulling > 0) at ``t`` [s] into the check's pull-shape verdict, kept in
+    ``state`` (keys ``peak`` (start at -inf), ``t_peak``, ``above`` (None), ``fell`` (False)): ``fell`` turns True once
+    F_z has stayed above ``letgo_force`` for :data:`CHECK_RISE` [s] before a peak of at least :data:`CHECK_PEAK` and
+    has since fallen :data:`CHECK_FALL` below that peak (:func:`check`)."""
+    if f > state["peak"]:
+        state["peak"], state["t_peak"] = f, t
+    if f > letgo_force:
+        state["above"] = state["above"] if state["above"] is not None else t
+    elif state["peak"] < CHECK_PEAK:
+        state["above"] = None
+    if (state["peak"] >= CHECK_PEAK and state["above"] is not None
+            and state["t_peak"] - state["above"] >= CHECK_RISE and f <= state["peak"] - CHECK_FALL):
+        state["fell"] = True
+
+
 def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
     """Pull back and judge whether the board held the plug (see the module docstring): at ``c.check_slow_speed``
     for ``c.check_slow_distance``, then at ``c.pull_speed`` for the rest of ``c.pull_distance``; each part stops on
@@ -266,16 +282,7 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
              "fell": False}
 
     def log(s: MoveSample) -> None:
-        f = float(s.wrench_ee[2])
-        if f > state["peak"]:
-            state["peak"], state["t_peak"] = f, float(s.t)
-        if f > c.letgo_force:
-            state["above"] = state["above"] if state["above"] is not None else float(s.t)
-        elif state["peak"] < CHECK_PEAK:
-            state["above"] = None
-        if (state["peak"] >= CHECK_PEAK and state["above"] is not None
-                and state["t_peak"] - state["above"] >= CHECK_RISE and f <= state["peak"] - CHECK_FALL):
-            state["fell"] = True
+        pull_shape(state, float(s.t), float(s.wrench_ee[2]), c.letgo_force)
 
     def request() -> MoveRequest:
         if skill.status != Status.RUNNING:          # a new check (not a restart after a halt, nor the next stage)
@@ -362,5 +369,5 @@ RELEASE_DROP = 10.0
 
 
 __all__ = ["CHECK_FALL", "CHECK_PEAK", "CHECK_RETRIES", "CHECK_RISE", "RELEASE_DROP", "RELEASE_PEAK", "ContactHeld",
-           "HeldStop", "approach", "check", "find_hole", "insert", "plan_offset", "push_through", "release",
-           "spiral_for", "touch"]
+           "HeldStop", "approach", "check", "find_hole", "insert", "plan_offset", "pull_shape", "push_through",
+           "release", "spiral_for", "touch"]
