@@ -290,8 +290,8 @@ def test_projected_hierarchy_leaves_no_pose_bias_where_the_weighted_sum_does(rob
 
 
 def test_unknown_hierarchy_is_rejected(robot):
-    with pytest.raises(wbc.ConfigError, match="projected, weighted"):
-        wbc.QPController(robot, hierarchy="strict")
+    with pytest.raises(wbc.ConfigError, match="projected, weighted, strict"):
+        wbc.QPController(robot, hierarchy="lexicographic")
 
 
 @pytest.mark.parametrize("solver", BACKENDS)

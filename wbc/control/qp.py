@@ -7,7 +7,9 @@ over the control inputs v (base inputs first, then arm joints). ``rows`` records
 which inequality and equality rows, so a failed solve can say what it was asked; ``labels`` names each inequality
 row (the term's label for it, e.g. the pair of shapes of a collision row, else "<term>[k]"). A controller with a
 projected hierarchy also attaches the primary-only objective (``Hp``, ``cp``: the pose task and the metric, without the
-secondary tasks), which its two-stage solve uses when a constraint is active.
+secondary tasks), which its two-stage solve uses when a constraint is active. A controller with a strict hierarchy
+attaches its levels (``levels``: :class:`wbc.control.strict_hierarchy.Level`, highest priority first; H and c are then
+the first level's objective, and G, h, A, b, lb, ub the hard rows that hold above every level).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ class QP:
     Hp: np.ndarray | None = None
     cp: np.ndarray | None = None
     labels: list[str] = field(default_factory=list)     # one per row of G
+    levels: list | None = None                          # a strict hierarchy's levels (see the module docstring)
 
     @property
     def n(self) -> int:
@@ -43,7 +46,7 @@ class QP:
         return QP(self.H.copy(), self.c.copy(), self.G.copy(), self.h.copy(), self.A.copy(), self.b.copy(),
                   self.lb.copy(), self.ub.copy(), self.input_names, list(self.rows),
                   None if self.Hp is None else self.Hp.copy(), None if self.cp is None else self.cp.copy(),
-                  list(self.labels))
+                  list(self.labels), None if self.levels is None else [lev.copy() for lev in self.levels])
 
     def objective(self, v: np.ndarray) -> float:
         return float(0.5 * v @ self.H @ v + self.c @ v)
@@ -79,6 +82,8 @@ class QP:
             lines.append(f"  {name}: {ni} inequality, {ne} equality")
         if self.labels:
             lines.append(f"  inequality rows: {', '.join(self.labels)}")
+        for k, lev in enumerate(self.levels or []):
+            lines.append(f"  level {k + 1}: {', '.join(lev.names)} ({len(lev.h)} soft inequality rows)")
         with np.printoptions(precision=4, suppress=True, linewidth=120):
             lines.append(f"  c = {self.c}")
             lines.append(f"  lb = {self.lb}")

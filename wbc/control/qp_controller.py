@@ -50,6 +50,7 @@ from wbc.control.projected_hierarchy import add_projected, floor_metric
 from wbc.control.qp import QP
 from wbc.control.qp_solvers import make_backend
 from wbc.control.solve_checks import finalize, finalize_box
+from wbc.control.strict_hierarchy import Level, StrictHierarchy, check_levels, level_rows
 from wbc.control.uniform_scale import uniform_scale
 from wbc.errors import ConfigError, SolverError
 from wbc.model.robot_model import RobotModel
@@ -100,7 +101,15 @@ class QPController:
       range-space part would slow every reach by w / sigma^2). The range space is damped only near the pose task's
       singularities, by RMRC's rule (FrameTask.singular_damping). "weighted" sums every task as it is: a soft
       hierarchy set by the weights alone, which leaves a steady pose error wherever a secondary task keeps the robot
-      moving in the null space;
+      moving in the null space. "strict" solves the tasks and rows of ``levels`` lexicographically: each level
+      at the optimum of the levels above (wbc.control.strict_hierarchy: a sequence of QPs over the null space of
+      the levels above, with the inequality rows of each kept at its optimal slacks);
+    * ``levels`` (with hierarchy="strict" only, and then required): the priority levels, highest first, each a list
+      of tasks (objectives, summed within the level) and/or constraint terms (their rows soft by priority: a row
+      that cannot hold is relaxed by the least violation the levels above allow); ``tasks`` is then left None (the
+      levels' tasks become ``self.tasks``), and ``constraints`` are the hard rows that hold above every level
+      (default: joint-limit dampers and velocity limits). The uniform scaling and the interior shortcut do not
+      apply to it;
     * ``fast_path`` (default True): build the QP of the default terms in one compiled pass (wbc.control.fast_path:
       the same QP, without the per-term orchestration), with the inequality rows of any row terms listed after the
       default ones (``ConstraintTerm.rows_only``, e.g. CollisionAvoidance) stacked on it; False forces the modular
@@ -117,12 +126,13 @@ class QPController:
     ``last_v`` the command returned; ``tracking_gain`` is the pose task's rate gain [1/s].
     """
 
-    HIERARCHIES = ("projected", "weighted")
+    HIERARCHIES = ("projected", "weighted", "strict")
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
                  constraints: Sequence[ConstraintTerm] | None = None, solver: str = "daqp",
                  strict: bool = False, hierarchy: str = "projected", fast_path: bool = True,
-                 scale_to_limits: bool = True, interior_shortcut: bool = True) -> None:
+                 scale_to_limits: bool = True, interior_shortcut: bool = True,
+                 levels: Sequence[Sequence[Task | ConstraintTerm]] | None = None) -> None:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
         dt = float(dt)
@@ -130,6 +140,20 @@ class QPController:
             raise ConfigError(f"dt must be a positive number of seconds; got {dt}")
         self.robot = robot
         self.dt = dt
+        if hierarchy not in self.HIERARCHIES:
+            raise ConfigError(f"unknown hierarchy {hierarchy!r}; valid: {', '.join(self.HIERARCHIES)}")
+        self.levels: list[list[Task | ConstraintTerm]] | None = None
+        if hierarchy == "strict":
+            if levels is None:
+                raise ConfigError('hierarchy="strict" needs levels=[[...], [...], ...] (tasks and constraint terms, '
+                                  "highest priority first)")
+            if tasks is not None:
+                raise ConfigError('with hierarchy="strict" the tasks are given by levels; leave tasks=None')
+            self.levels = check_levels(levels)
+            tasks = [t for level in self.levels for t in level if isinstance(t, Task)]
+        elif levels is not None:
+            raise ConfigError(f'levels= is for hierarchy="strict" only (got hierarchy={hierarchy!r}); valid '
+                              f"hierarchies: {', '.join(self.HIERARCHIES)}")
         self.tasks: list[Task] = list(default_tasks(robot) if tasks is None else tasks)
         self.constraints: list[ConstraintTerm] = list(default_constraints(robot) if constraints is None
                                                       else constraints)
@@ -144,8 +168,6 @@ class QPController:
         self._ordered = sorted(self.constraints, key=lambda c: -c.priority)
         self.frame_task: FrameTask | None = next((t for t in self.tasks if isinstance(t, FrameTask)), None)
         self.strict = bool(strict)
-        if hierarchy not in self.HIERARCHIES:
-            raise ConfigError(f"unknown hierarchy {hierarchy!r}; valid: {', '.join(self.HIERARCHIES)}")
         self.hierarchy = hierarchy
         self._project = hierarchy == "projected" and self.frame_task is not None
         self._scale_to_limits = bool(scale_to_limits)
@@ -153,6 +175,7 @@ class QPController:
         self.last_shortcut = False
         self.backend = make_backend(solver)
         self.solver = solver
+        self.strict_solver = StrictHierarchy(self.backend) if self.levels is not None else None
         nv = robot.nv
         self._H = np.zeros((nv, nv))
         self._c = np.zeros(nv)
@@ -197,6 +220,11 @@ class QPController:
             self._fast_rows = rows
             self._fast_rows_damper = rows + [("joint_limit_damper", 0, 0)]
         self._fast_extras = terms[8] if self._fast is not None else ()
+        if self.levels is not None:
+            self._qp_strict = QP(self._H, self._c, self._no_rows, self._no_vals, self._no_rows, self._no_vals,
+                                 np.zeros(nv), np.zeros(nv), robot.input_names, [])
+            self._level_bufs = [(np.zeros((nv, nv)), np.zeros(nv)) for _ in self.levels]
+            self._level_names = [tuple(type(t).__name__ for t in level) for level in self.levels]
         self._kin = None
         self.status = "not run"
         self.last_qp: QP | None = None
@@ -248,6 +276,8 @@ class QPController:
             self.last_ratio = fast.ratio
             self.last_qp = qp
             return qp
+        if self.levels is not None:
+            return self._build_strict(q)
         kin = robot.kinematics(robot.check_q(q))
         self._kin = kin
         self._metric_diag = None        # the modular build's metric is self._W
@@ -296,8 +326,33 @@ class QPController:
         else:
             for task in self.tasks:
                 task.accumulate(robot, kin, H, c)
+        qp = self._qp
+        Gs, As = self._hard_rows(kin, qp)
+        lb, ub = qp.lb, qp.ub
+        qp.Hp, qp.cp = (self._Hp, self._cp) if self._project and self._secondary else (None, None)
+        self.last_ratio = 0.0
+        self._interior = False
+        if self.scale_to_limits:
+            v_max = robot.v_max if self._vlim is None else self._vlim.scale * robot.v_max
+            self.last_ratio = uniform_scale(H, c, lb, ub, v_max, *self._scale_work)
+            if self.last_ratio > 1.0:
+                self._cp /= self.last_ratio
+            if self.last_ratio > 0.0:       # the scaled unconstrained minimiser, on the free inputs
+                x, idx = self._scale_work[2], self._scale_work[3]
+                nf = int(np.count_nonzero(lb < ub))
+                m = self._minimiser
+                m.fill(0.0)
+                m[idx[:nf]] = x[:nf] / max(self.last_ratio, 1.0)
+                self._interior = (Gs is None and As is None and bool(np.all(m >= lb)) and bool(np.all(m <= ub)))
+        self.last_qp = qp
+        return qp
+
+    def _hard_rows(self, kin, qp: QP) -> tuple[list[Constraint] | None, list[Constraint] | None]:
+        """The constraint terms' rows into qp (its box lb, ub, rows G, h, A, b, their origins and labels), the terms
+        taken in priority order; returns the terms that gave inequality and equality rows (None: none did)."""
+        robot = self.robot
         # the box starts loose (a multiple of the rated speeds) so that it is always finite for the solver
-        lb, ub = self._lb, self._ub
+        lb, ub = qp.lb, qp.ub
         lb[:] = self._loose_lo
         ub[:] = self._loose
         rows = []
@@ -317,30 +372,75 @@ class QPController:
                 As = [] if As is None else As
                 As.append(con)
             rows.append((con.name, ni, ne))
-        qp = self._qp
         self._stack_inequalities(qp, Gs)
         if As is None:
             qp.A, qp.b = self._no_rows, self._no_vals
         else:
             qp.A, qp.b = np.vstack([k.A for k in As]), np.concatenate([k.b for k in As])
         qp.rows = rows
-        qp.Hp, qp.cp = (self._Hp, self._cp) if self._project and self._secondary else (None, None)
+        return Gs, As
+
+    def _build_strict(self, q: np.ndarray) -> QP:
+        """The strict hierarchy's problem: the hard rows, and each level's objective (its tasks' sum, plus the
+        least-squares form ||A v - b||^2 of its terms' equality rows) and soft inequality rows (its terms' rows and
+        bounds, :func:`wbc.control.strict_hierarchy.level_rows`)."""
+        robot = self.robot
+        kin = robot.kinematics(robot.check_q(q))
+        self._kin = kin
+        self._metric_diag = None
+        qp = self._qp_strict
+        self._hard_rows(kin, qp)
+        built = []
+        for items, (H, c), names in zip(self.levels, self._level_bufs, self._level_names, strict=True):
+            H.fill(0.0)
+            c.fill(0.0)
+            Gs, hs, labels = [], [], []
+            for item in items:
+                if isinstance(item, Task):
+                    item.accumulate(robot, kin, H, c)
+                    continue
+                con = item.compute(robot, kin, self._ctx)
+                if con.inactive:
+                    continue
+                G, h, A, b, lab = level_rows(con)
+                if len(b):
+                    H += A.T @ A
+                    c -= A.T @ b
+                if len(h):
+                    Gs.append(G)
+                    hs.append(h)
+                    labels += lab
+            G = np.vstack(Gs) if Gs else self._no_rows
+            h = np.concatenate(hs) if hs else self._no_vals
+            built.append(Level(H, c, G, h, names, labels))
+        qp.H, qp.c = built[0].H, built[0].c
+        qp.levels = built
         self.last_ratio = 0.0
         self._interior = False
-        if self.scale_to_limits:
-            v_max = robot.v_max if self._vlim is None else self._vlim.scale * robot.v_max
-            self.last_ratio = uniform_scale(H, c, lb, ub, v_max, *self._scale_work)
-            if self.last_ratio > 1.0:
-                self._cp /= self.last_ratio
-            if self.last_ratio > 0.0:       # the scaled unconstrained minimiser, on the free inputs
-                x, idx = self._scale_work[2], self._scale_work[3]
-                nf = int(np.count_nonzero(lb < ub))
-                m = self._minimiser
-                m.fill(0.0)
-                m[idx[:nf]] = x[:nf] / max(self.last_ratio, 1.0)
-                self._interior = (Gs is None and As is None and bool(np.all(m >= lb)) and bool(np.all(m <= ub)))
         self.last_qp = qp
         return qp
+
+    def _solve_strict(self, qp: QP) -> np.ndarray:
+        """:meth:`solve` for a strict hierarchy's problem (wbc.control.strict_hierarchy): the levels in turn, then
+        the same checks and fallback as the one-QP forms. ``last_stages`` counts the QPs solved."""
+        if self.strict_solver is None:
+            self.strict_solver = StrictHierarchy(self.backend)
+        v, status = self.strict_solver.solve(qp)
+        self.last_shortcut = False
+        self.last_stages = self.strict_solver.solves
+        if status == "solved":
+            worst, _ = finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
+            if worst > 1e-5:
+                status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
+        if status != "solved":
+            if self.strict:
+                raise SolverError(f"QP solve failed ({status}); the problem is attached as .problem", qp.copy(),
+                                  status)
+            v = self._safe_command(qp)
+            status = f"fallback: {status}"
+            self.last_v[:] = v
+        self.status = status
+        return v
 
     def _stack_inequalities(self, qp: QP, cons: list[Constraint] | None) -> None:
         """qp.G, qp.h and qp.labels from the terms' inequality rows (none when ``cons`` is None or empty)."""
@@ -372,6 +472,8 @@ class QPController:
 
         The object :meth:`build` returned is solved as it was built (the interior shortcut reuses the build's own
         minimiser); to solve a changed problem, change and pass a copy (``qp.copy()``), which goes to the solver."""
+        if qp.levels is not None:
+            return self._solve_strict(qp)
         fast = self._fast
         if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.interior and not len(qp.h):
             # the unconstrained minimiser is in the box (finite, checked by the kernel): it is the solution, and
