@@ -89,3 +89,16 @@ def test_figures_quick(tmp_path):
                  "grid_success_map.png", "strategy_comparison.png"):
         assert (out / name).stat().st_size > 10_000, name
     assert (out / "campaign_grid" / "report.md").exists() and (out / "campaign_compare" / "report.md").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.subprocess
+def test_compare_hierarchies_quick(tmp_path):
+    proc = _run("compare_hierarchies.py", "--quick", "--out", str(tmp_path), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads((tmp_path / "compare_hierarchies.json").read_text())
+    assert set(out["results"]) == {"conflict_posture", "near_limit", "obstacle"}
+    for res in out["results"].values():
+        assert set(res) == {"projected", "weighted", "strict"}
+        assert all(r["fallbacks"] == 0 and r["median_us"] > 0 for r in res.values())
+    assert "| near_limit | strict |" in (tmp_path / "compare_hierarchies.md").read_text()
