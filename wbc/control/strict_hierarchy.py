@@ -13,15 +13,16 @@ Wieber, IEEE T-RO 2011; Escande, Mansard and Wieber, IJRR 2014, solve the same h
 S_k = {v = v_k + Z_k u} intersected with the inequalities kept so far, where Z_k (n, p_k) is an orthonormal basis of
 the directions no level above has fixed. The optimal set is exact, not a weighting:
 
-* with H_k restricted to Z (H_r = Z^T H_k Z = U diag(lambda) U^T, its range U_r where lambda > rank_tol lambda_max)
-  the objective is 1/2 ||A u - b||^2 + c_n^T u + const with A^T A = H_r and c_n the linear term's part outside the
-  range (a linear task such as the manipulability climb); it is strictly convex in (A u, w), so every optimum has
-  the same A u, c_n^T u and w. Hence S_k is S_{k-1} with U_r^T u = U_r^T u*, c_n^T u = c_n^T u* (equalities: Z
-  shrinks to the rest of the null space) and G_k v <= h_k + w* (inequalities kept with the optimal slacks w*:
+* with H_k restricted to Z (H_r = Z^T H_k Z, its null space N from a Cholesky factor with diagonal pivoting, a
+  pivot below rank_tol max_i (H_r)_ii ending the range: :func:`null_basis`) the objective is 1/2 ||A u - b||^2 +
+  c_n^T u + const with A^T A = H_r and c_n = N^T c_r the linear term's part in N (a linear task such as the
+  manipulability climb); it is strictly convex in (A u, w), so every optimum has the same A u, c_n^T u and w.
+  Hence S_k is S_{k-1} with A u = A u*, c_n^T u = c_n^T u* (equalities: Z shrinks to the part of N orthogonal to
+  c_n) and G_k v <= h_k + w* (inequalities kept with the optimal slacks w*:
   an infeasible row stays relaxed by exactly its minimal violation, a feasible one holds);
 * a level whose H_r is singular has many minimisers, which a solver that needs a positive definite Hessian cannot
   pick: such a level is solved by proximal-point iterations on the null directions only (Rockafellar 1976):
-  minimise the level plus mu/2 ||P_n (u - u_j)||^2, u_{j+1} its solution, mu = prox lambda_max, P_n = U_n U_n^T;
+  minimise the level plus mu/2 ||P_n (u - u_j)||^2, u_{j+1} its solution, mu = prox max(1, max_i (H_r)_ii), P_n = N N^T;
   at a fixed point the KKT conditions of the unregularised level hold, and the iteration stops when their residual
   mu ||P_n (u_{j+1} - u_j)||_inf is below ``kkt_tol`` (one solve when no row couples the null directions to the
   range, a few when one does). The range is never damped, so the level's optimum is exact to the solver's
@@ -375,8 +376,8 @@ class StrictHierarchy:
     feasible), ``prox_iterations`` the solves per level and ``residuals`` each level's last KKT residual
     mu ||P_n (u_{j+1} - u_j)||_inf. Each level's objective at the command: ``qp.levels[k].value(v)``.
 
-    Parameters: ``prox`` (mu / max(lambda_max, 1) of the proximal iterations, 1e-7), ``rank_tol`` (eigenvalues of
-    H_r below rank_tol lambda_max count as its null space, 1e-9), ``kkt_tol`` (the stop of the proximal iterations,
+    Parameters: ``prox`` (mu / max(1, max_i (H_r)_ii) of the proximal iterations, 1e-7), ``rank_tol`` (a pivot of
+    H_r's factor below rank_tol max_i (H_r)_ii ends its range, 1e-9), ``kkt_tol`` (the stop of the proximal iterations,
     on the KKT residual [units of the objective's gradient], 1e-10), ``max_prox`` (at most this many solves per
     level, 30), ``final_damping`` (the last level's Tikhonov weight [objective / (m/s)^2 or / (rad/s)^2], 1e-6).
     DAQP's workspaces are kept per problem shape and warm-started; other backends get a :class:`QP` per solve.
