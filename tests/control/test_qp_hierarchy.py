@@ -79,7 +79,8 @@ def test_a_reachable_target_near_a_limit_is_reached_with_the_secondary_tasks_on(
     ctrl = wbc.QPController(robot)
     q, stages = _run(ctrl, _home(robot), T, 3000)
     err = np.linalg.norm(robot.fk(q)[:3, 3] - T[:3, 3])
-    assert stages == 3, "the damper must have been active with the secondary tasks pulling (the case under test)"
+    # 3: the two-stage solve; 2: the default's null-space step, whose one solve under J v = s xdot is its stage 2
+    assert stages >= 2, "the damper must have been active with the secondary tasks pulling (the case under test)"
     assert err < 1e-4, f"{err * 1e3:.3f} mm short of a reachable target"
     assert np.all(q[robot.arm_idx] >= robot.q_min[robot.arm_idx])
 
@@ -87,14 +88,15 @@ def test_a_reachable_target_near_a_limit_is_reached_with_the_secondary_tasks_on(
 def test_a_posture_pulling_past_a_limit_stalls_the_one_qp_form_but_not_the_two_stage_solve(robot, monkeypatch):
     """The same reach with a posture (cost 0.1) pulling j4 1 rad past the limit the damper holds it at: the two-stage
     solve reaches the target; with it switched off, the blocked pull leaks into the pose and the arm stops
-    millimetres short (measured 8-24 mm), the stall this solve exists to prevent."""
+    millimetres short (measured 8-24 mm), the stall this solve exists to prevent. The two-stage solve is the uniform
+    saturation's; the default's null-space step (one solve under J v = s xdot, its stage 2) reaches it too."""
     q_goal = _home(robot)
     j4 = robot.arm_idx[4]
     q_goal[j4] = robot.q_min[j4] + 0.05
     T = robot.fk(q_goal)
     errors = {}
-    for two_stage in (True, False):
-        ctrl = wbc.QPController(robot)
+    for two_stage in (True, False, "null_space"):
+        ctrl = wbc.QPController(robot, saturation="null_space" if two_stage == "null_space" else "uniform")
         q_ref = _home(robot)
         q_ref[j4] = robot.q_min[j4] - 1.0
         ctrl.tasks[2].set_reference(robot, q_ref)
@@ -104,7 +106,7 @@ def test_a_posture_pulling_past_a_limit_stalls_the_one_qp_form_but_not_the_two_s
         q, _ = _run(ctrl, _home(robot), T, 3000)
         errors[two_stage] = np.linalg.norm(robot.fk(q)[:3, 3] - T[:3, 3])
         assert np.all(q[robot.arm_idx] >= robot.q_min[robot.arm_idx])
-    assert errors[True] < 1e-4 and errors[False] > 3e-3, errors
+    assert errors[True] < 1e-4 and errors[False] > 3e-3 and errors["null_space"] < 1e-4, errors
 
 
 def test_the_damper_speaks_each_joints_units(robot):
@@ -176,11 +178,12 @@ def test_settings_changed_between_ticks_take_effect_on_both_builds(robot):
 
 def test_a_saturating_command_is_scaled_uniformly_into_the_limits(robot):
     """A target far away asks for more than the velocity limits: the command is the unconstrained minimiser scaled
-    down uniformly (direction kept, as RMRC scales), not clipped input by input."""
+    down uniformly (direction kept, as RMRC scales), not clipped input by input: saturation="uniform" (the former
+    default)."""
     q = _home(robot)
     T = robot.fk(q)
     T[:3, 3] += [0.0, 0.3, 0.1]
-    ctrl = wbc.QPController(robot)
+    ctrl = wbc.QPController(robot, saturation="uniform")
     ctrl.frame_task.gain = 40.0
     ctrl.frame_task.max_lin_speed = 5.0
     ctrl.frame_task.set_target(T)

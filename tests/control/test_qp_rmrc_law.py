@@ -95,14 +95,19 @@ def _run(robot, ctrl, T, seconds=4.0, dt=0.002, q0=None):
     return out
 
 
+@pytest.mark.parametrize("saturation", ["null_space", "uniform"])
 @pytest.mark.parametrize("fast_path", [True, False])
-def test_the_command_is_rmrcs_where_no_constraint_is_active(robot, fast_path):
+def test_the_command_is_rmrcs_where_no_constraint_is_active(robot, fast_path, saturation):
     """Seeded configurations well inside the joint limits and away from singularities, targets 5-30 cm away: the QP's
-    command equals RMRC's (pseudo-inverse, null-space climb at k_null = 2, uniform scaling) to 1e-7 of its size."""
+    command equals RMRC's (pseudo-inverse, null-space climb at k_null = 2) to 1e-7 of its size wherever RMRC's command
+    fits the velocity limits; where it does not, RMRC scales it uniformly, and so does the QP with
+    saturation="uniform" (to the same 1e-7), while the default saturates in the null space instead
+    (tests/control/test_null_space_saturation.py)."""
     rng = np.random.default_rng(11)
     rmrc = wbc.RMRC(robot)
-    qp = wbc.QPController(robot, fast_path=fast_path)
+    qp = wbc.QPController(robot, fast_path=fast_path, saturation=saturation)
     assert (qp._fast is not None) == fast_path
+    unsaturated = 0
     arm = robot.arm_idx
     checked = 0
     for _ in range(60):
@@ -118,9 +123,14 @@ def test_the_command_is_rmrcs_where_no_constraint_is_active(robot, fast_path):
         T[:3, :3] = exp_so3(rng.uniform(-0.3, 0.3, 3)) @ T[:3, :3]
         v_r, v_q = rmrc.velocity(q, T), qp.velocity(q, T)
         assert qp.status == "solved"
-        assert np.linalg.norm(v_q - v_r) <= 1e-7 * np.linalg.norm(v_r), (v_q, v_r)
+        fits = np.max(np.abs(v_r) / robot.v_max) < 1.0 - 1e-9      # RMRC's own scaling did not act
+        unsaturated += fits
+        if fits or saturation == "uniform":
+            assert np.linalg.norm(v_q - v_r) <= 1e-7 * np.linalg.norm(v_r), (v_q, v_r)
+        else:
+            assert qp.last_scale > 0.0 and qp.last_stages == 2
         checked += 1
-    assert checked >= 20
+    assert checked >= 20 and unsaturated >= 8, (checked, unsaturated)
 
 
 def test_a_stronger_or_weaker_climb_is_not_rmrcs(robot):
@@ -136,9 +146,13 @@ def test_a_stronger_or_weaker_climb_is_not_rmrcs(robot):
 
 def test_the_base_holds_once_on_a_still_target(robot):
     """After the end-effector is within 0.1 mm of a still target the QP's base moves less than 1 mm more, while
-    RMRC's keeps climbing with it (more than 5 mm); the arm's manipulability does not fall during the hold."""
+    RMRC's keeps climbing with it (more than 5 mm); the arm's manipulability does not fall during the hold. On RMRC's
+    path: the approach saturates the velocity limits, which the QP then scales uniformly as RMRC does (the default's
+    saturation in the null space reaches sooner on another path, which ends in a damper's zone, where the task's last
+    0.1 mm of correction lowers M by up to 3e-8 a tick in either mode)."""
     T = _far_reach(robot, np.random.default_rng(3))
-    qp, rm = _run(robot, wbc.QPController(robot), T, 6.0), _run(robot, wbc.RMRC(robot), T, 6.0)
+    qp = _run(robot, wbc.QPController(robot, saturation="uniform"), T, 6.0)
+    rm = _run(robot, wbc.RMRC(robot), T, 6.0)
     k = next(i for i, e in enumerate(qp["err"]) if e < 1e-4)
     assert k < 0.75 * len(qp["err"])
     assert qp["travel"] - qp["travel_at"][k] < 1e-3
@@ -167,12 +181,15 @@ def test_far_reaches_keep_rmrcs_manipulability_with_less_base_travel(robot):
     """Eight seeded far reaches: the QP's minimum arm manipulability is at least RMRC's (equal within 1e-6 where
     RMRC's path is the QP's), it ends under 0.1 mm and crosses no joint limit; where RMRC's path stays inside the
     limits (the QP then follows it), the QP's base travels no further (the hold). Where RMRC crosses a limit its
-    path is not one the QP may take, and the base travel is not compared."""
+    path is not one the QP may take, and the base travel is not compared. With RMRC's own saturation (uniform): the
+    default's saturation in the null space reaches 2-9 % sooner on these reaches by another path, whose minimum arm
+    manipulability is higher on five and lower on three (down to 0.77 of RMRC's; examples/compare_saturation.py)."""
     rng = np.random.default_rng(0)
     inside = 0
     for _ in range(8):
         T = _far_reach(robot, rng)
-        qp, rm = _run(robot, wbc.QPController(robot), T, 6.0), _run(robot, wbc.RMRC(robot), T, 6.0)
+        qp = _run(robot, wbc.QPController(robot, saturation="uniform"), T, 6.0)
+        rm = _run(robot, wbc.RMRC(robot), T, 6.0)
         assert qp["min_m"] >= rm["min_m"] * (1.0 - 1e-6), (qp["min_m"], rm["min_m"])
         assert qp["final_err"] < 1e-4 and qp["crossings"] == 0
         if rm["crossings"] == 0:
@@ -227,7 +244,9 @@ def test_while_a_damper_binds_the_base_is_held_where_that_costs_no_manipulabilit
     """Far reaches where RMRC's own path crosses a joint limit (a Panda-like arm on wheels, 0.9 m from the second
     joint): the QP, held inside the limit, tries stage 2 with the base held while a damper binds and keeps it where
     M falls no faster. With that, its base travels no further than RMRC's there (without it: up to 1.10x), at the
-    same minimum arm manipulability as without it, and the pose is reached inside the limits."""
+    same minimum arm manipulability as without it, and the pose is reached inside the limits. With RMRC's own
+    saturation (uniform), which these claims are about: the default's saturation in the null space lets the base make
+    up for arm joints held at their speed limits, which on these two reaches about doubles the base's travel."""
     path = tmp_path / "panda_on_wheels.urdf"
     path.write_text(_panda_urdf())
     robot = wbc.RobotModel.from_urdf(str(path), ee_frame="tool", base_joints=("base_x", "base_y", "base_yaw"),
@@ -245,8 +264,9 @@ def test_while_a_damper_binds_the_base_is_held_where_that_costs_no_manipulabilit
         T[:3, :3] = exp_so3(np.array([0.0, 0.0, az])) @ np.array([[0, 0, 1.0], [0, 1.0, 0], [-1.0, 0, 0]])
         T[:3, 3] = shoulder + 0.9 * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
         runs = {}
-        for name, make in (("rmrc", lambda: wbc.RMRC(robot)), ("held", lambda: wbc.QPController(robot)),
-                           ("unheld", lambda: wbc.QPController(robot))):
+        for name, make in (("rmrc", lambda: wbc.RMRC(robot)),
+                           ("held", lambda: wbc.QPController(robot, saturation="uniform")),
+                           ("unheld", lambda: wbc.QPController(robot, saturation="uniform"))):
             ctrl = make()
             if name == "unheld":
                 monkeypatch.setattr(ctrl, "_held_base", lambda *args: None)

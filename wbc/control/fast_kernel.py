@@ -49,7 +49,8 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
     weight with its hold; the range space is damped only near singularities,
     :func:`~wbc.tasks.frame_task.singular_damping_bounded`), VelocityLimit and LockedJoints (their boxes, packed from
     the terms), then JointLimitDamper (the box, in priority order: :func:`~wbc.constraints.constraint.merge_bounds`),
-    then the uniform scaling into the velocity limits (Param.SCALE). Writes H, and c, lb, ub as the rows of
+    then the uniform scaling into the velocity limits (Param.SCALE 1; with 2 the objective's unconstrained minimiser
+    alone, unscaled, for the saturation in the null space). Writes H, and c, lb, ub as the rows of
     Field.CBOX; the primary-only objective (pose task and metric, scaled alike) into WorkM.HP and WorkV.CP for the
     two-stage solve; Field.AUX receives the pose error, the manipulability, the base cost, the damper flag, the
     scaling ratio and whether the objective's unconstrained minimiser (WorkV.SOL) lies in the box. Every array named
@@ -180,15 +181,17 @@ def default_qp(Jpin: np.ndarray, R: np.ndarray, t: np.ndarray, Td: np.ndarray, f
     aux[Aux.INTERIOR] = 0.0
     if p[Param.SCALE] > 0.0:
         x = wv[WorkV.X]
-        ratio = uniform_scale(H, c, lb, ub, lim[Lim.VMAX], wm[WorkM.HF], wm[WorkM.LW], x, view1(iw, L, Field.FREE))
+        uniform = p[Param.SCALE] == 1.0     # 2: the minimiser alone, unscaled (the saturation in the null space)
+        ratio = uniform_scale(H, c, lb, ub, lim[Lim.VMAX], wm[WorkM.HF], wm[WorkM.LW], x, view1(iw, L, Field.FREE),
+                              uniform)
         aux[Aux.RATIO] = ratio
-        if ratio > 1.0:
+        if uniform and ratio > 1.0:
             for i in range(nv):
                 cp[i] /= ratio
         if ratio > 0.0:
             # uniform_scale solved H x = -c on the free inputs (the others held at zero): scaled, that minimiser of
             # the objective is the QP's solution whenever it lies in the box (a convex QP's unconstrained minimum)
-            s = 1.0 / ratio if ratio > 1.0 else 1.0
+            s = 1.0 / ratio if uniform and ratio > 1.0 else 1.0
             sol = wv[WorkV.SOL]
             inside = True
             nf = 0

@@ -39,7 +39,7 @@ class Param(IntEnum):
     DISTANCE = 12       # BaseTask.distance [m]
     HAS_BASE = 13       # 1 when there is a BaseTask
     DAMPER = 14         # 1 when the joint-limit damper applies
-    SCALE = 15          # 1 when the objective is scaled into the velocity limits
+    SCALE = 15          # 1: the objective scaled uniformly into the velocity limits; 2: its minimiser alone
     NULL_BASE = 16      # BaseTask.null_cost
     HOLD_COST = 17      # BaseTask.hold_cost
     HOLD_DIST = 18      # BaseTask.hold_distance [m]

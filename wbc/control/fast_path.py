@@ -149,7 +149,7 @@ class DefaultFastPath:
         p[Param.ARM_ONLY] = 1.0 if manip.arm_only else 0.0
         p[Param.POSTURE_GAIN] = posture.gain
         p[Param.REFRESH] = manip.refresh
-        p[Param.SCALE] = 1.0 if self.ctrl.scale_to_limits else 0.0
+        p[Param.SCALE] = {"uniform": 1.0, "null_space": 2.0}.get(self.ctrl.saturation, 0.0)
         if base is not None:
             p[Param.COST_NEAR] = base.cost_near
             p[Param.COST_FAR] = base.cost_far

@@ -16,16 +16,23 @@ binds, as far as that does not make the arm's manipulability fall faster (:meth:
 
 Three steps make the QP keep RMRC's virtues where the one-QP form would trade them away:
 
-* uniform scaling into the velocity limits (``scale_to_limits``, default on): when the unconstrained minimiser of the
-  objective asks an input for more than its limit, the linear term is divided by the largest ratio, which scales
-  that minimiser down uniformly (RMRC scales its command the same way; clipping input by input instead would let
-  the arm stretch to make up for a saturated base);
+* saturation in the null space (``saturation="null_space"``, the default): when the unconstrained minimiser v0 of the
+  objective leaves the box (a velocity limit or a joint-limit damper would slow the task), the task's direction is
+  kept and the redundancy buys the largest feasible task scale (wbc.control.null_space_saturation, after Flacco, De
+  Luca and Khatib): inputs that would leave the box are held at their bounds one by one and the task's rate
+  xdot = J v0 is re-solved on the rest with the metric-weighted pseudo-inverse, giving the largest s found with
+  J v = s xdot inside the box; the command is then the QP's objective minimised under J v = s xdot and every
+  constraint (the secondary tasks and the base hold in what is left; ``last_scale`` holds s, ``last_stages`` is 2).
+  Where v0 lies in the box nothing changes: the command is RMRC's. ``saturation="uniform"`` is the former default,
+  RMRC's own way: the linear term is divided by the largest ratio of an input to its limit, which scales that
+  minimiser down uniformly (clipping input by input instead would let the arm stretch to make up for a saturated
+  base); ``"none"`` leaves the objective unscaled (the solver clips it);
 * an exact hierarchy when a constraint is active: the null-space projection keeps the secondary tasks off the pose
   only while no bound or row is active, so when one is (a joint-limit damper, say) and it moves the solution off the
   objective's unconstrained minimiser, the tick is solved again in two stages, the pose task and the metric alone
   (v1), then the whole objective under J v = J v1 (``last_stages`` is 3 then, 1 otherwise);
-* the interior shortcut: when that minimiser lies in the box it is the QP's solution, taken exactly rather than to a
-  solver's tolerance (``interior_shortcut``).
+* the interior shortcut: when that minimiser (scaled, with uniform scaling) lies in the box it is the QP's solution,
+  taken exactly rather than to a solver's tolerance (``interior_shortcut``).
 
 Building (:meth:`QPController.build`, returns an inspectable :class:`wbc.control.qp.QP`) is separate from solving
 (:meth:`QPController.solve`). The solver objects are kept across ticks and warm-started: DAQP's workspace (the
@@ -46,10 +53,11 @@ import numpy as np
 from wbc.constraints import Constraint, ConstraintTerm, JointLimitDamper, TickContext, VelocityLimit
 from wbc.constraints.constraint import merge_bounds
 from wbc.control.fast_path import DefaultFastPath, default_terms
+from wbc.control.null_space_saturation import SnsWork
 from wbc.control.projected_hierarchy import add_projected, floor_metric
 from wbc.control.qp import QP
 from wbc.control.qp_solvers import make_backend
-from wbc.control.solve_checks import finalize, finalize_box
+from wbc.control.solve_checks import finalize, finalize_box, violation
 from wbc.control.strict_hierarchy import Level, StrictHierarchy, check_levels, level_rows
 from wbc.control.uniform_scale import uniform_scale
 from wbc.errors import ConfigError, SolverError
@@ -114,9 +122,21 @@ class QPController:
       the same QP, without the per-term orchestration), with the inequality rows of any row terms listed after the
       default ones (``ConstraintTerm.rows_only``, e.g. CollisionAvoidance) stacked on it; False forces the modular
       build;
-    * ``scale_to_limits`` (default True): the uniform scaling described in the module docstring (``last_ratio``
-      holds the ratio of the last build, 0 when not computed).
-    * ``interior_shortcut`` (default True; with uniform scaling): the scaling solves the objective's
+    * ``saturation``: what happens when the objective's unconstrained minimiser leaves the box (module docstring):
+      "null_space" (default: the task's direction kept, the largest feasible task scale found by saturating inputs
+      in the null space; ``last_scale`` holds it, 1 when nothing saturated, -1 when no scale fitted and the tick
+      fell back to the uniform scaling), "uniform" (every input scaled down together, RMRC's way and the former
+      default) or "none" (unscaled: the solver clips). ``last_ratio`` holds the largest ratio of the minimiser's
+      inputs to their velocity limits (0 when not computed, with "none");
+    * ``saturate_base`` (default False): whether the null-space saturation may hold the base's inputs at their
+      bounds too. Off, a saturated base input caps the task scale as in uniform scaling (the arm does not stretch
+      to make up for a base at its speed limit, which cost far reaches up to half their minimum arm manipulability;
+      README), while arm joints (a slow torso lift, a wrist at its limit or damper) are held and the task re-solved
+      on the rest;
+    * ``scale_to_limits``: the former switch, kept for compatibility: True is ``saturation="uniform"``, False is
+      ``"none"`` (giving both raises :class:`wbc.ConfigError` unless they agree); as a property it says whether
+      any scaling is on (``saturation != "none"``);
+    * ``interior_shortcut`` (default True; with "null_space" or "uniform"): the scaling solves the objective's
       unconstrained minimiser anyway; when it lies in the box (and no row is present), it is the QP's solution (a
       convex QP's minimum with no constraint active), so the solver is not called that tick (``last_shortcut`` says
       whether it was used). The same solution as the solver's, exactly rather than to the solver's tolerance
@@ -127,11 +147,13 @@ class QPController:
     """
 
     HIERARCHIES = ("projected", "weighted", "strict")
+    SATURATIONS = ("null_space", "uniform", "none")
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
                  constraints: Sequence[ConstraintTerm] | None = None, solver: str = "daqp",
                  strict: bool = False, hierarchy: str = "projected", fast_path: bool = True,
-                 scale_to_limits: bool = True, interior_shortcut: bool = True,
+                 scale_to_limits: bool | None = None, interior_shortcut: bool = True,
+                 saturation: str | None = None, saturate_base: bool = False,
                  levels: Sequence[Sequence[Task | ConstraintTerm]] | None = None) -> None:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
@@ -170,7 +192,7 @@ class QPController:
         self.strict = bool(strict)
         self.hierarchy = hierarchy
         self._project = hierarchy == "projected" and self.frame_task is not None
-        self._scale_to_limits = bool(scale_to_limits)
+        self._saturation = self._saturation_option(saturation, scale_to_limits)
         self.interior_shortcut = bool(interior_shortcut)
         self.last_shortcut = False
         self.backend = make_backend(solver)
@@ -192,7 +214,11 @@ class QPController:
         vlim = next((c for c in self.constraints if isinstance(c, VelocityLimit)), None)
         self._vlim = vlim
         self.last_ratio = 0.0
+        self.last_scale = 1.0
         self.last_stages = 1
+        self._sns = SnsWork(nv, 6)
+        self.saturate_base = saturate_base
+        self._A2, self._b2 = np.zeros((6, nv)), np.zeros(6)     # the null-space step's equality rows, no others
         self._primary = [t for t in self.tasks if t.role not in ("secondary", "regularizer")]
         self._secondary = [t for t in self.tasks if t.role == "secondary"]
         self._regularizers = [t for t in self.tasks if t.role == "regularizer"]
@@ -235,14 +261,51 @@ class QPController:
         terms and was not turned off, else None (the modular build)."""
         return self._fast
 
+    @classmethod
+    def _saturation_option(cls, saturation: str | None, scale_to_limits: bool | None) -> str:
+        """The saturation mode from the two options (see the class docstring), validated."""
+        legacy = None if scale_to_limits is None else ("uniform" if scale_to_limits else "none")
+        if saturation is None:
+            return "null_space" if legacy is None else legacy
+        if not isinstance(saturation, str) or saturation not in cls.SATURATIONS:
+            raise ConfigError(f"unknown saturation {saturation!r}; valid: {', '.join(cls.SATURATIONS)}")
+        if legacy is not None and legacy != saturation:
+            raise ConfigError(f"scale_to_limits={scale_to_limits} means saturation={legacy!r}, which contradicts "
+                              f"saturation={saturation!r}; give saturation alone (valid: "
+                              f"{', '.join(cls.SATURATIONS)})")
+        return saturation
+
+    @property
+    def saturation(self) -> str:
+        """What the controller does when the objective's minimiser leaves the box: "null_space", "uniform" or
+        "none" (see the class docstring); assignable."""
+        return self._saturation
+
+    @saturation.setter
+    def saturation(self, value: str) -> None:
+        self._saturation = self._saturation_option(value, None)
+        bump()
+
+    @property
+    def saturate_base(self) -> bool:
+        """Whether the null-space saturation may hold base inputs at their bounds (see the class docstring)."""
+        return bool(self._sns.holdable[: self.robot.n_base].all()) if self.robot.n_base else True
+
+    @saturate_base.setter
+    def saturate_base(self, value: bool) -> None:
+        self._sns.holdable[:] = 1
+        if not value:
+            self._sns.holdable[: self.robot.n_base] = 0
+
     @property
     def scale_to_limits(self) -> bool:
-        """Whether the objective is scaled uniformly into the velocity limits (see the module docstring)."""
-        return self._scale_to_limits
+        """Whether the command is scaled into the limits at all (``saturation`` is "null_space" or "uniform").
+        Assigning True selects "uniform" and False "none" (the former switch's meanings)."""
+        return self._saturation != "none"
 
     @scale_to_limits.setter
     def scale_to_limits(self, value: bool) -> None:
-        self._scale_to_limits = bool(value)
+        self._saturation = "uniform" if value else "none"
         bump()
 
     @property
@@ -332,17 +395,18 @@ class QPController:
         qp.Hp, qp.cp = (self._Hp, self._cp) if self._project and self._secondary else (None, None)
         self.last_ratio = 0.0
         self._interior = False
-        if self.scale_to_limits:
+        if self._saturation != "none":
+            uniform = self._saturation == "uniform"     # else the minimiser alone, for the null-space step
             v_max = robot.v_max if self._vlim is None else self._vlim.scale * robot.v_max
-            self.last_ratio = uniform_scale(H, c, lb, ub, v_max, *self._scale_work)
-            if self.last_ratio > 1.0:
+            self.last_ratio = uniform_scale(H, c, lb, ub, v_max, *self._scale_work, uniform)
+            if uniform and self.last_ratio > 1.0:
                 self._cp /= self.last_ratio
-            if self.last_ratio > 0.0:       # the scaled unconstrained minimiser, on the free inputs
+            if self.last_ratio > 0.0:       # the (scaled) unconstrained minimiser, on the free inputs
                 x, idx = self._scale_work[2], self._scale_work[3]
                 nf = int(np.count_nonzero(lb < ub))
                 m = self._minimiser
                 m.fill(0.0)
-                m[idx[:nf]] = x[:nf] / max(self.last_ratio, 1.0)
+                m[idx[:nf]] = x[:nf] / (max(self.last_ratio, 1.0) if uniform else 1.0)
                 self._interior = (Gs is None and As is None and bool(np.all(m >= lb)) and bool(np.all(m <= ub)))
         self.last_qp = qp
         return qp
@@ -482,16 +546,31 @@ class QPController:
             self.last_v[:] = v
             self.last_shortcut = True
             self.last_stages = 1
+            self.last_scale = 1.0
             self.status = "solved"
             return v
+        self.last_stages = 1
+        self.last_scale = 1.0
+        ns = None
         if qp is self._qp and self.interior_shortcut and self._interior:
             v, status = self._minimiser.copy(), "solved"      # the same, for the modular build
             self.last_shortcut = True
         else:
-            v, status = self._backend_solve(qp)
             self.last_shortcut = False
-        self.last_stages = 1
-        if status == "solved":
+            own = qp is self._qp or (fast is not None and qp is self._qp_fast)
+            if own and self._saturation == "null_space":
+                ns = self._null_space_step(qp)
+                if ns is None:
+                    self._scale_uniformly(qp)       # no scale fits the task's direction: RMRC's way this tick
+            if ns is None:
+                v, status = self._backend_solve(qp)
+            else:
+                v, status = ns, "solved"
+        if status == "solved" and ns is not None:
+            worst, _ = finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
+            if worst > 1e-5:
+                status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
+        elif status == "solved":
             # one compiled pass: the largest violation, whether a bound or row is active, and the clip into the box
             if fast is not None and qp is self._qp_fast and not len(qp.h):      # a box and no rows
                 worst, active = finalize_box(qp.lb, qp.ub, v, self.last_v, 1e-9)
@@ -523,6 +602,68 @@ class QPController:
             self.last_v[:] = v
         self.status = status
         return v
+
+    def _null_space_step(self, qp: QP) -> np.ndarray | None:
+        """The saturation in the null space for this build (module docstring), or None where it does not apply (no
+        pose task or minimiser, a metric that is not diagonal, a minimiser inside the box) or no task scale s > 0
+        fits.
+
+        From the build's unscaled minimiser v0: the task's rate xdot = J v0 (the pose task's rate r wherever the
+        pseudo-inverse is not damped) and the SNS scale s (wbc.control.null_space_saturation, over the box, with the
+        metric's diagonal as the pseudo-inverse's weights and v0's null-space part as its null-space velocity); then
+        the QP's objective minimised under its own constraints and J v = s xdot (one solve; with the base's hold
+        while a damper binds, :meth:`_held_base`). Where that solve fails, the SNS command itself if it meets the
+        QP's rows (it meets the box by construction), else None. Sets ``last_scale`` (-1 when no s fitted) and
+        ``last_stages`` (2 when it ran)."""
+        fast, ft, kin = self._fast, self.frame_task, self._kin
+        if ft is None or kin is None or self.last_ratio <= 0.0:
+            return None
+        own_fast = fast is not None and qp is self._qp_fast
+        v0 = fast.sol if own_fast else self._minimiser
+        if np.all(qp.lb <= v0) and np.all(v0 <= qp.ub):
+            return None         # nothing saturates: the solver's answer (the rows, if any, may still bind)
+        if own_fast:
+            w = self._metric_diag
+        elif self._project:
+            W = self._W
+            w = np.diag(W).copy()
+            if np.count_nonzero(W) != np.count_nonzero(w):
+                return None     # a metric with off-diagonal terms: the SNS here weighs by a diagonal
+        else:
+            w = np.ones(qp.n)   # the weighted hierarchy has no metric: the orthogonal pseudo-inverse
+        J = ft.jacobian(self.robot, kin)
+        r = J.shape[0]
+        work = self._sns
+        xdot = work.xdot[:r]
+        np.dot(J, v0, out=xdot)
+        s = work.run(J, xdot, w, qp.lb, qp.ub, v0)
+        self.last_scale = s
+        if not s > 0.0:
+            return None
+        self.last_stages = 2
+        if len(qp.b) == 0 and r == 6:
+            A2, b2 = self._A2, self._b2
+            A2[:] = J
+            np.multiply(xdot, s, out=b2)
+        else:
+            A2, b2 = np.vstack([qp.A, J]), np.concatenate([qp.b, s * xdot])
+        v2, status = self._backend_solve(QP(qp.H, qp.c, qp.G, qp.h, A2, b2, qp.lb, qp.ub, qp.input_names, qp.rows))
+        if status == "solved" and violation(qp.G, qp.h, A2, b2, qp.lb, qp.ub, v2) <= 1e-7:
+            held = self._held_base(qp, J, A2, b2, v2)
+            return v2 if held is None else held
+        v = work.out.copy()
+        if violation(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v) <= 1e-9:
+            return v
+        return None
+
+    def _scale_uniformly(self, qp: QP) -> None:
+        """The uniform scaling applied to the build's objective (c and cp divided by ``last_ratio`` when above 1),
+        for a null-space tick where no task scale fitted."""
+        ratio = self.last_ratio
+        if ratio > 1.0:
+            qp.c /= ratio
+            if qp.cp is not None:
+                qp.cp /= ratio
 
     def _backend_solve(self, qp: QP) -> tuple[np.ndarray, str]:
         """The backend's (v, status); a backend rejecting the problem is a failed solve, not an exception."""

@@ -1,5 +1,5 @@
 """RMRC's uniform scaling into the velocity limits, applied to the QP's objective (QPController's
-``scale_to_limits``)."""
+``saturation="uniform"``), and the objective's unconstrained minimiser it computes on the way."""
 
 from __future__ import annotations
 
@@ -13,12 +13,14 @@ from wbc.geometry.linalg import cho_solve_vec, cholesky
 
 @njit(cache=True)
 def uniform_scale(H: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray, v_max: np.ndarray,
-                  Hf: np.ndarray, Lf: np.ndarray, x: np.ndarray, idx: np.ndarray) -> float:
+                  Hf: np.ndarray, Lf: np.ndarray, x: np.ndarray, idx: np.ndarray, apply: bool) -> float:
     """ratio = max_i |v_i| / v_max_i of the unconstrained minimiser v = -H^-1 c over the free inputs (lb_i < ub_i;
     the locked ones held at zero); when ratio > 1, c is divided by it (in place), which divides that minimiser by
     it: RMRC's uniform scaling into the velocity limits, applied to the objective, so that a saturated input slows
     the whole motion instead of making the other inputs distort it. Returns the ratio (0 when H is not positive
-    definite on the free inputs: then c is left alone). Work arrays Hf, Lf (n, n), x (n,), idx (n,) int64.
+    definite on the free inputs: then c is left alone). With ``apply`` False, c is never divided (the minimiser and
+    the ratio alone: the saturation in the null space starts from them). x[:nf] holds the unscaled minimiser on the
+    free inputs idx[:nf] on return. Work arrays Hf, Lf (n, n), x (n,), idx (n,) int64.
     """
     n = c.shape[0]
     nf = 0
@@ -41,7 +43,7 @@ def uniform_scale(H: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray, 
         vm = v_max[idx[a]]
         if vm > 0.0 and math.isfinite(vm):
             ratio = max(ratio, abs(x[a]) / vm)
-    if ratio > 1.0:
+    if apply and ratio > 1.0:
         for i in range(n):
             c[i] /= ratio
     return ratio
