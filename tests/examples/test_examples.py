@@ -102,3 +102,16 @@ def test_compare_hierarchies_quick(tmp_path):
         assert set(res) == {"projected", "weighted", "strict"}
         assert all(r["fallbacks"] == 0 and r["median_us"] > 0 for r in res.values())
     assert "| near_limit | strict |" in (tmp_path / "compare_hierarchies.md").read_text()
+
+
+def test_compare_saturation_quick(tmp_path):
+    proc = _run("compare_saturation.py", "--quick", "--out", str(tmp_path), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads((tmp_path / "compare_saturation.json").read_text())["results"]
+    slow = res["slow joint (lift 0.01 m/s)"]
+    default, rmrc = slow["QP null-space (default)"], slow["RMRC"]
+    assert default["reached"] == default["targets"] == 3
+    assert default["t_reach_p90_s"] * 3.0 <= rmrc["t_reach_median_s"]
+    assert default["saturated_ticks"] > 0 and default["deviation_max_deg"] < 1.0
+    assert "| mobile WAM drive-up, 1 m/s cap | QP null-space (default) |" in (
+        tmp_path / "compare_saturation.md").read_text()
