@@ -173,8 +173,11 @@ def controllers(robot: wbc.RobotModel) -> dict:
 
     return {
         "RMRC": lambda arm_only: wbc.RMRC(robot, dt=DT, lock_base=arm_only),
+        # RMRC's own saturation (uniform), which the README's table was measured with; the default saturation in
+        # the null space is compared in examples/compare_saturation.py
         "QP": lambda arm_only: wbc.QPController(
-            robot, dt=DT, constraints=default_constraints(robot) + ([LockedJoints(["base"])] if arm_only else [])),
+            robot, dt=DT, constraints=default_constraints(robot) + ([LockedJoints(["base"])] if arm_only else []),
+            saturation="uniform"),
         "placo": lambda arm_only: wbc.PlacoController(robot, dt=DT, lock_base=arm_only),
     }
 

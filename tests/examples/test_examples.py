@@ -105,7 +105,8 @@ def test_compare_hierarchies_quick(tmp_path):
 
 
 def test_compare_saturation_quick(tmp_path):
-    proc = _run("compare_saturation.py", "--quick", "--out", str(tmp_path), cwd=tmp_path)
+    # run from the repository (the outputs go to --out), so that the subprocess imports this checkout's wbc
+    proc = _run("compare_saturation.py", "--quick", "--out", str(tmp_path), cwd=EXAMPLES.parent)
     assert proc.returncode == 0, proc.stderr
     res = json.loads((tmp_path / "compare_saturation.json").read_text())["results"]
     slow = res["slow joint (lift 0.01 m/s)"]
