@@ -110,7 +110,12 @@ def test_a_search_that_cannot_reach_fails_three_times_each_from_a_new_spiral():
     for a in res.attempt_results:
         assert a.outcome == "hole not found" and not a.check_passed
         assert _labels(a) == [("approach", "at the stand-off"), ("touch", "board found"),
+                              ("find_hole", "the spiral ended without a find: back over its start, off the board"),
                               ("find_hole", "hole not found")]
+        back = [p for p in a.phases if p.name == "find_hole"][-1]      # the move back, the skill's verdict
+        assert back.ok is False and back.label == "hole not found" and back.status == "completed"
+        # it went the spiral's way back and the stand-off up: nothing pushes on the tool at its end
+        assert back.distance >= InsertionConfig().standoff - 1e-3 and abs(back.force[2]) < 2.0
         assert a.spiral["radius_reached"] > 0.005
     phases = [a.spiral["phase"] for a in res.attempt_results]
     assert phases[0] == 0.0 and phases[1] == pytest.approx(math.pi) and phases[2] == pytest.approx(1.5 * math.pi)

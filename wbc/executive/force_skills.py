@@ -54,6 +54,8 @@ from wbc.executive.search_plan import SearchPlan
 from wbc.geometry.tool_pose import tool_pose_at
 from wbc.moves import GoToPose, HardStop, MoveResult, MoveSample, MoveStatus, Regulator, Spiral, Velocity
 
+#: [m] position tolerance of the move back over a spiral's start after a spiral without a find
+RETURN_TOLERANCE = 0.002
 #: spring-backs without a pull felt before them that the check pulls on after, at most
 CHECK_RETRIES = 3
 #: the check's pull-shape verdict: F_z above letgo_force this long [s] before a peak of at least CHECK_PEAK [N],
@@ -110,7 +112,10 @@ def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
     """Make contact, then spiral under the contact hold until the nose catches in a hole (see the module docstring):
     first the arm holds still under the hold until |F_z - ``c.contact_force``| <= ``c.contact_tolerance`` has held
     for ``c.contact_settle`` [s] (:class:`ContactHeld`, "contact_made"; not within ``c.contact_timeout`` [s]: the
-    skill fails, "no contact"), so that a touch that ended short of the board cannot waste the spiral."""
+    skill fails, "no contact"), so that a touch that ended short of the board cannot waste the spiral. A spiral that
+    completes without a find moves the tool back over its start and ``c.standoff`` off the board, then fails ("hole
+    not found"): at the spiral's far turns the gripper can hide the board's tag from the cameras (beside a line, from
+    both at every head angle, in 3 of 40 trials), and the next attempt's servo cannot start without it."""
     c = ctx.insertion
     hold = Regulator("force", "z", "=", c.contact_force, gain=c.contact_gain, tolerance=c.contact_tolerance,
                      name="contact_hold")
@@ -129,16 +134,30 @@ def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
         return MoveRequest(spiral, [hold, found], timeout=spiral.duration + MOVE_TIMEOUT_MARGIN, on_tick=log,
                            contact=True)
 
+    def return_request() -> MoveRequest:
+        # back over the spiral's start and off the board, in the tool's frame (the board's moving frame on a line)
+        R = state["R_end"]
+        goal = np.eye(4)
+        goal[:3, 3] = R.T @ (state["p_start"] - state["p_end"])
+        goal[2, 3] -= c.standoff
+        prim = GoToPose(goal, max_lin_speed=c.approach_speed, max_ang_speed=APPROACH_TURN,
+                        tolerance=(RETURN_TOLERANCE, APPROACH_ANGLE_TOLERANCE), frame="ee")
+        return MoveRequest(prim, timeout=APPROACH_TIMEOUT, contact=True)
+
     def request() -> MoveRequest:
         if skill.status != Status.RUNNING:          # a new search (not a restart after a halt)
             state["stage"] = "contact"
         if state["stage"] == "spiral":
             return spiral_request()
+        if state["stage"] == "return":
+            return return_request()
         made = ContactHeld(c.contact_force, c.contact_tolerance, c.contact_settle)
         return MoveRequest(Velocity(np.zeros(6), duration=c.contact_timeout), [hold, made],
                            timeout=c.contact_timeout + MOVE_TIMEOUT_MARGIN, contact=True)
 
     def judge(res: MoveResult):
+        if state["stage"] == "return":          # the skill's verdict (the spiral's own record said why)
+            return False, "hole not found", None
         if state["stage"] == "contact":
             e = res.event("contact_made")
             if e is not None:
@@ -148,7 +167,9 @@ def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
         for e in res.ended_by:
             if e.name == "hole_found":
                 return True, "hole found", float(e.value)
-        return False, "hole not found" if res.completed else f"search ended: {res.status.value}", None
+        if res.completed:
+            return False, "the spiral ended without a find: back over its start, off the board", None
+        return False, f"search ended: {res.status.value}", None
 
     def keep(res: MoveResult, ok: bool) -> None:
         if state["stage"] != "spiral":
@@ -168,6 +189,11 @@ def find_hole(ctx: RobotContext, name: str = "find_hole") -> MoveSkill:
         if state["stage"] == "contact" and ok:
             state["stage"] = "spiral"
             return spiral_request()
+        if state["stage"] == "spiral" and not ok and res.completed:
+            # the logged samples share one frame (the board's moving frame on a line)
+            start, end = (positions[0], positions[-1]) if positions else (res.T_start[:3, 3], res.T_end[:3, 3])
+            state.update(stage="return", p_start=start.copy(), p_end=end.copy(), R_end=res.T_end[:3, :3].copy())
+            return return_request()
         return None
 
     skill = MoveSkill(name, ctx, request, judge, on_result=keep, then=then)
@@ -368,6 +394,6 @@ RELEASE_PEAK = 15.0
 RELEASE_DROP = 10.0
 
 
-__all__ = ["CHECK_FALL", "CHECK_PEAK", "CHECK_RETRIES", "CHECK_RISE", "RELEASE_DROP", "RELEASE_PEAK", "ContactHeld",
-           "HeldStop", "approach", "check", "find_hole", "insert", "plan_offset", "pull_shape", "push_through",
-           "release", "spiral_for", "touch"]
+__all__ = ["CHECK_FALL", "CHECK_PEAK", "CHECK_RETRIES", "CHECK_RISE", "RELEASE_DROP", "RELEASE_PEAK",
+           "RETURN_TOLERANCE", "ContactHeld", "HeldStop", "approach", "check", "find_hole", "insert", "plan_offset",
+           "pull_shape", "push_through", "release", "spiral_for", "touch"]
