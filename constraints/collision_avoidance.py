@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
 from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
 
 from wbc.errors import ConfigError, ModelError
@@ -92,11 +93,14 @@ class CollisionAvoidance(ConstraintTerm):
         m = pd.near(self.d_influence)
         if m == 0:
             return self._inactive
-        G = -(pd.rate_rows(m) @ kin.B)
-        h = self.gain * (pd.d[:m] - self.d_safe) / span
+        G = pd.rate_rows(m) @ kin.B
+        np.negative(G, out=G)
+        h = pd.d[:m] - self.d_safe
+        h *= self.gain / span
         names = pd.pair_names
-        labels = tuple(names[k] for k in pd.index[:m])
-        return Constraint(self._name, robot.nv, G=G, h=h, labels=labels)
+        labels = tuple([names[k] for k in pd.index[:m].tolist()])
+        e = self._inactive      # its empty equality rows and bounds, shared (no term writes into them)
+        return Constraint(self._name, robot.nv, G, h, e.A, e.b, e.lb_idx, e.lb_val, e.ub_idx, e.ub_val, labels)
 
     def __repr__(self) -> str:
         return (f"CollisionAvoidance({len(self.obstacles)} obstacles, self_collision={self.self_collision}, "

@@ -122,6 +122,27 @@ def test_the_broad_phase_skips_far_pairs(arm):
     assert pd.queries - before == 8
 
 
+def test_the_broad_phase_bounds_hold_as_the_robot_moves():
+    # the bounding centres are gathered from live views of the placements: after each update they must be the
+    # shapes' own, and each bound must stay below the pair's true distance
+    robot = wbc.RobotModel.from_mjcf(MOBILE_WAM_XML, "ee", base_joints=MOBILE_WAM_BASE_JOINTS, base="differential",
+                                     collision_groups=(1,))
+    T = np.eye(4)
+    T[:3, 3] = [0.9, 0.0, 1.0]
+    obstacles = [wbc.Obstacle.sphere(0.05, [0.8, 0.1, 1.1]), wbc.Obstacle.box([0.05, 0.2, 0.2], T, attached_to="base")]
+    pd = robot.pair_distances(obstacles, True)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        pd.update(robot.random_configuration(rng, margin=0.2))
+        for k, M in enumerate(pd.geom_data.oMg):
+            if k in set(pd.first.tolist()) | set(pd.second.tolist()):
+                assert np.allclose(pd._centre[k], M.act(np.zeros(3)), atol=1e-12)
+        bounds = pd.lower_bounds()
+        m = pd.near()
+        assert m == pd.n_pairs and np.all(bounds[pd.index[:m]] <= pd.d[:m] + 1e-9)
+        assert np.allclose(pd.p2[:m] - pd.p1[:m], pd.d[:m, None] * pd.normal[:m], atol=1e-12)
+
+
 def test_obstacles_attached_to_the_base_ride_with_it():
     robot = wbc.RobotModel.from_mjcf(MOBILE_WAM_XML, "ee", base_joints=MOBILE_WAM_BASE_JOINTS, base="differential",
                                      collision_groups=(1,))

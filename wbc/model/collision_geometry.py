@@ -47,8 +47,6 @@ import pinocchio as pin
 from wbc.errors import ConfigError, ModelError
 from wbc.model.obstacle import BASE, WORLD, Obstacle
 
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
 #: seeded configurations (besides the neutral one) at which a self pair must overlap to count as always touching
 ALWAYS_TOUCH_SAMPLES = 50
 
@@ -339,14 +337,43 @@ class PairDistances:
         self.second = np.array([j for _, j in pairs], dtype=int)
         self._joint = np.array([o.parentJoint for o in gm.geometryObjects], dtype=int)
         bounds = [_bounding(o.geometry) for o in gm.geometryObjects]
-        self._centre_local = np.array([c for c, _ in bounds]).reshape(-1, 3)
         self._radius = np.array([r for _, r in bounds])
         self._centre = np.zeros((gm.ngeoms, 3))
         n = len(pairs)
+        # the broad phase: each shape's bounding centre in its joint's frame; the joints that carry a shape of some
+        # pair are placed once per update (the world's never move: their shapes' centres are set at construction)
+        objs = list(gm.geometryObjects)
+        used = sorted({int(x) for x in self.first} | {int(x) for x in self.second})
+        self._moving = np.array([k for k in used if self._joint[k] != 0], dtype=int)
+        for k in used:
+            if self._joint[k] == 0:
+                self._centre[k] = objs[k].placement.act(bounds[k][0])
+        # live views of the moving shapes' world placements in the geometry data (updateGeometryPlacements rewrites
+        # them in place), so that one numpy call gathers them per tick; a bounding centre off the shape's origin
+        # (a mesh's) is turned by the shape's rotation
+        oMg = self.geom_data.oMg
+        self._t_views = [oMg[int(k)].translation for k in self._moving]
+        off = [i for i, k in enumerate(self._moving) if np.any(bounds[k][0] != 0.0)]
+        self._off = np.array(off, dtype=int)
+        self._R_views = [oMg[int(self._moving[i])].rotation for i in off]
+        self._c_off = np.array([bounds[int(self._moving[i])][0] for i in off]).reshape(-1, 3)
+        self._reach2 = np.zeros(n)                      # (within + r_1 + r_2)^2 of the last near() call
+        self._within = None
+        self._rsum = self._radius[self.first] + self._radius[self.second]
+        # the distance rate's column masks per pair: the inputs moving shape 2's joint less those moving shape 1's
+        support = np.zeros((model.njoints, model.nv))
+        for j in range(1, model.njoints):
+            for a in model.supports[j]:
+                if a > 0:
+                    jm = model.joints[a]
+                    support[j, jm.idx_v:jm.idx_v + jm.nv] = 1.0
+        self._mask = support[self._joint[self.second]] - support[self._joint[self.first]]
         self.queries = 0                        # narrow-phase (coal) distance queries so far
         self.index = np.zeros(n, dtype=int)     # the pairs near() found, their distances, witness points, normals
         self.d = np.zeros(n)
-        self.p1, self.p2, self.normal = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+        self._nc = np.zeros((n, 6))             # [normal, p x normal] of each pair near() found
+        self.normal = self._nc[:, :3]
+        self.p1, self.p2 = np.zeros((n, 3)), np.zeros((n, 3))
         self._rows = np.zeros((n, model.nv))
         self._q = None
 
@@ -358,52 +385,68 @@ class PairDistances:
         """Kinematics, joint Jacobians and every shape's world placement at q (once per tick)."""
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateGeometryPlacements(self.model, self.data, self.geom_model, self.geom_data)
-        for k, M in enumerate(self.geom_data.oMg):
-            self._centre[k] = M.act(self._centre_local[k])
+        if len(self._moving):
+            c = np.array(self._t_views)
+            if len(self._off):
+                c[self._off] += np.einsum("kij,kj->ki", np.array(self._R_views), self._c_off)
+            self._centre[self._moving] = c
         self._q = q
 
     def lower_bounds(self) -> np.ndarray:
         """(n_pairs,) a lower bound on each pair's distance [m] from the bounding spheres (the broad phase)."""
         c = self._centre
-        return np.linalg.norm(c[self.first] - c[self.second], axis=1) - self._radius[self.first] - \
-            self._radius[self.second]
+        return np.linalg.norm(c[self.first] - c[self.second], axis=1) - self._rsum
 
     def near(self, within: float = math.inf) -> int:
         """The pairs closer than ``within`` [m] at the last :meth:`update`: their count m; ``index[:m]``,
-        ``d[:m]``, ``p1[:m]``, ``p2[:m]``, ``normal[:m]`` hold them. A pair whose bounding spheres are farther
-        apart than ``within`` gets no narrow-phase query."""
-        candidates = np.flatnonzero(self.lower_bounds() < within) if math.isfinite(within) else \
-            range(self.n_pairs)
-        m = 0
+        ``d[:m]``, ``p1[:m]``, ``p2[:m]`` (p1 + d n), ``normal[:m]`` hold them. A pair whose bounding spheres are
+        farther apart than ``within`` gets no narrow-phase query (the test is on squared centre distances)."""
+        if math.isfinite(within):
+            if within != self._within:
+                self._reach2 = np.square(np.maximum(within + self._rsum, 0.0))
+                self._reach2[within + self._rsum < 0.0] = -1.0
+                self._within = within
+            c = self._centre
+            diff = c[self.first] - c[self.second]
+            candidates = np.flatnonzero(np.einsum("ij,ij->i", diff, diff) < self._reach2).tolist()
+        else:
+            candidates = range(self.n_pairs)
+        gm, gd, compute = self.geom_model, self.geom_data, pin.computeDistance
+        ks, ds, p1, nrm = [], [], [], []
         for k in candidates:
-            r = pin.computeDistance(self.geom_model, self.geom_data, int(k))
-            self.queries += 1
+            r = compute(gm, gd, k)
             d = r.min_distance
             if d < within:
-                self.index[m], self.d[m] = k, d
-                self.p1[m], self.p2[m], self.normal[m] = r.getNearestPoint1(), r.getNearestPoint2(), r.normal
-                m += 1
+                ks.append(k)
+                ds.append(d)
+                p1.append(r.getNearestPoint1())
+                nrm.append(r.normal)
+        self.queries += len(candidates)
+        m = len(ks)
+        if m:
+            self.index[:m], self.d[:m], self.p1[:m], self.normal[:m] = ks, ds, p1, nrm
+            p2 = self.p2[:m]
+            np.multiply(self.normal[:m], self.d[:m, None], out=p2)      # p2 = p1 + d n (coal's witness points)
+            p2 += self.p1[:m]
         return m
 
     def rate_rows(self, m: int) -> np.ndarray:
         """(m, nq) rows g with d_dot = g . qdot for the first m pairs :meth:`near` found: g = n^T (J_2 - J_1), J_i
-        the (3, nq) world Jacobian of the body point of shape i at its witness point (zero for the world)."""
+        the (3, nq) world Jacobian of the body point of shape i at its witness point (zero for the world).
+
+        From the world-frame joint Jacobian (Pinocchio's ``data.J``: each input's column (v_o, w), v_o the velocity
+        of the body point at the world origin), a point p moves at v_o + w x p, so n . v_p = n . v_o + (p x n) . w.
+        The witness points lie on one line along n (p2 = p1 + d n), so p x n is the same for both, and the row is
+        (n . v_o + (p x n) . w) over the inputs that move shape 2's joint less those that move shape 1's; all m rows
+        at once."""
         rows = self._rows[:m]
-        rows.fill(0.0)
-        cache: dict[int, np.ndarray] = {}
-        for r in range(m):
-            k = self.index[r]
-            n = self.normal[r]
-            for shape, p, sign in ((self.first[k], self.p1[r], -1.0), (self.second[k], self.p2[r], 1.0)):
-                j = int(self._joint[shape])
-                if j == 0:
-                    continue
-                J = cache.get(j)
-                if J is None:
-                    J = cache[j] = pin.getJointJacobian(self.model, self.data, j, _LWA)
-                arm = p - self.data.oMi[j].translation
-                # v_p = v_o + w x (p - o), so n . v_p = n . v_o + ((p - o) x n) . w
-                rows[r] += sign * (n @ J[:3] + np.cross(arm, n) @ J[3:])
+        if m == 0:
+            return rows
+        nc, p, n = self._nc[:m], 0.5 * (self.p1[:m] + self.p2[:m]), self.normal[:m]
+        nc[:, 3] = p[:, 1] * n[:, 2] - p[:, 2] * n[:, 1]
+        nc[:, 4] = p[:, 2] * n[:, 0] - p[:, 0] * n[:, 2]
+        nc[:, 5] = p[:, 0] * n[:, 1] - p[:, 1] * n[:, 0]
+        np.multiply(self._mask[self.index[:m]], nc @ self.data.J, out=rows)
         return rows
 
     def min_distance(self, q: np.ndarray) -> float:
