@@ -423,9 +423,13 @@ def place_obstacles(robot: wbc.RobotModel, q: np.ndarray, k: int, rng: np.random
     return chosen
 
 
-def time_ticks(run, q: np.ndarray, targets: list[np.ndarray], jitter: np.ndarray, warmup: int) -> np.ndarray:
-    """Per-tick times [us] of run.tick_at at q (plus the tick's jitter) toward each target, after warm-up."""
+def time_ticks(run, q: np.ndarray, targets: list[np.ndarray], jitter: np.ndarray, warmup: int
+               ) -> tuple[np.ndarray, int]:
+    """Per-tick times [us] of run.tick_at at q (plus the tick's jitter) toward each target, after warm-up, and for
+    wbc how many timed ticks solved the hierarchy in two more stages (a constraint moved the solution: 3 solves)."""
     out = np.zeros(len(targets) - warmup)
+    ctrl = getattr(run, "ctrl", None)
+    staged = 0
     gc.collect()
     gc.disable()
     try:
@@ -436,9 +440,10 @@ def time_ticks(run, q: np.ndarray, targets: list[np.ndarray], jitter: np.ndarray
             t1 = time.perf_counter_ns()
             if i >= warmup:
                 out[i - warmup] = (t1 - t0) / 1e3
+                staged += ctrl is not None and ctrl.last_stages > 1
     finally:
         gc.enable()
-    return out
+    return out, staged
 
 
 def tick_benchmark(case: Case, ticks: int, warmup: int, repeats: int, rng: np.random.Generator) -> dict:
@@ -479,18 +484,22 @@ def tick_benchmark(case: Case, ticks: int, warmup: int, repeats: int, rng: np.ra
                       lambda k=k: PinkRun(case, scenes[k], q, True, n_pairs=k)))
     runs = [f() for *_, f in specs]
     times: list[list[np.ndarray]] = [[] for _ in specs]
+    staged = [0] * len(specs)
     for rep in range(repeats):
         order = range(len(specs)) if rep % 2 == 0 else reversed(range(len(specs)))
         for i in order:
-            times[i].append(time_ticks(runs[i], q, targets, jitter, warmup))
+            t, n = time_ticks(runs[i], q, targets, jitter, warmup)
+            times[i].append(t)
+            staged[i] += n
     rows = []
-    for (family, terms, k, _), run, ts in zip(specs, runs, times, strict=True):
+    for (family, terms, k, _), run, ts, n3 in zip(specs, runs, times, staged, strict=True):
         us = np.concatenate(ts)
         rows.append({"controller": family, "terms": terms, "pairs_inside": k,
                      "obstacles": len(scenes[k]) if k is not None else 0, "rows_seen": run.rows(q),
                      "median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
                      "mean_us": float(us.mean()), "repeat_medians_us": [float(np.median(t)) for t in ts],
-                     "ticks_timed": int(len(us))})
+                     "ticks_timed": int(len(us)),
+                     "three_stage_share": (n3 / len(us)) if family == "wbc" else None})
     return {"rows": rows, "q": q.tolist(),
             "scenes": {str(k): [{"center": o.T[:3, 3].tolist(), "radius": o.size[0]} for o in v]
                        for k, v in scenes.items()}}
@@ -601,7 +610,8 @@ def reach_benchmark(case: Case, n_reach: int, n_ticks: int, seed: int, trace_fir
     for i in range(n_reach):
         reach = make_reach(case, i, rng)
         ob, q0, target = reach["obstacle"], reach["q0"], reach["target"]
-        keep = trace_first_pillar and traced is None and reach["kind"] == "pillar"
+        # the figure's reach: the first pillar reach the QP completes (else the last pillar reach tried)
+        keep = trace_first_pillar and reach["kind"] == "pillar" and (traced is None or not traced["qp_reached"])
         row = {"reach": i, "kind": reach["kind"], "radius_m": reach["radius"], "length_m": reach["length"],
                "start": robot_point(case, q0), "target": target[:3, 3].tolist(),
                "obstacle_center": ob.T[:3, 3].tolist(), "witness": witness(case, reach, n_ticks), "controllers": {}}
@@ -612,7 +622,8 @@ def reach_benchmark(case: Case, n_reach: int, n_ticks: int, seed: int, trace_fir
                 run.q = np.array(q0, dtype=float)
             row["controllers"][name] = run_reach(case.robot, run, lambda k, T=target: T, ob, n_ticks, keep)
         if keep:
-            traced = {"reach": i, "obstacle_center": ob.T[:3, 3].tolist(), "radius_m": reach["radius"],
+            traced = {"reach": i, "qp_reached": row["controllers"]["wbc"]["reached"],
+                      "obstacle_center": ob.T[:3, 3].tolist(), "radius_m": reach["radius"],
                       "start": robot_point(case, q0), "target": target[:3, 3].tolist(),
                       "traces": {k: v.pop("_trace") for k, v in row["controllers"].items()}}
         for v in row["controllers"].values():
@@ -704,12 +715,15 @@ def markdown(cases: dict, meta: dict) -> str:
         lines += [f"### {name}", "", f"Tick [us], robot held at one configuration with k pairs inside d_influence "
                   f"({meta['ticks']} timed ticks x {meta['repeats']} rounds per row, order reversed every other "
                   "round):", "",
-                  "| controller | terms | pairs inside d_i | obstacles | rows | median [us] | p99 [us] |",
-                  "|---|---|---:|---:|---:|---:|---:|"]
+                  "| controller | terms | pairs inside d_i | obstacles | rows | median [us] | p99 [us] | "
+                  "ticks solving 3 QPs |",
+                  "|---|---|---:|---:|---:|---:|---:|---:|"]
         for r in res["ticks"]["rows"]:
             k = "-" if r["pairs_inside"] is None else r["pairs_inside"]
+            share = r.get("three_stage_share")
+            share = "-" if share is None else f"{100 * share:.0f} %"
             lines.append(f"| {r['controller']} | {r['terms']} | {k} | {r['obstacles']} | {r['rows_seen']} | "
-                         f"{r['median_us']:.0f} | {r['p99_us']:.0f} |")
+                         f"{r['median_us']:.0f} | {r['p99_us']:.0f} | {share} |")
         lines += ["", f"Reaches past an obstacle ({len(res['reaches'])} seeded; a reach counts as having a free path "
                   "when the via-point witness holds d >= d_safe and reaches the target):", "",
                   "| controller | least distance [mm] | kept d >= d_safe - 1 mm | reached (< 1 mm) | "
@@ -750,7 +764,7 @@ def figure(trace: dict, robot_name: str, path: pathlib.Path) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{robot_name}: hand path, top view (o start, * target)")
+    ax.set_title(f"{robot_name}, reach {trace['reach']}: hand path, top view (o start, * target)", fontsize=9)
     ax.legend(fontsize=7, loc="upper right")
     bx.axhline(D_SAFE * 1e3, color="r", lw=0.8, ls=":", label="d_safe")
     bx.set_ylim(-20, 200)
@@ -810,7 +824,8 @@ def main(argv: list[str] | None = None) -> int:
     meta = {"seed": args.seed, "quick": args.quick, "dt": DT, "d_safe": D_SAFE, "d_influence": D_INFLUENCE,
             "gain": XI, "ticks": ticks, "warmup": warmup, "repeats": repeats, "reach_ticks": n_ticks,
             "peer_solver": _peer_solver(), "targets": TARGETS, "verdict": text, "flags": flags,
-            "figure_reach": None if trace is None else {"robot": trace["robot"], "reach": trace["reach"]},
+            "figure_reach": None if trace is None else {"robot": trace["robot"], "reach": trace["reach"],
+                                                        "qp_reached": trace["qp_reached"]},
             "machine": {"python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count()},
             "versions": {d: _version(d) for d in ("numpy", "pin", "coal", "mujoco", "mink", "pin-pink", "qpsolvers",
                                                   "daqp")}}
