@@ -10,9 +10,10 @@ d_safe 0.02 m, d_i 0.15 m, xi 1 m/s):
   to xi dt / (d_i - d_safe) so that its per-step bound is the same damper, its minimum distance d_safe and its
   detection distance d_i; plus the ``FrameTask``/``PostureTask``/limits of examples/peers.py;
 * **pink**: ``pink.barriers.SelfCollisionBarrier`` over the same Pinocchio model and coal shapes as wbc, whose
-  collision pairs are the robot/obstacle pairs: h = d - d_safe on the N closest pairs (N = the pairs wbc finds inside
-  d_i, at least 1), J v >= -gamma h with gamma = xi / (d_i - d_safe); its safe-displacement cost off (gain 0), so
-  that the QP holds the same rows and nothing more.
+  collision pairs are the robot/obstacle pairs: h = d - d_safe on the N closest pairs (ticks: N = the pairs wbc
+  finds inside d_i, at least 1; reaches: N = 4), J v >= -gamma h with gamma = xi / (d_i - d_safe); its
+  safe-displacement cost off (gain 0), so that the QP holds the same rows and nothing more. pink has no influence
+  distance: its rows are there at any distance.
 
 Robots: the mobile WAM (sim/assets/mobile_wam.xml, its group-1 collision geoms; wbc drives the differential base,
 the peers see the planar base as three joints as in examples/benchmark_controllers.py) and a fixed Panda arm
@@ -27,7 +28,8 @@ Reaches: seeded reaches from a perturbed home posture to a target 0.3-0.4 m away
 vertical capsule) across the straight path; every controller runs closed loop for a fixed time, and the distance is
 measured every tick by wbc's coal model (``RobotModel.min_distance``) for all of them. A collision-free path is
 taken to exist when a witness exists: the QP without collision rows, steered through a via point beside the obstacle
-(either side), reaches the target (< 1 mm) keeping every distance >= d_safe.
+(either side, or above a sphere), reaches the target (< 1 mm) keeping every distance >= d_safe. The figure is the
+first pillar reach of the mobile WAM that the QP completes.
 
     python examples/benchmark_collision.py            # 2 rounds of 1000 timed ticks per case, 20 reaches per robot
     python examples/benchmark_collision.py --quick    # a short variant, for tests
