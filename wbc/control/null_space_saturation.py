@@ -20,7 +20,9 @@ passes end there). The uniform scaling of
 the whole unscaled command v0 = J_F0# xdot + N_F0 v_n is the first candidate (when every held input is at zero), so
 the result never scales the task less than uniform scaling would on the same box. Where v0 lies in the box it is
 returned unchanged (scale 1). The arithmetic is one compiled function over caller-owned work arrays
-(:class:`SnsWork`), which a control tick reuses: it allocates nothing.
+(:class:`SnsWork`), which a control tick reuses: it allocates nothing. QPController's side of it is here too: the
+option's parsing (:func:`saturation_option`), the step over a built QP (:func:`null_space_step`) and the uniform
+scaling it falls back on (:func:`scale_uniformly`).
 """
 
 from __future__ import annotations
@@ -30,7 +32,13 @@ import math
 import numpy as np
 from numba import njit
 
+from wbc.control.qp import QP
+from wbc.control.solve_checks import violation
+from wbc.errors import ConfigError
 from wbc.geometry.linalg import cho_solve_vec, cholesky
+
+#: QPController's saturation modes (what happens when the objective's minimiser leaves the box)
+SATURATIONS = ("null_space", "uniform", "none")
 
 #: relative size under which a column of the pass's task part counts as zero (its input is then not scaled by s)
 _TINY = 1e-13
@@ -305,3 +313,82 @@ def sns(J: np.ndarray, xdot: np.ndarray, lb: np.ndarray, ub: np.ndarray, w: np.n
     s = work.run(J, np.ascontiguousarray(xdot, dtype=float), w, np.ascontiguousarray(lb, dtype=float),
                  np.ascontiguousarray(ub, dtype=float), vn)
     return work.out.copy(), s, work.held.copy()
+
+
+def saturation_option(saturation: str | None, scale_to_limits: bool | None,
+                      valid: tuple[str, ...] = SATURATIONS) -> str:
+    """QPController's saturation mode from its two options (``saturation``, and the former switch
+    ``scale_to_limits``: True is "uniform", False "none"), validated against ``valid``; :class:`ConfigError` when
+    unknown or when the two contradict."""
+    legacy = None if scale_to_limits is None else ("uniform" if scale_to_limits else "none")
+    if saturation is None:
+        return "null_space" if legacy is None else legacy
+    if not isinstance(saturation, str) or saturation not in valid:
+        raise ConfigError(f"unknown saturation {saturation!r}; valid: {', '.join(valid)}")
+    if legacy is not None and legacy != saturation:
+        raise ConfigError(f"scale_to_limits={scale_to_limits} means saturation={legacy!r}, which contradicts "
+                          f"saturation={saturation!r}; give saturation alone (valid: {', '.join(valid)})")
+    return saturation
+
+
+def null_space_step(ctrl, qp: QP) -> np.ndarray | None:
+    """The saturation in the null space for a wbc.QPController ``ctrl``'s own build ``qp`` (its module docstring),
+    or None where it does not apply (no pose task or minimiser, a metric that is not diagonal, a minimiser inside
+    the box) or no task scale s > 0 fits.
+
+    From the build's unscaled minimiser v0: the task's rate xdot = J v0 (the pose task's rate r wherever the
+    pseudo-inverse is not damped) and the SNS scale s (:class:`SnsWork`, over the box, with the metric's diagonal
+    as the pseudo-inverse's weights and v0's null-space part as its null-space velocity); then the QP's objective
+    minimised under its own constraints and J v = s xdot (one solve; with the base's hold while a damper binds,
+    QPController._held_base). Where that solve fails, the SNS command itself if it meets the QP's rows (it meets
+    the box by construction), else None. Sets ``last_scale`` (-1 when no s fitted) and ``last_stages`` (2 when it
+    ran)."""
+    fast, ft, kin = ctrl._fast, ctrl.frame_task, ctrl._kin
+    if ft is None or kin is None or ctrl.last_ratio <= 0.0:
+        return None
+    own_fast = fast is not None and qp is ctrl._qp_fast
+    v0 = fast.sol if own_fast else ctrl._minimiser
+    if np.all(qp.lb <= v0) and np.all(v0 <= qp.ub):
+        return None         # nothing saturates: the solver's answer (the rows, if any, may still bind)
+    if own_fast:
+        w = ctrl._metric_diag
+    elif ctrl._project:
+        W = ctrl._W
+        w = np.diag(W).copy()
+        if np.count_nonzero(W) != np.count_nonzero(w):
+            return None     # a metric with off-diagonal terms: the SNS here weighs by a diagonal
+    else:
+        w = np.ones(qp.n)   # the weighted hierarchy has no metric: the orthogonal pseudo-inverse
+    J = ft.jacobian(ctrl.robot, kin)
+    r = J.shape[0]
+    work = ctrl._sns
+    xdot = work.xdot[:r]
+    np.dot(J, v0, out=xdot)
+    s = work.run(J, xdot, w, qp.lb, qp.ub, v0)
+    ctrl.last_scale = s
+    if not s > 0.0:
+        return None
+    ctrl.last_stages = 2
+    if len(qp.b) == 0 and r == 6:
+        A2, b2 = ctrl._A2, ctrl._b2
+        A2[:] = J
+        np.multiply(xdot, s, out=b2)
+    else:
+        A2, b2 = np.vstack([qp.A, J]), np.concatenate([qp.b, s * xdot])
+    v2, status = ctrl._backend_solve(QP(qp.H, qp.c, qp.G, qp.h, A2, b2, qp.lb, qp.ub, qp.input_names, qp.rows))
+    if status == "solved" and violation(qp.G, qp.h, A2, b2, qp.lb, qp.ub, v2) <= 1e-7:
+        held = ctrl._held_base(qp, J, A2, b2, v2)
+        return v2 if held is None else held
+    v = work.out.copy()
+    if violation(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v) <= 1e-9:
+        return v
+    return None
+
+
+def scale_uniformly(qp: QP, ratio: float) -> None:
+    """The uniform scaling applied to a build's objective (c and cp divided by ``ratio``, the largest ratio of the
+    minimiser's inputs to their limits, when above 1), for a null-space tick where no task scale fitted."""
+    if ratio > 1.0:
+        qp.c /= ratio
+        if qp.cp is not None:
+            qp.cp /= ratio

@@ -53,13 +53,13 @@ import numpy as np
 from wbc.constraints import Constraint, ConstraintTerm, JointLimitDamper, TickContext, VelocityLimit
 from wbc.constraints.constraint import merge_bounds
 from wbc.control.fast_path import DefaultFastPath, default_terms
-from wbc.control.null_space_saturation import SnsWork
+from wbc.control.null_space_saturation import SATURATIONS, SnsWork, null_space_step, saturation_option, scale_uniformly
 from wbc.control.projected_hierarchy import add_projected, floor_metric
 from wbc.control.qp import QP
 from wbc.control.qp_solvers import make_backend
-from wbc.control.solve_checks import finalize, finalize_box, violation
-from wbc.control.strict_hierarchy import Level, StrictHierarchy, check_levels, level_rows
-from wbc.control.uniform_scale import uniform_scale
+from wbc.control.solve_checks import finalize, finalize_box, safe_command, verdict
+from wbc.control.strict_hierarchy import StrictHierarchy, build_strict, level_buffers, solve_strict, strict_options
+from wbc.control.uniform_scale import scaled_minimiser
 from wbc.errors import ConfigError, SolverError
 from wbc.model.robot_model import RobotModel
 from wbc.settings import bump
@@ -147,7 +147,7 @@ class QPController:
     """
 
     HIERARCHIES = ("projected", "weighted", "strict")
-    SATURATIONS = ("null_space", "uniform", "none")
+    SATURATIONS = SATURATIONS
 
     def __init__(self, robot: RobotModel, dt: float = 0.002, tasks: Sequence[Task] | None = None,
                  constraints: Sequence[ConstraintTerm] | None = None, solver: str = "daqp",
@@ -164,18 +164,8 @@ class QPController:
         self.dt = dt
         if hierarchy not in self.HIERARCHIES:
             raise ConfigError(f"unknown hierarchy {hierarchy!r}; valid: {', '.join(self.HIERARCHIES)}")
-        self.levels: list[list[Task | ConstraintTerm]] | None = None
-        if hierarchy == "strict":
-            if levels is None:
-                raise ConfigError('hierarchy="strict" needs levels=[[...], [...], ...] (tasks and constraint terms, '
-                                  "highest priority first)")
-            if tasks is not None:
-                raise ConfigError('with hierarchy="strict" the tasks are given by levels; leave tasks=None')
-            self.levels = check_levels(levels)
-            tasks = [t for level in self.levels for t in level if isinstance(t, Task)]
-        elif levels is not None:
-            raise ConfigError(f'levels= is for hierarchy="strict" only (got hierarchy={hierarchy!r}); valid '
-                              f"hierarchies: {', '.join(self.HIERARCHIES)}")
+        self.levels: list[list[Task | ConstraintTerm]] | None
+        self.levels, tasks = strict_options(hierarchy, levels, tasks, self.HIERARCHIES)
         self.tasks: list[Task] = list(default_tasks(robot) if tasks is None else tasks)
         self.constraints: list[ConstraintTerm] = list(default_constraints(robot) if constraints is None
                                                       else constraints)
@@ -192,7 +182,7 @@ class QPController:
         self.strict = bool(strict)
         self.hierarchy = hierarchy
         self._project = hierarchy == "projected" and self.frame_task is not None
-        self._saturation = self._saturation_option(saturation, scale_to_limits)
+        self._saturation = saturation_option(saturation, scale_to_limits, self.SATURATIONS)
         self.interior_shortcut = bool(interior_shortcut)
         self.last_shortcut = False
         self.backend = make_backend(solver)
@@ -247,10 +237,7 @@ class QPController:
             self._fast_rows_damper = rows + [("joint_limit_damper", 0, 0)]
         self._fast_extras = terms[8] if self._fast is not None else ()
         if self.levels is not None:
-            self._qp_strict = QP(self._H, self._c, self._no_rows, self._no_vals, self._no_rows, self._no_vals,
-                                 np.zeros(nv), np.zeros(nv), robot.input_names, [])
-            self._level_bufs = [(np.zeros((nv, nv)), np.zeros(nv)) for _ in self.levels]
-            self._level_names = [tuple(type(t).__name__ for t in level) for level in self.levels]
+            level_buffers(self)
         self._kin = None
         self.status = "not run"
         self.last_qp: QP | None = None
@@ -261,20 +248,6 @@ class QPController:
         terms and was not turned off, else None (the modular build)."""
         return self._fast
 
-    @classmethod
-    def _saturation_option(cls, saturation: str | None, scale_to_limits: bool | None) -> str:
-        """The saturation mode from the two options (see the class docstring), validated."""
-        legacy = None if scale_to_limits is None else ("uniform" if scale_to_limits else "none")
-        if saturation is None:
-            return "null_space" if legacy is None else legacy
-        if not isinstance(saturation, str) or saturation not in cls.SATURATIONS:
-            raise ConfigError(f"unknown saturation {saturation!r}; valid: {', '.join(cls.SATURATIONS)}")
-        if legacy is not None and legacy != saturation:
-            raise ConfigError(f"scale_to_limits={scale_to_limits} means saturation={legacy!r}, which contradicts "
-                              f"saturation={saturation!r}; give saturation alone (valid: "
-                              f"{', '.join(cls.SATURATIONS)})")
-        return saturation
-
     @property
     def saturation(self) -> str:
         """What the controller does when the objective's minimiser leaves the box: "null_space", "uniform" or
@@ -283,7 +256,7 @@ class QPController:
 
     @saturation.setter
     def saturation(self, value: str) -> None:
-        self._saturation = self._saturation_option(value, None)
+        self._saturation = saturation_option(value, None, self.SATURATIONS)
         bump()
 
     @property
@@ -340,7 +313,7 @@ class QPController:
             self.last_qp = qp
             return qp
         if self.levels is not None:
-            return self._build_strict(q)
+            return build_strict(self, q)
         kin = robot.kinematics(robot.check_q(q))
         self._kin = kin
         self._metric_diag = None        # the modular build's metric is self._W
@@ -398,15 +371,9 @@ class QPController:
         if self._saturation != "none":
             uniform = self._saturation == "uniform"     # else the minimiser alone, for the null-space step
             v_max = robot.v_max if self._vlim is None else self._vlim.scale * robot.v_max
-            self.last_ratio = uniform_scale(H, c, lb, ub, v_max, *self._scale_work, uniform)
-            if uniform and self.last_ratio > 1.0:
-                self._cp /= self.last_ratio
-            if self.last_ratio > 0.0:       # the (scaled) unconstrained minimiser, on the free inputs
-                x, idx = self._scale_work[2], self._scale_work[3]
-                nf = int(np.count_nonzero(lb < ub))
-                m = self._minimiser
-                m.fill(0.0)
-                m[idx[:nf]] = x[:nf] / (max(self.last_ratio, 1.0) if uniform else 1.0)
+            m = self._minimiser
+            self.last_ratio = scaled_minimiser(H, c, self._cp, lb, ub, v_max, self._scale_work, m, uniform)
+            if self.last_ratio > 0.0:
                 self._interior = (Gs is None and As is None and bool(np.all(m >= lb)) and bool(np.all(m <= ub)))
         self.last_qp = qp
         return qp
@@ -444,68 +411,6 @@ class QPController:
         qp.rows = rows
         return Gs, As
 
-    def _build_strict(self, q: np.ndarray) -> QP:
-        """The strict hierarchy's problem: the hard rows, and each level's objective (its tasks' sum, plus the
-        least-squares form ||A v - b||^2 of its terms' equality rows) and soft inequality rows (its terms' rows and
-        bounds, :func:`wbc.control.strict_hierarchy.level_rows`)."""
-        robot = self.robot
-        kin = robot.kinematics(robot.check_q(q))
-        self._kin = kin
-        self._metric_diag = None
-        qp = self._qp_strict
-        self._hard_rows(kin, qp)
-        built = []
-        for items, (H, c), names in zip(self.levels, self._level_bufs, self._level_names, strict=True):
-            H.fill(0.0)
-            c.fill(0.0)
-            Gs, hs, labels = [], [], []
-            for item in items:
-                if isinstance(item, Task):
-                    item.accumulate(robot, kin, H, c)
-                    continue
-                con = item.compute(robot, kin, self._ctx)
-                if con.inactive:
-                    continue
-                G, h, A, b, lab = level_rows(con)
-                if len(b):
-                    H += A.T @ A
-                    c -= A.T @ b
-                if len(h):
-                    Gs.append(G)
-                    hs.append(h)
-                    labels += lab
-            G = np.vstack(Gs) if Gs else self._no_rows
-            h = np.concatenate(hs) if hs else self._no_vals
-            built.append(Level(H, c, G, h, names, labels))
-        qp.H, qp.c = built[0].H, built[0].c
-        qp.levels = built
-        self.last_ratio = 0.0
-        self._interior = False
-        self.last_qp = qp
-        return qp
-
-    def _solve_strict(self, qp: QP) -> np.ndarray:
-        """:meth:`solve` for a strict hierarchy's problem (wbc.control.strict_hierarchy): the levels in turn, then
-        the same checks and fallback as the one-QP forms. ``last_stages`` counts the QPs solved."""
-        if self.strict_solver is None:
-            self.strict_solver = StrictHierarchy(self.backend)
-        v, status = self.strict_solver.solve(qp)
-        self.last_shortcut = False
-        self.last_stages = self.strict_solver.solves
-        if status == "solved":
-            worst, _ = finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
-            if worst > 1e-5:
-                status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
-        if status != "solved":
-            if self.strict:
-                raise SolverError(f"QP solve failed ({status}); the problem is attached as .problem", qp.copy(),
-                                  status)
-            v = self._safe_command(qp)
-            status = f"fallback: {status}"
-            self.last_v[:] = v
-        self.status = status
-        return v
-
     def _stack_inequalities(self, qp: QP, cons: list[Constraint] | None) -> None:
         """qp.G, qp.h and qp.labels from the terms' inequality rows (none when ``cons`` is None or empty)."""
         if not cons:
@@ -537,7 +442,7 @@ class QPController:
         The object :meth:`build` returned is solved as it was built (the interior shortcut reuses the build's own
         minimiser); to solve a changed problem, change and pass a copy (``qp.copy()``), which goes to the solver."""
         if qp.levels is not None:
-            return self._solve_strict(qp)
+            return self._settle(qp, *solve_strict(self, qp))
         fast = self._fast
         if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.interior and not len(qp.h):
             # the unconstrained minimiser is in the box (finite, checked by the kernel): it is the solution, and
@@ -559,17 +464,16 @@ class QPController:
             self.last_shortcut = False
             own = qp is self._qp or (fast is not None and qp is self._qp_fast)
             if own and self._saturation == "null_space":
-                ns = self._null_space_step(qp)
+                ns = null_space_step(self, qp)
                 if ns is None:
-                    self._scale_uniformly(qp)       # no scale fits the task's direction: RMRC's way this tick
+                    scale_uniformly(qp, self.last_ratio)    # no scale fits the task's direction: RMRC's way
             if ns is None:
                 v, status = self._backend_solve(qp)
             else:
                 v, status = ns, "solved"
         if status == "solved" and ns is not None:
             worst, _ = finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
-            if worst > 1e-5:
-                status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
+            status = verdict(worst)
         elif status == "solved":
             # one compiled pass: the largest violation, whether a bound or row is active, and the clip into the box
             if fast is not None and qp is self._qp_fast and not len(qp.h):      # a box and no rows
@@ -591,79 +495,21 @@ class QPController:
                 v = self._two_stage(qp, v)
                 if self.last_stages > 1:
                     worst, _ = finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, self.last_v, 1e-9)
-            if worst > 1e-5:
-                status = "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
+            status = verdict(worst)
+        return self._settle(qp, v, status)
+
+    def _settle(self, qp: QP, v: np.ndarray, status: str) -> np.ndarray:
+        """The command of a solve: v when ``status`` is "solved", else the safe command (or :class:`wbc.SolverError`
+        with ``strict``); sets ``status``."""
         if status != "solved":
             if self.strict:
                 raise SolverError(f"QP solve failed ({status}); the problem is attached as .problem", qp.copy(),
                                   status)
-            v = self._safe_command(qp)
+            v = safe_command(qp, self.robot, self._kin, self.frame_task)
             status = f"fallback: {status}"
             self.last_v[:] = v
         self.status = status
         return v
-
-    def _null_space_step(self, qp: QP) -> np.ndarray | None:
-        """The saturation in the null space for this build (module docstring), or None where it does not apply (no
-        pose task or minimiser, a metric that is not diagonal, a minimiser inside the box) or no task scale s > 0
-        fits.
-
-        From the build's unscaled minimiser v0: the task's rate xdot = J v0 (the pose task's rate r wherever the
-        pseudo-inverse is not damped) and the SNS scale s (wbc.control.null_space_saturation, over the box, with the
-        metric's diagonal as the pseudo-inverse's weights and v0's null-space part as its null-space velocity); then
-        the QP's objective minimised under its own constraints and J v = s xdot (one solve; with the base's hold
-        while a damper binds, :meth:`_held_base`). Where that solve fails, the SNS command itself if it meets the
-        QP's rows (it meets the box by construction), else None. Sets ``last_scale`` (-1 when no s fitted) and
-        ``last_stages`` (2 when it ran)."""
-        fast, ft, kin = self._fast, self.frame_task, self._kin
-        if ft is None or kin is None or self.last_ratio <= 0.0:
-            return None
-        own_fast = fast is not None and qp is self._qp_fast
-        v0 = fast.sol if own_fast else self._minimiser
-        if np.all(qp.lb <= v0) and np.all(v0 <= qp.ub):
-            return None         # nothing saturates: the solver's answer (the rows, if any, may still bind)
-        if own_fast:
-            w = self._metric_diag
-        elif self._project:
-            W = self._W
-            w = np.diag(W).copy()
-            if np.count_nonzero(W) != np.count_nonzero(w):
-                return None     # a metric with off-diagonal terms: the SNS here weighs by a diagonal
-        else:
-            w = np.ones(qp.n)   # the weighted hierarchy has no metric: the orthogonal pseudo-inverse
-        J = ft.jacobian(self.robot, kin)
-        r = J.shape[0]
-        work = self._sns
-        xdot = work.xdot[:r]
-        np.dot(J, v0, out=xdot)
-        s = work.run(J, xdot, w, qp.lb, qp.ub, v0)
-        self.last_scale = s
-        if not s > 0.0:
-            return None
-        self.last_stages = 2
-        if len(qp.b) == 0 and r == 6:
-            A2, b2 = self._A2, self._b2
-            A2[:] = J
-            np.multiply(xdot, s, out=b2)
-        else:
-            A2, b2 = np.vstack([qp.A, J]), np.concatenate([qp.b, s * xdot])
-        v2, status = self._backend_solve(QP(qp.H, qp.c, qp.G, qp.h, A2, b2, qp.lb, qp.ub, qp.input_names, qp.rows))
-        if status == "solved" and violation(qp.G, qp.h, A2, b2, qp.lb, qp.ub, v2) <= 1e-7:
-            held = self._held_base(qp, J, A2, b2, v2)
-            return v2 if held is None else held
-        v = work.out.copy()
-        if violation(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v) <= 1e-9:
-            return v
-        return None
-
-    def _scale_uniformly(self, qp: QP) -> None:
-        """The uniform scaling applied to the build's objective (c and cp divided by ``last_ratio`` when above 1),
-        for a null-space tick where no task scale fitted."""
-        ratio = self.last_ratio
-        if ratio > 1.0:
-            qp.c /= ratio
-            if qp.cp is not None:
-                qp.cp /= ratio
 
     def _backend_solve(self, qp: QP) -> tuple[np.ndarray, str]:
         """The backend's (v, status); a backend rejecting the problem is a failed solve, not an exception."""
@@ -729,29 +575,6 @@ class QPController:
             return None
         self.last_base_held = True
         return v2 + beta * (vh - v2)
-
-    def _safe_command(self, qp: QP) -> np.ndarray:
-        """Damped least squares on the pose task, clipped into the box; zero when the box or the task is unusable."""
-        nv = qp.n
-        lb, ub = qp.lb, qp.ub
-        if not np.all(lb <= ub + 1e-12):
-            return np.zeros(nv)
-        v = np.zeros(nv)
-        kin = self._kin
-        ft = self.frame_task
-        if kin is not None and ft is not None and ft.target is not None:
-            J = ft.jacobian(self.robot, kin)
-            r = ft.rate(ft.error(self.robot, kin))
-            A = J @ J.T + 1e-2 * np.eye(J.shape[0])
-            v = J.T @ np.linalg.solve(A, r)
-            if not np.all(np.isfinite(v)):
-                v = np.zeros(nv)
-        zero_ok = np.all(lb <= 0.0) and np.all(ub >= 0.0)
-        v = np.clip(v, lb, ub)
-        if len(qp.b) or (len(qp.h) and np.any(qp.G @ v > qp.h)):
-            # rows the clip cannot honour: stand still if that is feasible, else the clipped command
-            return np.zeros(nv) if zero_ok and (not len(qp.h) or np.all(qp.h >= 0)) else v
-        return v
 
     # ------------------------------------------------------------------ the contract
     def velocity(self, q: np.ndarray, target: np.ndarray, twist: np.ndarray | None = None) -> np.ndarray:

@@ -1,5 +1,6 @@
 """The checks QPController makes on a solver's answer: the largest violation of the rows and the box, whether a
-bound or row is active, and the clip into the box, in one compiled pass."""
+bound or row is active, and the clip into the box, in one compiled pass; and the safe command it falls back on when
+an answer fails them."""
 
 from __future__ import annotations
 
@@ -86,3 +87,35 @@ def finalize_box(lb: np.ndarray, ub: np.ndarray, v: np.ndarray, last: np.ndarray
     if worst <= 1e-5:
         _clip_into(lb, ub, v, last)
     return worst, active
+
+
+def verdict(worst: float) -> str:
+    """The status of a solver's answer from its largest violation ``worst`` (:func:`finalize`): "solved" when it is
+    within 1e-5, else the reason the answer is not to be used."""
+    if not worst > 1e-5:
+        return "solved"
+    return "non-finite solution" if worst == np.inf else f"solution violates constraints by {worst:.2e}"
+
+
+def safe_command(qp, robot, kin, ft) -> np.ndarray:
+    """QPController's fallback for a failed solve of ``qp``: damped least squares on the pose task ``ft`` (a
+    FrameTask or None) at the kinematics ``kin`` of ``robot``, clipped into the box; zero when the box or the task
+    is unusable."""
+    nv = qp.n
+    lb, ub = qp.lb, qp.ub
+    if not np.all(lb <= ub + 1e-12):
+        return np.zeros(nv)
+    v = np.zeros(nv)
+    if kin is not None and ft is not None and ft.target is not None:
+        J = ft.jacobian(robot, kin)
+        r = ft.rate(ft.error(robot, kin))
+        A = J @ J.T + 1e-2 * np.eye(J.shape[0])
+        v = J.T @ np.linalg.solve(A, r)
+        if not np.all(np.isfinite(v)):
+            v = np.zeros(nv)
+    zero_ok = np.all(lb <= 0.0) and np.all(ub >= 0.0)
+    v = np.clip(v, lb, ub)
+    if len(qp.b) or (len(qp.h) and np.any(qp.G @ v > qp.h)):
+        # rows the clip cannot honour: stand still if that is feasible, else the clipped command
+        return np.zeros(nv) if zero_ok and (not len(qp.h) or np.all(qp.h >= 0)) else v
+    return v

@@ -38,7 +38,8 @@ conditions hold with no multiplier), taken without calling the solver, as the on
 The box becomes rows once Z is not the identity (2 n rows Z u <= ub - v_k, -Z u <= v_k - lb). Each level's QP
 goes to the controller's backend (DAQP's or proxsuite's kept workspace per problem shape, warm-started). What it
 costs against the projected and weighted forms, with the pose error and manipulability it reaches: README ("Strict
-priorities") and examples/compare_hierarchies.py.
+priorities") and examples/compare_hierarchies.py. QPController's side of it is here too: the options' checks
+(:func:`strict_options`), the build of the levels (:func:`build_strict`) and their solve (:func:`solve_strict`).
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ from numba import njit
 from wbc.constraints import Constraint, ConstraintTerm
 from wbc.control.qp import QP
 from wbc.control.qp_solvers import DaqpDirect
+from wbc.control.solve_checks import finalize, verdict
 from wbc.errors import ConfigError
 from wbc.geometry.linalg import cho_solve_vec, cholesky, matmul
 from wbc.tasks import Task
@@ -104,6 +106,25 @@ def check_levels(levels) -> list[list[Task | ConstraintTerm]]:
             seen.add(id(item))
         out.append(list(level))
     return out
+
+
+def strict_options(hierarchy: str, levels, tasks, hierarchies: Sequence[str]) -> tuple:
+    """QPController's (levels, tasks) from its options: for hierarchy="strict" the checked levels
+    (:func:`check_levels`) and the tasks they hold; else (None, tasks). :class:`ConfigError` when levels are
+    missing for a strict hierarchy, given with tasks, or given for another hierarchy (``hierarchies``: the valid
+    names)."""
+    if hierarchy == "strict":
+        if levels is None:
+            raise ConfigError('hierarchy="strict" needs levels=[[...], [...], ...] (tasks and constraint terms, '
+                              "highest priority first)")
+        if tasks is not None:
+            raise ConfigError('with hierarchy="strict" the tasks are given by levels; leave tasks=None')
+        levels = check_levels(levels)
+        return levels, [t for level in levels for t in level if isinstance(t, Task)]
+    if levels is not None:
+        raise ConfigError(f'levels= is for hierarchy="strict" only (got hierarchy={hierarchy!r}); valid '
+                          f"hierarchies: {', '.join(hierarchies)}")
+    return None, tasks
 
 
 def level_rows(con: Constraint) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[str]]:
@@ -495,3 +516,69 @@ class StrictHierarchy:
             self._prev[k] = v0
             identity = identity and not shrunk
         return v0, "solved"
+
+
+def level_buffers(ctrl) -> None:
+    """A strict-hierarchy controller's own problem and per-level objective arrays, allocated once (``ctrl``: a
+    wbc.QPController with its levels and empty rows set)."""
+    nv = ctrl.robot.nv
+    ctrl._qp_strict = QP(ctrl._H, ctrl._c, ctrl._no_rows, ctrl._no_vals, ctrl._no_rows, ctrl._no_vals, np.zeros(nv),
+                         np.zeros(nv), ctrl.robot.input_names, [])
+    ctrl._level_bufs = [(np.zeros((nv, nv)), np.zeros(nv)) for _ in ctrl.levels]
+    ctrl._level_names = [tuple(type(t).__name__ for t in level) for level in ctrl.levels]
+
+
+def build_strict(ctrl, q: np.ndarray) -> QP:
+    """The strict hierarchy's problem of a wbc.QPController ``ctrl`` at q: its hard rows, and each level's objective
+    (its tasks' sum, plus the least-squares form ||A v - b||^2 of its terms' equality rows) and soft inequality
+    rows (its terms' rows and bounds, :func:`level_rows`)."""
+    robot = ctrl.robot
+    kin = robot.kinematics(robot.check_q(q))
+    ctrl._kin = kin
+    ctrl._metric_diag = None
+    qp = ctrl._qp_strict
+    ctrl._hard_rows(kin, qp)
+    built = []
+    for items, (H, c), names in zip(ctrl.levels, ctrl._level_bufs, ctrl._level_names, strict=True):
+        H.fill(0.0)
+        c.fill(0.0)
+        Gs, hs, labels = [], [], []
+        for item in items:
+            if isinstance(item, Task):
+                item.accumulate(robot, kin, H, c)
+                continue
+            con = item.compute(robot, kin, ctrl._ctx)
+            if con.inactive:
+                continue
+            G, h, A, b, lab = level_rows(con)
+            if len(b):
+                H += A.T @ A
+                c -= A.T @ b
+            if len(h):
+                Gs.append(G)
+                hs.append(h)
+                labels += lab
+        G = np.vstack(Gs) if Gs else ctrl._no_rows
+        h = np.concatenate(hs) if hs else ctrl._no_vals
+        built.append(Level(H, c, G, h, names, labels))
+    qp.H, qp.c = built[0].H, built[0].c
+    qp.levels = built
+    ctrl.last_ratio = 0.0
+    ctrl._interior = False
+    ctrl.last_qp = qp
+    return qp
+
+
+def solve_strict(ctrl, qp: QP) -> tuple[np.ndarray, str]:
+    """A wbc.QPController's solve of a strict hierarchy's problem: the levels in turn (``ctrl.strict_solver``,
+    made on first use), then the checks of the one-QP forms; returns (v, status), the caller's to fall back on.
+    Sets ``last_stages`` to the QPs solved."""
+    if ctrl.strict_solver is None:
+        ctrl.strict_solver = StrictHierarchy(ctrl.backend)
+    v, status = ctrl.strict_solver.solve(qp)
+    ctrl.last_shortcut = False
+    ctrl.last_stages = ctrl.strict_solver.solves
+    if status == "solved":
+        worst, _ = finalize(qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, v, ctrl.last_v, 1e-9)
+        status = verdict(worst)
+    return v, status

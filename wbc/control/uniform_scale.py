@@ -47,3 +47,20 @@ def uniform_scale(H: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray, 
         for i in range(n):
             c[i] /= ratio
     return ratio
+
+
+def scaled_minimiser(H: np.ndarray, c: np.ndarray, cp: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+                     v_max: np.ndarray, work: tuple, m: np.ndarray, apply: bool) -> float:
+    """QPController's modular build through :func:`uniform_scale` (``work``: its Hf, Lf, x, idx): the ratio, c and
+    the primary objective's linear term ``cp`` divided by it when ``apply`` and it is above 1, and the (scaled)
+    unconstrained minimiser written into ``m`` (n,) on the free inputs, zero on the others (left alone when the
+    ratio is 0)."""
+    ratio = uniform_scale(H, c, lb, ub, v_max, *work, apply)
+    if apply and ratio > 1.0:
+        cp /= ratio
+    if ratio > 0.0:
+        x, idx = work[2], work[3]
+        nf = int(np.count_nonzero(lb < ub))
+        m.fill(0.0)
+        m[idx[:nf]] = x[:nf] / (max(ratio, 1.0) if apply else 1.0)
+    return ratio
