@@ -5,7 +5,8 @@ fx = fy (square pixels), principal point (W/2 - 0.5, H/2 - 0.5); camera frames i
 z forward), i.e. MuJoCo's ``cam_xmat @ diag(1, -1, -1)``.
 
 Rendering (:class:`CameraRenderer`): one GL context per camera, made once and kept. The backend is the one mujoco chose
-at import (``MUJOCO_GL``, which this module defaults to ``egl``) through ``mujoco.Renderer``; when that cannot work
+at import (``MUJOCO_GL``, which this module defaults to ``egl``), through its ``GLContext`` as ``mujoco.Renderer``
+uses it; when that cannot work
 (GLFW without a display, or a backend that failed) an EGL context of our own, then an OSMesa one. OSMesa works
 in-process only while neither PyOpenGL nor libEGL has been loaded: PyOpenGL fixes its platform (``PYOPENGL_PLATFORM``)
 at its first import, and MuJoCo binds its GL functions once per process, through ``eglGetProcAddress`` whenever libEGL
@@ -19,18 +20,17 @@ pixel-identical to MuJoCo's default drawing; without it only polygon silhouettes
 not the tags' corners, which are texture features (the same to 0.01 px). The trimmed drawing is several times faster
 than the default one (see README).
 
-Degradation (:func:`degrade`): out = round(clip(contrast (G * img - 127.5) + 127.5 + noise_sigma n, 0, 255)), G a
-Gaussian blur, n per-pixel standard normal noise (:func:`gaussian_noise`: a quantile table indexed by 16-bit uniform
-draws).
+Each render reads the pixels into the renderer's own buffer (GL's rows run bottom-up); a clean image is a copy of it
+turned the right way up, a degraded one is degraded straight from it (:mod:`wbc.sim.degradation`, re-exported here:
+:func:`degrade`, :func:`gaussian_noise`, :class:`ImageDegrader`: out = round(clip(contrast (G * img - 127.5) + 127.5 +
+noise_sigma n, 0, 255)), G a Gaussian blur, n per-pixel standard normal noise).
 """
 
 from __future__ import annotations
 
 import ctypes
-import functools
 import math
 import os
-import statistics
 import sys
 from dataclasses import dataclass
 
@@ -38,6 +38,7 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
+from wbc.sim.degradation import ImageDegrader, degradation_params, degrade, gaussian_noise  # noqa: E402, F401
 
 from wbc.errors import ConfigError  # noqa: E402
 from wbc.geometry.validation import finite, positive  # noqa: E402
@@ -52,7 +53,6 @@ CAMERA_GEOM_GROUPS = (0, 1)
 DEFAULT_DEGRADATION: tuple[float, float, float] = (0.2, 0.8, 17.0)
 
 _OPENCV_FROM_MUJOCO = np.diag([1.0, -1.0, -1.0])
-_NOISE_LEVELS = 1 << 16
 
 
 # ---------------------------------------------------------------------------------------------------- camera model
@@ -173,8 +173,10 @@ def stereo_camera_model(model: mujoco.MjModel, left: str = "left", right: str = 
 
 # ---------------------------------------------------------------------------------------------------- GL backends
 class _ContextRenderer:
-    """The part of ``mujoco.Renderer`` :class:`CameraRenderer` uses (``scene``, ``render()``, ``close()``), over a GL
-    context of our own (``context_cls``: ``mujoco.egl.GLContext`` or ``mujoco.osmesa.GLContext``)."""
+    """The renderer :class:`CameraRenderer` draws with (``scene``, ``render()``, ``render_raw()``, ``close()``): a GL
+    context (``context_cls``: the ``GLContext`` of mujoco's chosen backend, ``mujoco.egl.GLContext`` or
+    ``mujoco.osmesa.GLContext``), a MuJoCo render context on its offscreen buffer, and one preallocated pixel
+    buffer."""
 
     def __init__(self, model: mujoco.MjModel, height: int, width: int, context_cls, max_geom: int) -> None:
         self._ctx = context_cls(width, height)
@@ -190,11 +192,17 @@ class _ContextRenderer:
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._buf = np.empty((height, width, 3), dtype=np.uint8)
 
-    def render(self) -> np.ndarray:
+    def render_raw(self) -> np.ndarray:
+        """The scene drawn and read into the renderer's own (H, W, 3) uint8 buffer, as GL reads it: rows bottom-up.
+        The buffer is overwritten by the next render."""
         self._ctx.make_current()
         mujoco.mjr_render(self._rect, self.scene, self._con)
         mujoco.mjr_readPixels(self._buf, None, self._rect, self._con)
-        return np.flipud(self._buf).copy()       # GL's rows run bottom-up
+        return self._buf
+
+    def render(self) -> np.ndarray:
+        """The scene drawn, as a new (H, W, 3) uint8 image the right way up."""
+        return np.ascontiguousarray(self.render_raw()[::-1])
 
     def close(self) -> None:
         if self._con is not None:
@@ -225,7 +233,10 @@ def _mujoco_backend() -> str:
 
 
 def _mujoco_renderer(model: mujoco.MjModel, height: int, width: int, max_geom: int):
-    return mujoco.Renderer(model, height, width, max_geom=max_geom, font_scale=mujoco.mjtFontScale.mjFONTSCALE_50)
+    """A renderer over the GL context class of the backend mujoco chose at import (what ``mujoco.Renderer`` uses)."""
+    from mujoco import gl_context
+
+    return _ContextRenderer(model, height, width, gl_context.GLContext, max_geom)
 
 
 def _egl_renderer(model: mujoco.MjModel, height: int, width: int, max_geom: int):
@@ -360,10 +371,15 @@ class CameraRenderer:
 
     def render(self, data: mujoco.MjData) -> np.ndarray:
         """(H, W, 3) uint8 RGB image (a new array) of the camera in ``data`` (its kinematics must be current)."""
+        return np.ascontiguousarray(self.render_raw(data)[::-1])
+
+    def render_raw(self, data: mujoco.MjData) -> np.ndarray:
+        """The camera's image of ``data`` as GL reads it, rows bottom-up: the renderer's own (H, W, 3) uint8 buffer,
+        overwritten by the next render (copy it, or degrade it with ``flip=True``, before that)."""
         if self._renderer is None:
             raise ConfigError(f"the renderer of camera {self.camera!r} was closed")
         mujoco.mjv_updateScene(self.model, data, self._option, None, self._cam, self._catmask, self._renderer.scene)
-        return self._renderer.render()
+        return self._renderer.render_raw()
 
     def close(self) -> None:
         """Free the GL context (further renders raise; make a new renderer instead)."""
@@ -377,8 +393,8 @@ class CameraRenderer:
 
     @property
     def context(self):
-        """The renderer over this camera's own GL context (``mujoco.Renderer`` or its EGL / OSMesa stand-in), or None
-        once closed."""
+        """The renderer over this camera's own GL context (mujoco's chosen backend, EGL or OSMesa), or None once
+        closed."""
         return self._renderer
 
     def __enter__(self) -> CameraRenderer:
@@ -386,56 +402,6 @@ class CameraRenderer:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-# ---------------------------------------------------------------------------------------------------- degradation
-@functools.cache
-def _normal_table() -> np.ndarray:
-    """(65536,) float32 standard normal quantiles at (k + 0.5) / 65536, scaled to unit variance exactly."""
-    inv = statistics.NormalDist().inv_cdf
-    t = np.array([inv((k + 0.5) / _NOISE_LEVELS) for k in range(_NOISE_LEVELS)])
-    t /= np.sqrt(np.mean(t * t))
-    t = t.astype(np.float32)
-    t.setflags(write=False)
-    return t
-
-
-def gaussian_noise(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
-    """float32 standard normal noise of ``shape`` drawn from ``rng``: one 16-bit uniform integer per value mapped
-    through the normal quantile table (65536 equiprobable levels, tails cut at 4.3 sigma, unit variance). About 3x
-    faster than ``rng.standard_normal(dtype=float32)``, and as good for 8-bit pixel noise."""
-    idx = rng.integers(0, _NOISE_LEVELS, size=shape, dtype=np.uint16)
-    return _normal_table().take(idx)
-
-
-def _degradation_params(contrast: float, blur_sigma: float, noise_sigma: float) -> tuple[float, float, float]:
-    return (positive("contrast", contrast, allow_zero=True), positive("blur_sigma", blur_sigma, allow_zero=True),
-            positive("noise_sigma", noise_sigma, allow_zero=True))
-
-
-def degrade(img: np.ndarray, contrast: float, blur_sigma: float, noise_sigma: float,
-            rng: np.random.Generator | None) -> np.ndarray:
-    """A degraded copy of a uint8 image (NOTES: what makes clean renders behave like the real cameras):
-    out = round(clip(contrast (G * img - 127.5) + 127.5 + noise_sigma n, 0, 255)), with G a Gaussian blur of
-    ``blur_sigma`` [px] (0: none; reflected borders), ``contrast`` [-] the scale about mid-grey, and n standard normal
-    pixel noise (per channel, :func:`gaussian_noise`) of ``noise_sigma`` [grey levels] from ``rng`` (which may be None
-    only when ``noise_sigma`` is 0). Computed in float32."""
-    import cv2
-
-    contrast, blur_sigma, noise_sigma = _degradation_params(contrast, blur_sigma, noise_sigma)
-    a = np.asarray(img)
-    if a.dtype != np.uint8 or a.ndim not in (2, 3) or a.size == 0:
-        raise ConfigError(f"img must be a non-empty (H, W) or (H, W, C) uint8 image; got {a.dtype} {a.shape}")
-    if noise_sigma > 0.0 and not isinstance(rng, np.random.Generator):
-        raise ConfigError(f"pixel noise needs a numpy.random.Generator; got {type(rng).__name__}")
-    f = a.astype(np.float32)
-    if blur_sigma > 0.0:
-        f = cv2.GaussianBlur(f, (0, 0), blur_sigma, borderType=cv2.BORDER_REFLECT_101)
-    n = gaussian_noise(rng, f.shape) if noise_sigma > 0.0 else f
-    # contrast f + noise_sigma n + offset, rounded and saturated to uint8 in one pass
-    out = cv2.addWeighted(f, contrast, n, noise_sigma if noise_sigma > 0.0 else 0.0, 127.5 * (1.0 - contrast),
-                          dtype=cv2.CV_8U)
-    return out.reshape(a.shape)
 
 
 # ---------------------------------------------------------------------------------------------------- the pair
@@ -457,8 +423,10 @@ class StereoCameras:
             except (TypeError, ValueError):
                 raise ConfigError("degradation must be (contrast, blur sigma [px], noise sigma [grey levels]) or "
                                   f"None; got {degradation!r}") from None
-            degradation = _degradation_params(c, b, n)
+            degradation = degradation_params(c, b, n)
         self.degradation = degradation
+        # one degrader per camera (each keeps its own blurred-image buffer)
+        self._degraders = None if degradation is None else (ImageDegrader(*degradation), ImageDegrader(*degradation))
         self.model = model
         self.names = (str(left), str(right))
         self.camera_model = stereo_camera_model(model, left, right)
@@ -483,12 +451,10 @@ class StereoCameras:
                 raise
             self._renderers = (left, right)
         rng = self.rng if rng is None else rng
-        out = []
-        for r in self._renderers:
-            img = r.render(data)
-            if self.degradation is not None:
-                img = degrade(img, *self.degradation, rng)
-            out.append(img)
+        if self._degraders is None:
+            return self._renderers[0].render(data), self._renderers[1].render(data)
+        # each image degraded straight from the renderer's bottom-up buffer (turned the right way up on the way)
+        out = [d(r.render_raw(data), rng, flip=True) for r, d in zip(self._renderers, self._degraders, strict=True)]
         return out[0], out[1]
 
     def close(self) -> None:

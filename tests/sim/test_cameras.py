@@ -144,6 +144,29 @@ def test_degrade_matches_the_reference_formula_and_is_seeded():
     assert not np.array_equal(C.degrade(img, 0.4, 1.5, 5.0, rng), C.degrade(img, 0.4, 1.5, 5.0, rng))
 
 
+def test_degrade_draws_gaussian_noise_and_a_degrader_turns_gl_rows_the_right_way_up():
+    img = np.random.default_rng(3).integers(0, 256, (48, 64, 3), dtype=np.uint8)
+    clean = cv2.GaussianBlur(img.astype(np.float32), (0, 0), 1.5, borderType=cv2.BORDER_REFLECT_101)
+    # the noise of a degraded image is gaussian_noise's, drawn from the same state
+    n = C.gaussian_noise(np.random.default_rng(11), img.shape)
+    ref = np.clip(0.4 * (clean - 127.5) + 127.5 + 5.0 * n, 0, 255)
+    out = C.degrade(img, 0.4, 1.5, 5.0, np.random.default_rng(11)).astype(float)
+    assert np.abs(out - ref).max() <= 0.51
+    assert np.std(out - np.clip(0.4 * (clean - 127.5) + 127.5, 0, 255)) > 4.0      # the noise is there
+    # a degrader fed GL's bottom-up rows with flip=True gives the image the right way up, with the same draws; it
+    # keeps its buffer between images and returns a new array each time
+    deg = C.ImageDegrader(0.4, 1.5, 5.0)
+    up = deg(np.ascontiguousarray(img[::-1]), np.random.default_rng(11), flip=True)
+    again = deg(np.ascontiguousarray(img[::-1]), np.random.default_rng(11), flip=True)
+    assert up is not again and np.array_equal(up, again)
+    assert np.abs(up.astype(int) - out).max() <= 1 and np.mean(up == out) > 0.999
+    # a grey image and a non-contiguous view work too
+    grey = np.ascontiguousarray(img[..., 0])
+    assert deg(grey, np.random.default_rng(1)).shape == grey.shape
+    assert np.array_equal(C.degrade(img[:, ::2], 0.4, 0.0, 0.0, None),
+                          C.degrade(np.ascontiguousarray(img[:, ::2]), 0.4, 0.0, 0.0, None))
+
+
 def test_degrade_validates_its_input():
     img = np.zeros((8, 8, 3), np.uint8)
     rng = np.random.default_rng(0)
