@@ -17,6 +17,9 @@ from wbc.perception.triangulation import undistort_px
 #: Cells across a 36h11 tag's black square.
 _CELLS = 8
 _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 0.01)
+#: each corner's next and previous corner (TL, TR, BR, BL order)
+_NEXT = np.array([1, 2, 3, 0])
+_PREV = np.array([3, 0, 1, 2])
 
 
 def refine_subpix_adaptive(gray: np.ndarray, corners: np.ndarray) -> np.ndarray:
@@ -46,7 +49,8 @@ def refine_edge_lines(gray: np.ndarray, corners: np.ndarray, camera: tuple[np.nd
     than max(2 px, one cell) or an edge has too few samples.
     """
     c0 = np.asarray(corners, dtype=np.float64)
-    cell = quad_side_px(c0) / _CELLS
+    side = quad_side_px(c0)
+    cell = side / _CELLS
     r = float(np.clip(cell, 2.0, 6.0))
     h, w = gray.shape
     lo = np.maximum(np.floor(c0.min(axis=0) - r - 3.0).astype(int), 0)
@@ -56,14 +60,14 @@ def refine_edge_lines(gray: np.ndarray, corners: np.ndarray, camera: tuple[np.nd
     patch = gray[lo[1]:hi[1], lo[0]:hi[0]].astype(np.float32)
     distorted = camera is not None and bool(np.any(camera[1]))
     s = np.arange(-r, r + 1e-9, step_px)
-    m = int(np.clip(quad_side_px(c0), 6, 400))
+    m = int(np.clip(side, 6, 400))
     t = np.linspace(0.12, 0.88, m)
     c = c0.copy()
     for _ in range(iterations):
-        a, b = c, np.roll(c, -1, axis=0)                                  # edge k: a[k] -> b[k]
-        e = (b - a) / np.linalg.norm(b - a, axis=1, keepdims=True)
+        a, b = c, c[_NEXT]                                                # edge k: a[k] -> b[k]
+        e = (b - a) / np.sqrt(((b - a) ** 2).sum(axis=1))[:, None]
         n = np.column_stack([e[:, 1], -e[:, 0]])
-        n *= np.sign(np.einsum("ij,ij->i", (a + b) / 2.0 - c.mean(axis=0), n))[:, None]   # outward
+        n *= np.sign((((a + b) / 2.0 - c.mean(axis=0)) * n).sum(axis=1))[:, None]   # outward
         base = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]      # (4, m, 2)
         pts = base[:, :, None, :] + s[None, None, :, None] * n[:, None, None, :]   # (4, m, ns, 2)
         prof = cv2.remap(patch, (pts[..., 0] - lo[0]).reshape(4 * m, -1).astype(np.float32),
@@ -78,30 +82,31 @@ def refine_edge_lines(gray: np.ndarray, corners: np.ndarray, camera: tuple[np.nd
             K, dist = camera
             q = undistort_px(q, K, dist)
         q, weight = q.reshape(4, m, 2), weight.reshape(4, m)
-        lines = []
-        for k in range(4):
-            ok = weight[k] > 0.3 * np.median(weight[k])
-            if np.count_nonzero(ok) < 3:
-                return c0.copy()
-            qk, wk = q[k, ok], weight[k, ok]
-            q0 = wk @ qk / wk.sum()
-            d = qk - q0
-            direction = np.linalg.eigh((d * wk[:, None]).T @ d)[1][:, 1]
-            lines.append((q0, direction))
-        new = np.empty_like(c)
-        for k in range(4):
-            (p1, d1), (p2, d2) = lines[k - 1], lines[k]
-            A = np.column_stack([d1, -d2])
-            if abs(np.linalg.det(A)) < 1e-6:
-                return c0.copy()
-            new[k] = p1 + np.linalg.solve(A, p2 - p1)[0] * d1
+        # per edge, the samples weighing more than 30 % of the edge's median; a weighted total-least-squares line
+        # through them: the centroid q0 and the major axis of the weighted scatter (closed form of the 2x2 case)
+        wk = np.where(weight > 0.3 * np.median(weight, axis=1, keepdims=True), weight, 0.0)
+        if np.any(np.count_nonzero(wk, axis=1) < 3):
+            return c0.copy()
+        q0 = np.einsum("km,kmi->ki", wk, q) / wk.sum(axis=1)[:, None]
+        d = q - q0[:, None, :]
+        dx, dy = d[..., 0], d[..., 1]
+        sxx, syy, sxy = ((wk * dx * dx).sum(axis=1), (wk * dy * dy).sum(axis=1), (wk * dx * dy).sum(axis=1))
+        angle = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+        direction = np.column_stack([np.cos(angle), np.sin(angle)])
+        # corner k where the lines of edges k-1 and k meet: p1 + u d1 = p2 + v d2, u = (r x d2) / (d1 x d2)
+        p1, d1, p2, d2 = q0[_PREV], direction[_PREV], q0, direction
+        cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+        if np.any(np.abs(cross) < 1e-6):
+            return c0.copy()
+        rr = p2 - p1
+        new = p1 + ((rr[:, 0] * d2[:, 1] - rr[:, 1] * d2[:, 0]) / cross)[:, None] * d1
         if distorted:
             K, dist = camera
             xy = np.column_stack([(new - K[:2, 2]) @ np.linalg.inv(K[:2, :2]).T, np.ones(4)])
             new = cv2.projectPoints(xy, np.zeros(3), np.zeros(3), K, dist)[0].reshape(4, 2)
-        if np.max(np.linalg.norm(new - c0, axis=1)) > max(2.0, cell):
+        if np.max(np.sqrt(((new - c0) ** 2).sum(axis=1))) > max(2.0, cell):
             return c0.copy()
-        done = np.max(np.linalg.norm(new - c, axis=1)) < 0.01
+        done = np.max(np.sqrt(((new - c) ** 2).sum(axis=1))) < 0.01
         c = new
         if done:
             break
