@@ -245,6 +245,16 @@ def test_wrist_in_board_frame_from_two_tags(pipe, docking):
     assert board_only.status == "wrist tag not seen"
     back = pipe.process(left, right, stamp=0.8, hint=board_only)
     assert back.ok and pipe.detector.last_search == "full"
+    # unless told not to search for missing tags: then only the board's windows are searched (a tracker's frames
+    # between its searches for missing tags), and the board is measured as before
+    tracked = pipe.process(left, right, stamp=0.9, hint=board_only, search_missing=False)
+    assert pipe.detector.last_search == "window" and tracked.status == "wrist tag not seen"
+    assert np.allclose(tracked.tags["board"].T_left_tag, back.tags["board"].T_left_tag, atol=1e-3)
+    # a hint that saw no tag in an image gets that image searched whole all the same
+    nothing = pipe.process(*stereo([]), stamp=1.0)
+    assert nothing.status == "no tag seen"
+    assert pipe.process(left, right, stamp=1.1, hint=nothing, search_missing=False).ok
+    assert pipe.detector.last_search == "full"
 
 
 @pytest.mark.parametrize(("x", "seen_by"), [(-0.55, "left"), (0.62, "right")])

@@ -3,8 +3,9 @@
 :class:`VisionTracker` asks the robot for a stereo frame at ``rate`` [Hz] (the camera's 15 Hz while a visual servo needs
 it, :data:`MONITOR_RATE` otherwise: keeping tags in view needs no more, and a rendered frame is costly to compute:
 README, "Stereo vision"), runs :class:`wbc.perception.StereoTagPipeline` on it (``mode`` "render": the images through
-the tag detector; "project": the robot's on-board corner detector, :meth:`RobotInterface.camera_tag_corners`) and keeps
-the latest reading, stamped with the frame's capture time (:meth:`RobotInterface.camera_capture_time`: the
+the tag detector, searched around the tags the last reading saw, and in whole while it misses one at least every
+:data:`REACQUIRE_S`; "project": the robot's on-board corner detector, :meth:`RobotInterface.camera_tag_corners`) and
+keeps the latest reading, stamped with the frame's capture time (:meth:`RobotInterface.camera_capture_time`: the
 request's time less the camera's latency), and the last :data:`HISTORY` of them (``history``,
 oldest first). The robot hands back the same frame object when no new frame came (a dropped frame): that gives no new
 reading. Poses are reported in the base frame through the head's kinematics at the head angles read when the frame
@@ -35,6 +36,9 @@ MONITOR_RATE = 5.0
 HISTORY = 32
 #: how long [s] the head angles are kept, to look up those at a frame's capture time
 HEAD_HISTORY_S = 0.5
+#: rendered mode: while the last reading misses a tag, the whole images are searched for it at least this often [s]
+#: (the frames between are searched only around the tags it saw: a tag coming into view is seen up to this late)
+REACQUIRE_S = 0.4
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,7 @@ class VisionTracker:
         self._last_t = -np.inf
         self._last_frame = None
         self._hint: StereoReading | None = None
+        self._searched = -np.inf                      # when the images were last searched for missing tags [s]
         self._head: deque[tuple[float, tuple[float, float]]] = deque()
 
     @property
@@ -104,6 +109,7 @@ class VisionTracker:
         self.history.clear()
         self._last_t = -np.inf
         self._hint = None
+        self._searched = -np.inf
         self._last_frame = None
         self._head.clear()
 
@@ -139,7 +145,10 @@ class VisionTracker:
         if self.mode == "project":
             reading = self.pipeline.process_corners(left, right, stamp)
         else:
-            reading = self.pipeline.process(left, right, stamp, hint=self._hint)
+            search = stamp >= self._searched + REACQUIRE_S - 1e-9
+            reading = self.pipeline.process(left, right, stamp, hint=self._hint, search_missing=search)
+            if search:
+                self._searched = stamp
         self._hint = reading
         T_bl = self.geometry.T_base_left(pan, tilt)
         b, w = reading.tags[self.pipeline.board], reading.tags[self.pipeline.wrist]
@@ -151,4 +160,4 @@ class VisionTracker:
         return view
 
 
-__all__ = ["MONITOR_RATE", "SERVO_RATE", "VISION_MODES", "TagView", "VisionTracker"]
+__all__ = ["MONITOR_RATE", "REACQUIRE_S", "SERVO_RATE", "VISION_MODES", "TagView", "VisionTracker"]

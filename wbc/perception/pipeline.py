@@ -77,14 +77,16 @@ class StereoTagPipeline:
         self.max_reprojection_px = float(max_reprojection_px)
 
     def process(self, left: np.ndarray, right: np.ndarray, stamp: float,
-                hint: StereoReading | None = None) -> StereoReading:
+                hint: StereoReading | None = None, search_missing: bool = True) -> StereoReading:
         """Detect the tags in the ``left`` and ``right`` images (uint8 (H, W) or (H, W, 3) RGB of the calibration's
         size) taken at ``stamp`` [s] and return the :class:`StereoReading`.
 
-        ``hint``: an earlier reading whose corners bound the search: an image in which the hint saw every fiducial
-        is searched in windows around them (and in full if a window misses); an image in which it missed one is
-        searched in full, so that tag is found when it comes back. The hint only speeds the search up: no pose or
-        corner of it is carried into the new reading.
+        ``hint``: an earlier reading whose corners bound the search: each image is searched in windows around the
+        tags the hint saw in it (and in full if a window misses its tag); an image in which the hint saw no tag is
+        searched in full. ``search_missing``: an image in which the hint missed some fiducial is searched in full, so
+        that tag is found when it comes back (True, the default), or only in the windows of the tags it saw (False:
+        a tag that comes into view is not looked for; a tracker passes True now and then). The hint only speeds the
+        search up: no pose or corner of it is carried into the new reading.
         """
         size = self.calibration.image_size
         check_image(left, size, "left image")
@@ -93,10 +95,8 @@ class StereoTagPipeline:
         if hint is not None:
             if not isinstance(hint, StereoReading):
                 raise PerceptionError(f"hint must be a StereoReading or None; got {type(hint).__name__}")
-            if all(o.seen_left for o in hint.tags.values()):
-                hl = {o.tag_id: o.corners_left for o in hint.tags.values()}
-            if all(o.seen_right for o in hint.tags.values()):
-                hr = {o.tag_id: o.corners_right for o in hint.tags.values()}
+            hl = _windows_of(hint, "corners_left", bool(search_missing))
+            hr = _windows_of(hint, "corners_right", bool(search_missing))
         cal = self.calibration
         corners_left = self.detector.detect(left, hl, (cal.K_left, cal.dist_left))
         corners_right = self.detector.detect(right, hr, (cal.K_right, cal.dist_right))
@@ -133,6 +133,16 @@ class StereoTagPipeline:
     def __repr__(self) -> str:
         tags = ", ".join(f"{f.name}:{f.tag_id}" for f in self.fiducials)
         return f"StereoTagPipeline([{tags}], board={self.board!r}, wrist={self.wrist!r}, {self.detector!r})"
+
+
+def _windows_of(hint: StereoReading, side: str, search_missing: bool) -> dict[int, np.ndarray] | None:
+    """The detector's ``roi_hint`` for one image ({tag id: corners} of the tags the hint saw there, ``side`` the
+    observation's corners attribute), or None (search the whole image) when it saw none there, or missed one and
+    ``search_missing``."""
+    seen = {o.tag_id: c for o in hint.tags.values() if (c := getattr(o, side)) is not None}
+    if not seen or (search_missing and len(seen) < len(hint.tags)):
+        return None
+    return seen
 
 
 def _checked_corners(corners: Mapping[int, np.ndarray], name: str) -> dict[int, np.ndarray]:
