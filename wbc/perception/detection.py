@@ -107,6 +107,12 @@ class TagDetector:
         params.cornerRefinementMethod = _ARUCO_REFINE[refinement]
         dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
         self._detector = cv2.aruco.ArucoDetector(dictionary, params)
+        self._params = params
+        # the detector's smallest candidate perimeter is a fraction of the searched image's larger side: a window is
+        # searched with the fraction that gives the whole image's smallest perimeter in pixels (else a small window
+        # would weigh every speck of noise as a candidate: slower, and not what the whole image finds)
+        self._perimeter_rate = float(params.minMarkerPerimeterRate)
+        self._rate_in_use = self._perimeter_rate
         self._wanted = frozenset(ids)
 
     # ------------------------------------------------------------------ detection
@@ -130,7 +136,7 @@ class TagDetector:
             found: dict[int, np.ndarray] = {}
             for x0, y0, x1, y1 in boxes:
                 crop = _gray(np.ascontiguousarray(image[y0:y1, x0:x1]))
-                for tag_id, c in self._detect_gray(crop, camera, (x0, y0)).items():
+                for tag_id, c in self._detect_gray(crop, camera, (x0, y0), max(image.shape[:2])).items():
                     _keep_larger(found, tag_id, c)
             hinted = {i for i, c in roi_hint.items() if c is not None and i in self._wanted}
             if hinted <= found.keys():
@@ -142,9 +148,15 @@ class TagDetector:
         return self._detect_gray(_gray(image), camera)
 
     def _detect_gray(self, gray: np.ndarray, camera: tuple[np.ndarray, np.ndarray] | None = None,
-                     origin: tuple[int, int] = (0, 0)) -> dict[int, np.ndarray]:
-        """Detect and refine in ``gray``, a window of the image whose top-left pixel is ``origin`` (x0, y0) [px];
-        the corners returned are in full-image pixels."""
+                     origin: tuple[int, int] = (0, 0), full_side: int | None = None) -> dict[int, np.ndarray]:
+        """Detect and refine in ``gray``, a window of the image whose top-left pixel is ``origin`` (x0, y0) [px] and
+        whose larger side is ``full_side`` [px] (None: ``gray`` is the whole image); the corners returned are in
+        full-image pixels."""
+        rate = self._perimeter_rate * (1.0 if full_side is None else full_side / max(gray.shape))
+        if rate != self._rate_in_use:
+            self._params.minMarkerPerimeterRate = rate
+            self._detector.setDetectorParameters(self._params)
+            self._rate_in_use = rate
         corners, ids, _ = self._detector.detectMarkers(gray)
         out: dict[int, np.ndarray] = {}
         if ids is None:
