@@ -1,20 +1,25 @@
-"""Speed of the stereo fiducial vision (issue 8 item 7): median and 99th percentile per stage.
+"""Speed of the stereo fiducial vision (issue 8 item 7, issue 22 item 2): median and 99th percentile per stage.
 
 The campaign case: the board tag 1.5 m in front of the stereo pair (the docking distance) and the wrist tag held
 0.6 m away in the lower right of the view, both in view, each frame jittered a little (as ``wbc vision`` does:
 3 mm, 1 deg), through :class:`wbc.sim.VisionRig` and :class:`wbc.perception.StereoTagPipeline`.
 
-Rendered mode, per stereo frame: ``render`` (both images, no degradation), ``degrade`` (both), ``detect_full``
+Rendered mode, per stereo frame: ``render`` (both images read from GL, bottom-up, no degradation), ``degrade`` (both,
+:class:`wbc.sim.cameras.ImageDegrader` from the GL buffers, as the plant does), ``detect_full``
 (both images searched whole), ``detect_window`` (both, in windows around the previous reading's corners: tracking),
 ``triangulate`` and ``fit`` (both tags), and ``total`` (one stereo frame end to end as the robot runs it: capture,
-then :meth:`StereoTagPipeline.process` hinted by the previous reading) and ``total_full`` (the same without a hint).
-Projection mode: ``project`` (:meth:`wbc.sim.tag_projection.TagProjector.observe`: projection, visibility,
-detection draws and noise for both tags), ``process_corners`` and ``total``.
+then :meth:`StereoTagPipeline.process` hinted by the previous reading) and ``total_full`` (the same without a hint);
+``total_cpu`` is ``total``'s processor time (this process, all its threads, GL's included), which a loaded machine
+inflates less than the wall time. Projection mode: ``project`` (:meth:`wbc.sim.tag_projection.TagProjector.observe`:
+projection, visibility, detection draws and noise for both tags), ``process_corners`` and ``total``.
 
-Targets: a rendered stereo frame with detection, triangulation and fit in at most 120 ms; the projection mode in at
-most 0.5 ms per stereo frame. The machine is shared (2 cores) and its speed varies from run to run by up to 1.5x
-even when idle, so each mode runs ``--repeat`` times (3): the figures are over all runs' frames, and the target is
-judged on the median of the runs' medians (listed as ``run_medians_ms``). The load average at the start is recorded.
+Targets (issue 22): a rendered stereo frame with detection, triangulation and fit in at most 60 ms; the projection
+mode in at most 0.3 ms per stereo frame. The machine is shared (2 cores) and its speed varies from run to run by up to
+1.5x even when idle, so each mode runs ``--repeat`` times (3): the figures are over all runs' frames, and the target is
+judged on the median of the runs' medians (listed as ``run_medians_ms``). The load average at the start and the end
+is recorded. The tables set the figures of the pipeline before issue 22 (:data:`BEFORE`, committed at ba2babb on this
+machine: a float round trip per degraded image, the floor in MuJoCo's 200 x 200 cells, a window searched with the
+window's own smallest candidate) beside this run's; that code is gone, so they are not from this run.
 
 Run: python examples/benchmark_vision.py [--quick] [--frames N] [--projection-frames N] [--repeat R] [--seed S]
                                          [--out DIR]
@@ -33,7 +38,7 @@ import time
 
 import cv2
 import numpy as np
-from wbc.sim.cameras import StereoCameras, degrade
+from wbc.sim.cameras import ImageDegrader, StereoCameras
 from wbc.sim.tag_projection import TagProjector
 from wbc.sim.vision_rig import VisionRig
 
@@ -46,10 +51,17 @@ BOARD_DISTANCE = 1.5
 WRIST_VIEW = (0.6, 0.0, (0.2, -0.15))
 #: per-frame jitter (standard deviations): distance [m], shift in the view [m], turn [deg]
 JITTER = (3e-3, 3e-3, 1.0)
-TARGET_RENDERED_MS = 120.0
-TARGET_PROJECTION_MS = 0.5
-RENDERED_STAGES = ("render", "degrade", "detect_full", "detect_window", "triangulate", "fit", "total", "total_full")
+TARGET_RENDERED_MS = 60.0
+TARGET_PROJECTION_MS = 0.3
+RENDERED_STAGES = ("render", "degrade", "detect_full", "detect_window", "triangulate", "fit", "total", "total_full",
+                   "total_cpu")
 PROJECTION_STAGES = ("project", "process_corners", "total")
+#: the figures before issue 22 item 2 (examples/results/benchmark_vision.json at commit ba2babb): (median, p99) [ms]
+BEFORE = {"commit": "ba2babb",
+          "rendered": {"render": (40.279, 60.622), "degrade": (41.352, 67.062), "detect_full": (83.246, 141.590),
+                       "detect_window": (28.671, 52.519), "triangulate": (0.187, 0.386), "fit": (0.267, 0.601),
+                       "total": (116.531, 164.034), "total_full": (167.409, 233.889)},
+          "projection": {"project": (0.180, 0.410), "process_corners": (0.238, 0.519), "total": (0.443, 0.858)}}
 
 
 def _stats(runs: list[list[float]]) -> dict:
@@ -91,22 +103,29 @@ def bench_rendered(frames: int, seed: int) -> dict:
         cal, pipe = _pipeline(rig)
         det = pipe.detector
         cams = ((cal.K_left, cal.dist_left), (cal.K_right, cal.dist_right))
+        degraders = [ImageDegrader(*degradation) for _ in range(2)] if degradation is not None else None
         with StereoCameras(rig.model, degradation=None) as clean:
             clean.capture(rig.data)                                    # GL contexts
+            renderers = clean.renderers
             rig.capture()
             hint = pipe.process(*rig.capture(), 0.0)
             if not hint.ok:
                 raise SystemExit(f"the benchmark scene is not seen as expected: {hint.status}")
             for k in range(frames):
                 _place(rig, rng)
-                t0 = time.perf_counter()
-                images = clean.capture(rig.data)
-                t1 = time.perf_counter()
-                if degradation is not None:
-                    images = tuple(degrade(img, *degradation, noise_rng) for img in images)
-                t2 = time.perf_counter()
-                t["render"].append(t1 - t0)
-                t["degrade"].append(t2 - t1)
+                # render and degrade as the plant does: each camera's GL buffer degraded (and turned) straight away
+                render_s = degrade_s = 0.0
+                images = []
+                for r, d in zip(renderers, degraders or (None, None), strict=True):
+                    t0 = time.perf_counter()
+                    raw = r.render_raw(rig.data)
+                    t1 = time.perf_counter()
+                    images.append(d(raw, noise_rng, flip=True) if d is not None else np.ascontiguousarray(raw[::-1]))
+                    t2 = time.perf_counter()
+                    render_s += t1 - t0
+                    degrade_s += t2 - t1
+                t["render"].append(render_s)
+                t["degrade"].append(degrade_s)
                 t0 = time.perf_counter()
                 for img, cam in zip(images, cams, strict=True):
                     det.detect(img, None, cam)
@@ -131,9 +150,10 @@ def bench_rendered(frames: int, seed: int) -> dict:
                 t["triangulate"].append(tri_s)
                 t["fit"].append(fit_s)
                 # end to end, as the robot runs it: capture (render + degrade), then the hinted pipeline
-                t0 = time.perf_counter()
+                c0, t0 = time.process_time(), time.perf_counter()
                 reading = pipe.process(*rig.capture(), float(k), hint=hint)
                 t["total"].append(time.perf_counter() - t0)
+                t["total_cpu"].append(time.process_time() - c0)
                 t0 = time.perf_counter()
                 pipe.process(*rig.capture(), float(k))
                 t["total_full"].append(time.perf_counter() - t0)
@@ -173,23 +193,29 @@ def bench_projection(frames: int, seed: int) -> dict:
 
 def markdown(res: dict) -> str:
     r, p = res["rendered"], res["projection"]
+    before = res["before"]
     lines = ["# Stereo vision speed (examples/benchmark_vision.py)", "",
              f"Board tag at {BOARD_DISTANCE} m and wrist tag at {WRIST_VIEW[0]} m, both in view; "
              f"{r['total']['n']} rendered and {p['total']['n']} projected stereo frames ({res['repeat']} runs); "
              "degradation "
              f"{r['degradation']}; {res['machine']['cpus']} CPUs, load average {res['machine']['load_avg']} at the "
-             f"start; OpenCV {res['machine']['opencv']}.", "",
-             "| mode | stage | median [ms] | p99 [ms] |", "|---|---|---|---|"]
+             f"start and {res['machine']['load_avg_end']} at the end; OpenCV {res['machine']['opencv']}. Before: "
+             f"the committed figures of {before['commit']} (the code before issue 22 item 2, not run here).", "",
+             "| mode | stage | before median [ms] | before p99 [ms] | median [ms] | p99 [ms] |",
+             "|---|---|---|---|---|---|"]
     for mode, stages in (("rendered", RENDERED_STAGES), ("projection", PROJECTION_STAGES)):
         for s in stages:
-            lines.append(f"| {mode} | {s} | {res[mode][s]['median_ms']:.3f} | {res[mode][s]['p99_ms']:.3f} |")
+            b = before[mode].get(s)
+            old = f"{b[0]:.3f} | {b[1]:.3f}" if b else "- | -"
+            lines.append(f"| {mode} | {s} | {old} | {res[mode][s]['median_ms']:.3f} | {res[mode][s]['p99_ms']:.3f} |")
     m = res["meets"]
     runs_r = ", ".join(f"{v:.1f}" for v in r["total"]["run_medians_ms"])
+    runs_c = ", ".join(f"{v:.1f}" for v in r["total_cpu"]["run_medians_ms"])
     runs_p = ", ".join(f"{v:.3f}" for v in p["total"]["run_medians_ms"])
-    lines += ["", f"Rendered stereo frame (tracking), median per run: {runs_r} ms; target <= {TARGET_RENDERED_MS:g} ms "
-              f"(median run): {'met' if m['rendered'] else 'NOT met'}. Projection stereo frame, median per run: "
-              f"{runs_p} ms; target <= {TARGET_PROJECTION_MS:g} ms (median run): "
-              f"{'met' if m['projection'] else 'NOT met'}.", ""]
+    lines += ["", f"Rendered stereo frame (tracking), median per run: {runs_r} ms (processor time {runs_c} ms); "
+              f"target <= {TARGET_RENDERED_MS:g} ms (median run): {'met' if m['rendered'] else 'NOT met'}. "
+              f"Projection stereo frame, median per run: {runs_p} ms; target <= {TARGET_PROJECTION_MS:g} ms "
+              f"(median run): {'met' if m['projection'] else 'NOT met'}.", ""]
     return "\n".join(lines)
 
 
@@ -213,8 +239,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as e:
         print(f"cannot render: {e}", file=sys.stderr)
         return 2
+    machine["load_avg_end"] = [round(v, 2) for v in os.getloadavg()]
     res = {"machine": machine, "frames": frames, "projection_frames": pframes, "repeat": repeat, "seed": args.seed,
-           "targets_ms": {"rendered": TARGET_RENDERED_MS, "projection": TARGET_PROJECTION_MS},
+           "targets_ms": {"rendered": TARGET_RENDERED_MS, "projection": TARGET_PROJECTION_MS}, "before": BEFORE,
            "rendered": rendered, "projection": projection,
            "meets": {"rendered": float(np.median(rendered["total"]["run_medians_ms"])) <= TARGET_RENDERED_MS,
                      "projection": float(np.median(projection["total"]["run_medians_ms"])) <= TARGET_PROJECTION_MS}}

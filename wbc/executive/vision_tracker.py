@@ -3,8 +3,8 @@
 :class:`VisionTracker` asks the robot for a stereo frame at ``rate`` [Hz] (the camera's 15 Hz while a visual servo needs
 it, :data:`MONITOR_RATE` otherwise: keeping tags in view needs no more, and a rendered frame is costly to compute:
 README, "Stereo vision"), runs :class:`wbc.perception.StereoTagPipeline` on it (``mode`` "render": the images through
-the tag detector, searched around the tags the last reading saw, and in whole while it misses one at least every
-:data:`REACQUIRE_S`; "project": the robot's on-board corner detector, :meth:`RobotInterface.camera_tag_corners`) and
+the tag detector, searched around the tags the last reading saw, and in whole every :data:`REACQUIRE_EVERY`-th frame
+while it misses one; "project": the robot's on-board corner detector, :meth:`RobotInterface.camera_tag_corners`) and
 keeps the latest reading, stamped with the frame's capture time (:meth:`RobotInterface.camera_capture_time`: the
 request's time less the camera's latency), and the last :data:`HISTORY` of them (``history``,
 oldest first). The robot hands back the same frame object when no new frame came (a dropped frame): that gives no new
@@ -36,9 +36,10 @@ MONITOR_RATE = 5.0
 HISTORY = 32
 #: how long [s] the head angles are kept, to look up those at a frame's capture time
 HEAD_HISTORY_S = 0.5
-#: rendered mode: while the last reading misses a tag, the whole images are searched for it at least this often [s]
-#: (the frames between are searched only around the tags it saw: a tag coming into view is seen up to this late)
-REACQUIRE_S = 0.4
+#: rendered mode: while the last reading misses a tag, every this many-th frame searches the whole images for it (the
+#: frames between are searched only around the tags it saw): a tag that comes into view is seen at most two frames
+#: late, 0.13 s at the servo's rate, 0.4 s at the monitor's
+REACQUIRE_EVERY = 3
 
 
 @dataclass(frozen=True)
@@ -79,7 +80,7 @@ class VisionTracker:
         self._last_t = -np.inf
         self._last_frame = None
         self._hint: StereoReading | None = None
-        self._searched = -np.inf                      # when the images were last searched for missing tags [s]
+        self._since_search = REACQUIRE_EVERY          # frames since the images were last searched for missing tags
         self._head: deque[tuple[float, tuple[float, float]]] = deque()
 
     @property
@@ -109,7 +110,7 @@ class VisionTracker:
         self.history.clear()
         self._last_t = -np.inf
         self._hint = None
-        self._searched = -np.inf
+        self._since_search = REACQUIRE_EVERY
         self._last_frame = None
         self._head.clear()
 
@@ -145,10 +146,9 @@ class VisionTracker:
         if self.mode == "project":
             reading = self.pipeline.process_corners(left, right, stamp)
         else:
-            search = stamp >= self._searched + REACQUIRE_S - 1e-9
+            search = self._since_search >= REACQUIRE_EVERY - 1
             reading = self.pipeline.process(left, right, stamp, hint=self._hint, search_missing=search)
-            if search:
-                self._searched = stamp
+            self._since_search = 0 if search else self._since_search + 1
         self._hint = reading
         T_bl = self.geometry.T_base_left(pan, tilt)
         b, w = reading.tags[self.pipeline.board], reading.tags[self.pipeline.wrist]
@@ -160,4 +160,4 @@ class VisionTracker:
         return view
 
 
-__all__ = ["MONITOR_RATE", "REACQUIRE_S", "SERVO_RATE", "VISION_MODES", "TagView", "VisionTracker"]
+__all__ = ["MONITOR_RATE", "REACQUIRE_EVERY", "SERVO_RATE", "VISION_MODES", "TagView", "VisionTracker"]
