@@ -547,8 +547,8 @@ def _camera_rotation(cam) -> np.ndarray:
     return np.column_stack([x, y, np.cross(x, y)])
 
 
-#: the grid cell [m] an infinite plane is drawn with by :func:`coarse_planes` (MuJoCo's own: 1/200 of its reach)
-PLANE_DRAW_CELL_M = 2.0
+#: the grid cell [m] an infinite plane is drawn with by :func:`coarse_planes` (MuJoCo's own: 1/100 of its reach)
+PLANE_DRAW_CELL_M = 10.0
 
 
 def coarse_planes(model: mujoco.MjModel, cell: float = PLANE_DRAW_CELL_M) -> mujoco.MjModel:
