@@ -76,7 +76,7 @@ def project_px(calibration: StereoCalibration, points: np.ndarray, camera: int) 
     if not z.all():
         z = np.where(z != 0.0, z, 1.0)
     f, c = cal.focal_centre[camera]
-    return p[..., :2] * (1.0 / z) * f + c
+    return p[..., :2] / z * f + c
 
 
 def triangulate(calibration: StereoCalibration, pts_left, pts_right) -> Triangulation:
@@ -125,5 +125,4 @@ def project_both(cal: StereoCalibration, points: np.ndarray) -> tuple[tuple[np.n
     if not (zl.all() and zr.all()):
         zl, zr = np.where(zl != 0.0, zl, 1.0), np.where(zr != 0.0, zr, 1.0)
     (fl, cl), (fr, cr) = cal.focal_centre
-    return ((points[..., :2] * (1.0 / zl) * fl + cl, right[..., :2] * (1.0 / zr) * fr + cr),
-            (points[..., 2], right[..., 2]))
+    return ((points[..., :2] / zl * fl + cl, right[..., :2] / zr * fr + cr), (points[..., 2], right[..., 2]))
