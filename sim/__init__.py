@@ -19,7 +19,7 @@ _LAZY = {
     "PlantIndex": "plant_index", "PlugStatus": "plug",
     "PlugState": "ground_truth", "GroundTruth": "ground_truth",
     "Scene": "scene", "SceneConfig": "scene", "ContactParams": "scene", "build_scene": "scene", "build_spec": "scene",
-    "default_board_pose": "scene", "HOLES": "scene", "SCENE_XML": "scene", "coarse_planes": "scene",
+    "default_board_pose": "scene", "HOLES": "scene", "SCENE_XML": "scene", "coarse_planes": "plane_drawing",
     "approach_pose": "poses", "solve_arm": "poses", "arm_posture": "postures", "ARM_POSTURES": "postures",
     "mobile_wam": "robots",
     "TagSpec": "tags", "BOARD_TAG": "tags", "WRIST_TAG": "tags", "tag_corners": "tags", "tag_image": "tags",

@@ -32,7 +32,8 @@ from wbc.sim.cameras import (  # noqa: E402
 )
 from wbc.sim.frames import mj_matrix_from_quat, mj_quat_from_matrix, pose, site_pose  # noqa: E402
 from wbc.sim.paths import MOBILE_WAM_XML  # noqa: E402
-from wbc.sim.scene import SceneConfig, add_tag_geom, build_spec, coarse_planes  # noqa: E402
+from wbc.sim.plane_drawing import coarse_planes  # noqa: E402
+from wbc.sim.scene import SceneConfig, add_tag_geom, build_spec  # noqa: E402
 from wbc.sim.tags import BOARD_TAG, WRIST_TAG, TagSpec, tag_corners  # noqa: E402
 
 from wbc.errors import ConfigError  # noqa: E402

@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 import wbc.sim
+from wbc.sim import plane_drawing as CP
 from wbc.sim import scene as S
 from wbc.sim.tags import BOARD_TAG, WRIST_TAG, tag_corners, tag_image
 
@@ -210,16 +211,16 @@ def test_the_floor_is_drawn_coarse_but_collides_and_frames_as_an_infinite_plane(
     # drawn as a finite square of MuJoCo's reach for an infinite plane, in 2 m cells, the checker per metre
     reach = 1.05 * m.vis.map.zfar * m.stat.extent + 2.0 / m.mat_texrepeat[m.geom_matid[f], 0]
     assert reach <= m.geom_size[f, 0] < reach + 0.125 and m.geom_size[f, 0] == m.geom_size[f, 1]
-    assert m.geom_size[f, 2] == S.PLANE_DRAW_CELL_M / 2 and m.mat_texuniform[m.geom_matid[f]]
+    assert m.geom_size[f, 2] == CP.PLANE_DRAW_CELL_M / 2 and m.mat_texuniform[m.geom_matid[f]]
     # the model's extent (clipping planes) is the infinite floor's, and a ball far beyond the square still lands on it
     assert m.stat.extent == raw.stat.extent and np.array_equal(m.stat.center, raw.stat.center)
     ball = mujoco.MjModel.from_xml_string(
         '<mujoco><statistic extent="1" center="0 0 0"/><worldbody><geom name="floor" type="plane" size="0 0 0.05"/>'
         '<body pos="100 0 0.5"><freejoint/><geom type="sphere" size="0.1"/></body></worldbody></mujoco>')
-    assert S.coarse_planes(ball).geom_size[0, 0] < 60.0
+    assert CP.coarse_planes(ball).geom_size[0, 0] < 60.0
     d = mujoco.MjData(ball)
     for _ in range(1000):
         mujoco.mj_step(ball, d)
     assert d.qpos[2] == pytest.approx(0.1, abs=0.01)
     with pytest.raises(wbc.ConfigError, match="cell"):
-        S.coarse_planes(ball, cell=0.0)
+        CP.coarse_planes(ball, cell=0.0)
