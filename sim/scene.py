@@ -67,6 +67,7 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
+from wbc.sim.clutter import ClutterLayout, add_clutter  # noqa: E402
 from wbc.sim.frames import mj_quat_from_matrix  # noqa: E402
 from wbc.sim.paths import ASSETS_DIR  # noqa: E402
 from wbc.sim.plane_drawing import coarse_planes  # noqa: E402
@@ -154,6 +155,7 @@ class SceneConfig:
     line: bool = False                      # the board rides a carrier along its x (sim.line; issue 20)
     carrier_mass: float = 400.0             # [kg] the carrier with its car body
     carrier_kv: float = 4.0e5               # [N/(m/s)] the carrier drive's velocity servo: 1 ms on 400 kg
+    clutter: ClutterLayout | None = None    # parts on the board and a pillar (sim.clutter; issue 21); None: none
 
     @property
     def true_board_pose(self) -> np.ndarray:
@@ -187,6 +189,11 @@ class SceneConfig:
             raise ConfigError("arm_kp must be positive and arm_kd non-negative")
         if self.world is not None and not isinstance(self.world, World):
             raise ConfigError(f"world must be a wbc.sim.world.World or None; got {type(self.world).__name__}")
+        if self.clutter is not None:
+            if not isinstance(self.clutter, ClutterLayout):
+                raise ConfigError(f"clutter must be a wbc.sim.clutter.ClutterLayout or None; got "
+                                  f"{type(self.clutter).__name__}")
+            self.clutter.check(self.hole_spacing)
         if self.timestep > 0.001 + 1e-12:
             raise ConfigError(f"timestep must be 1 ms or finer (NOTES: 2 ms softens the contacts); got {self.timestep}")
 
@@ -200,6 +207,7 @@ class Scene:
     T_world_board: np.ndarray
     hole_centers_board: np.ndarray          # (3, 3) hole centres on the front surface, board frame, order HOLES
     plug_head_depth: float                  # tip depth at which the head's front face meets the surface [m]
+    clutter_geoms: tuple[str, ...] = ()     # the clutter's geoms (sim.clutter), empty without clutter
 
     @property
     def world(self) -> World:
@@ -415,6 +423,8 @@ def build_spec(config: SceneConfig | None = None) -> mujoco.MjSpec:
             _add_pair(spec, g, b, cfg.contact)
         _add_pair(spec, g, "floor", cfg.floor_contact)
     _arm_against_board(spec, board_geoms, cfg.contact)
+    if cfg.clutter is not None:
+        add_clutter(spec, board, cfg.clutter, cfg.contact, ARM_CONTACT_BIT, PLUG_COLLISION_GEOMS)
 
     # ---- welds
     hold = spec.add_equality()
@@ -565,5 +575,6 @@ def build_scene(config: SceneConfig | None = None, **overrides) -> Scene:
     holes = hole_centers(cfg)
     head = model.geom("plug_head")
     head_depth = -(float(model.geom_pos[head.id][2]) + float(model.geom_size[head.id][1]))
+    clutter = () if cfg.clutter is None else tuple(f"clutter_{n}" for n in cfg.clutter.names)
     return Scene(model=model, config=cfg, T_world_board=cfg.true_board_pose,
-                 hole_centers_board=holes, plug_head_depth=head_depth)
+                 hole_centers_board=holes, plug_head_depth=head_depth, clutter_geoms=clutter)
