@@ -177,6 +177,13 @@ class GroundTruth:
         return self._ix.plug.arm_board_contacts
 
     @property
+    def arm_obstacle_contacts(self) -> int:
+        """Control periods since the reset that ended with an arm geom (a link, the gripper, its wrist tag or
+        bracket) touching a clutter geom (a part on the board or the pillar, :mod:`wbc.sim.clutter`); 0 without
+        clutter."""
+        return self._ix.plug.arm_obstacle_contacts
+
+    @property
     def plug_contacts_max(self) -> int:
         """The most contacts the retained plug had with the board at once since its retention."""
         return self._ix.plug.plug_contacts_max

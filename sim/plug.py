@@ -67,11 +67,14 @@ class PlugStatus:
     plug_contacts_max: int = 0
     retained_drift: float = 0.0
     arm_board_contacts: int = 0
+    #: over the whole run: control periods with a contact between an arm geom and a clutter geom (sim.clutter)
+    arm_obstacle_contacts: int = 0
 
     def reset(self) -> None:
         self.held, self.retained, self.inserted_hole = True, False, None
         self.max_penetration = self.max_floor_penetration = self.max_plug_speed = 0.0
         self.contacts_after_retention = self.plug_contacts_max = self.arm_board_contacts = 0
+        self.arm_obstacle_contacts = 0
         self.retained_drift = 0.0
 
 
@@ -106,6 +109,9 @@ class Plug:
         self._is_plug_geom = m.geom_bodyid == ix.plug_body
         #: per geom: whether it is an arm geom (those collide with the board alone)
         self._is_arm_geom = np.isin(m.geom_bodyid, [int(m.body(b).id) for b in ARM_BODIES])
+        #: per geom: whether it is one of the clutter's (the arm's other contacts are with the board)
+        clutter = [int(m.geom(n).id) for n in ix.scene.clutter_geoms]
+        self._is_clutter_geom = np.isin(np.arange(m.ngeom), clutter) if clutter else None
         self._p_retained = np.zeros(3)
         self._floor_geom = int(m.geom("floor").id)
         self._z_board = ix.R_board[:, 2].copy()
@@ -196,8 +202,11 @@ class Plug:
         ncon = d.ncon
         if ncon:
             con = d.contact
-            if self._is_arm_geom[con.geom[:ncon]].any():
-                st.arm_board_contacts += 1
+            if self._is_clutter_geom is None:
+                if self._is_arm_geom[con.geom[:ncon]].any():
+                    st.arm_board_contacts += 1
+            else:
+                self._count_arm_contacts(con.geom[:ncon])
             dist = con.dist[:ncon]
             pen = -min(dist.tolist())
             if self._v_plug_pos[2] > 0.1:
@@ -229,6 +238,19 @@ class Plug:
             pull = self._pull()
             if pull > self._cfg.release_force:
                 self.release(f"pulled with {pull:.1f} N")
+
+    def _count_arm_contacts(self, geoms: np.ndarray) -> None:
+        """With clutter: a period with an arm-clutter contact counts in ``arm_obstacle_contacts``, one with an arm
+        contact with anything else (the board) in ``arm_board_contacts``."""
+        arm = self._is_arm_geom[geoms].any(axis=1)
+        if not arm.any():
+            return
+        clutter = self._is_clutter_geom[geoms].any(axis=1)
+        st = self.status
+        if np.any(arm & clutter):
+            st.arm_obstacle_contacts += 1
+        if np.any(arm & ~clutter):
+            st.arm_board_contacts += 1
 
     def _watch_retained(self, ncon: int) -> None:
         """After the retention: count the board's contacts with anything but the plug, the plug's board contacts, and
