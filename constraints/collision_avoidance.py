@@ -4,6 +4,7 @@ and the user's obstacles, and the robot with itself)."""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
@@ -73,8 +74,30 @@ class CollisionAvoidance(ConstraintTerm):
         self.obstacles = obstacles
         self.self_collision = bool(self_collision)
         self.distances = robot.pair_distances(obstacles, self.self_collision)
+        self._own_distances = False
         self._name = "collision_avoidance"
         self._inactive = Constraint(self._name, robot.nv)
+
+    def place_obstacles(self, poses) -> None:
+        """Move the obstacles to ``poses``: one (4, 4) rigid transform per obstacle, in their order, each the
+        obstacle's new pose in the frame it is attached to (its shape, name and frame stay). For obstacles whose
+        place is known only at run time (a part on a board whose pose the robot estimates)."""
+        try:
+            poses = list(poses)
+        except TypeError:
+            raise ConfigError(f"poses must be one (4, 4) transform per obstacle; got {poses!r}") from None
+        if len(poses) != len(self.obstacles):
+            raise ConfigError(f"poses must be one (4, 4) transform per obstacle ({len(self.obstacles)}); got "
+                              f"{len(poses)}")
+        moved = tuple(replace(ob, pose=Obstacle.box((1.0, 1.0, 1.0), T).pose)
+                      for ob, T in zip(self.obstacles, poses, strict=True))
+        if not self._own_distances:
+            # the robot's cached distances may be shared with other terms over the same obstacles: move our own
+            self.distances = self.robot.pair_distances(self.obstacles, self.self_collision, cached=False)
+            self._own_distances = True
+        for k, ob in enumerate(moved):
+            self.distances.place_obstacle(k, ob.T)
+        self.obstacles = moved
 
     @property
     def pair_names(self) -> tuple[str, ...]:

@@ -310,8 +310,11 @@ class PairDistances:
         if len(set(labels)) != len(labels):
             raise ConfigError(f"obstacle names must differ; got {labels}")
         ob_joints = []
+        #: per obstacle: its geometry object's index and the placement of the frame it is attached to in its joint
+        self._ob_frames: list[tuple[int, pin.SE3]] = []
         for ob, label in zip(obstacles, labels, strict=True):
             j, fid, X = _attach(model, ob, base_joint)
+            self._ob_frames.append((gm.ngeoms, X * pin.SE3(ob.T[:3, :3].copy(), ob.T[:3, 3].copy()).inverse()))
             gm.addGeometryObject(pin.GeometryObject(f"obstacle:{label}", j, fid, X, ob.shape()))
             ob_joints.append(j)
         pairs = geometry.pair_indices() if self_collision else []
@@ -380,6 +383,19 @@ class PairDistances:
     @property
     def n_pairs(self) -> int:
         return len(self.first)
+
+    def place_obstacle(self, k: int, T: np.ndarray) -> None:
+        """Move obstacle ``k`` (its index in the obstacles given) to ``T`` (4, 4), its new pose in the frame it is
+        attached to (T_<frame>_obstacle; its shape and frame stay). Takes effect at the next :meth:`update`."""
+        if not 0 <= k < len(self._ob_frames):
+            raise ConfigError(f"obstacle index {k} is out of range: {len(self._ob_frames)} obstacles")
+        g, F = self._ob_frames[k]
+        T = np.asarray(T, dtype=float)
+        placement = F * pin.SE3(T[:3, :3].copy(), T[:3, 3].copy())
+        obj = self.geom_model.geometryObjects[g]
+        obj.placement = placement
+        if self._joint[g] == 0:         # a world shape: its bounding centre is set here, not per update
+            self._centre[g] = placement.act(_bounding(obj.geometry)[0])
 
     def update(self, q: np.ndarray) -> None:
         """Kinematics, joint Jacobians and every shape's world placement at q (once per tick)."""

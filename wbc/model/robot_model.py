@@ -358,10 +358,13 @@ class RobotModel:
         return self.collision.pairs
 
     def pair_distances(self, obstacles: Sequence[Obstacle] = (),
-                       self_collision: bool = False) -> collision_geometry.PairDistances:
+                       self_collision: bool = False, cached: bool = True) -> collision_geometry.PairDistances:
         """The distance machinery for the robot's shapes and ``obstacles`` (the self pairs too with
-        ``self_collision``); the last eight sets asked for are kept (each holds its per-tick buffers)."""
+        ``self_collision``); the last eight sets asked for are kept (each holds its per-tick buffers). ``cached``
+        False: a new one of the caller's own, not kept (for obstacles the caller moves)."""
         base = self.model.getJointId(self.base_joints[2]) if self.base is not None else 0
+        if not cached:
+            return collision_geometry.PairDistances(self.collision, tuple(obstacles), self_collision, base)
         return collision_geometry.cached_distances(self._distances, self.collision, obstacles, self_collision, base)
 
     def min_distance(self, q: np.ndarray, obstacles: Sequence[Obstacle] = (), self_collision: bool = False
