@@ -16,14 +16,18 @@ MOBILE_WAM_BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 MOBILE_WAM_ARM_JOINTS = tuple(f"wam_j{i}" for i in range(1, 8))
 
 
-def mobile_wam(base: str | None = "differential", ee_frame: str = "ee") -> RobotModel:
+def mobile_wam(base: str | None = "differential", ee_frame: str = "ee", collision_groups=None) -> RobotModel:
     """The controller's model of the mobile WAM of ``sim/assets/mobile_wam.xml``.
 
     ``base``: "differential" or "holonomic" (the base's control model over joints base_x, base_y, base_yaw), or None
     for a fixed WAM: the base joints (and the pan-tilt unit) are locked at zero and q, v are the arm joints
     wam_j1..wam_j7. ``ee_frame``: the controlled frame ("ee", the plug tip, or e.g. "flange").
+    ``collision_groups``: with e.g. ``(1,)`` the model carries the geoms of those MuJoCo geom groups as its collision
+    geometry (for :class:`wbc.constraints.CollisionAvoidance`; None: the description's colliding geoms).
     An unknown base kind raises :class:`wbc.ModelError` naming the valid ones.
     """
     if base is None:
-        return RobotModel.from_mjcf(MOBILE_WAM_XML, ee_frame, arm_joints=MOBILE_WAM_ARM_JOINTS)
-    return RobotModel.from_mjcf(MOBILE_WAM_XML, ee_frame, base_joints=MOBILE_WAM_BASE_JOINTS, base=base)
+        return RobotModel.from_mjcf(MOBILE_WAM_XML, ee_frame, arm_joints=MOBILE_WAM_ARM_JOINTS,
+                                    collision_groups=collision_groups)
+    return RobotModel.from_mjcf(MOBILE_WAM_XML, ee_frame, base_joints=MOBILE_WAM_BASE_JOINTS, base=base,
+                                collision_groups=collision_groups)

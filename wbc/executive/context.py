@@ -18,8 +18,10 @@ from collections.abc import Callable
 
 import numpy as np
 
+from wbc.control.qp_controller import default_constraints
 from wbc.errors import ConfigError
 from wbc.executive.geometry import RigGeometry, TaskBoard
+from wbc.executive.known_obstacles import KnownObstacles
 from wbc.executive.move_request import MoveRequest
 from wbc.executive.params import InsertionConfig, StrategyParams
 from wbc.executive.records import PhaseOutcome
@@ -46,8 +48,10 @@ class RobotContext:
     (validated here); ``say``: called with
     each event's text (e.g. ``print``); ``controllers``: {role: controller} to use instead of building them (at least
     "arm"); ``message_loss``: the probability that a request from the executive to a skill is lost on the way (fault
-    injection; ``rng`` draws it). The current skill's name is :attr:`phase` (set by the skills); the robot time the
-    attempts are timed from, :attr:`attempt_clock` (None until set).
+    injection; ``rng`` draws it); ``obstacles``: a :class:`wbc.executive.known_obstacles.KnownObstacles` (None:
+    none) whose collision terms join the QP controllers it builds (the model needs collision geometry; RMRC takes
+    no rows), posed from the board readings at each move's start. The current skill's name is :attr:`phase` (set by
+    the skills); the robot time the attempts are timed from, :attr:`attempt_clock` (None until set).
     """
 
     def __init__(self, robot: RobotInterface, model: RobotModel, *, controller: str = "qp",
@@ -55,7 +59,7 @@ class RobotContext:
                  board: TaskBoard | None = None, insertion: InsertionConfig | None = None,
                  params: StrategyParams | None = None, say: Callable[[str], None] | None = None,
                  controllers: dict | None = None, message_loss: float = 0.0,
-                 rng: np.random.Generator | None = None) -> None:
+                 rng: np.random.Generator | None = None, obstacles: KnownObstacles | None = None) -> None:
         missing = [m for m in _ROBOT_METHODS if not callable(getattr(robot, m, None))]
         if missing:
             raise ConfigError(f"robot must implement wbc.robot_interface.RobotInterface; {type(robot).__name__} lacks "
@@ -80,11 +84,15 @@ class RobotContext:
                 raise ConfigError(f"controllers must map roles {', '.join(CONTROLLER_ROLES)} (at least 'arm') to "
                                   f"controllers; got {sorted(controllers)}")
             self.controllers = dict(controllers)
-        else:
+        elif obstacles is None:
             self.controllers = {"arm": make_controller(model, controller, dt=dt)}
             if model.base is not None and model.n_base == 2:
                 self.controllers["whole"] = make_controller(model, controller, arm_only=False, dt=dt)
                 self.controllers["drive"] = make_controller(model, "qp", arm_only=False, lock_arm=True, dt=dt)
+        else:
+            self.controllers = self._avoiding_controllers(model, controller, obstacles, dt)
+        #: the known obstacles the controllers avoid (None: none)
+        self.obstacles = obstacles
         self.say = say
         self.log = RunLog()
         if not (isinstance(message_loss, (int, float)) and 0.0 <= message_loss < 1.0):
@@ -104,6 +112,26 @@ class RobotContext:
         self._halt_t: float | None = None
         self._clear_t = -math.inf
         self._arm_zero = np.zeros(len(model.arm_idx))
+
+    @staticmethod
+    def _avoiding_controllers(model: RobotModel, controller: str, obstacles: KnownObstacles, dt: float) -> dict:
+        """The roles' QP controllers, each with its collision term over the known obstacles."""
+        if not isinstance(obstacles, KnownObstacles):
+            raise ConfigError(f"obstacles must be a wbc.executive.known_obstacles.KnownObstacles or None; got "
+                              f"{type(obstacles).__name__}")
+        if controller != "qp":
+            raise ConfigError(f"avoiding known obstacles needs the QP controller (its collision rows); got "
+                              f"controller={controller!r}")
+
+        def cons(role: str) -> list:
+            return default_constraints(model) + [obstacles.term(model, role)]
+
+        out = {"arm": make_controller(model, "qp", dt=dt, constraints=cons("arm"))}
+        if model.base is not None and model.n_base == 2:
+            out["whole"] = make_controller(model, "qp", arm_only=False, dt=dt, constraints=cons("whole"))
+            out["drive"] = make_controller(model, "qp", arm_only=False, lock_arm=True, dt=dt,
+                                           constraints=cons("drive"))
+        return out
 
     # ------------------------------------------------------------------ clock and log
     def arm_posture(self, name: str) -> np.ndarray:
@@ -151,6 +179,8 @@ class RobotContext:
             for h in hooks:
                 h(sample)
 
+        if self.obstacles is not None:
+            self.obstacles.place(req.role, self.now(), self.T_odom_base())
         constraints = list(req.constraints)
         if self.follower is not None and req.yields_across:
             c = self.insertion
@@ -241,6 +271,8 @@ class RobotContext:
             view = self.tracker.poll()
             if self.follower is not None and view is not None:
                 self.follower.feed(view)
+            if self.obstacles is not None and view is not None and view.T_base_board is not None:
+                self.obstacles.see(view.stamp, view.T_base_board, self.T_odom_base())
         mv = self.move
         running = mv is not None and not mv.done
         if running:
