@@ -130,6 +130,9 @@ def _build_parser() -> argparse.ArgumentParser:
                            + " (default vs-fi,vf)")
     camp.add_argument("--line-stops", action="store_true",
                       help="line only: the line stops and restarts at seeded times")
+    camp.add_argument("--clutter", action="store_true",
+                      help="compare and grid: every trial with assembled parts around the target hole and a pillar "
+                           "beside the park, placed from its seed (qp only)")
     camp.add_argument("--resume", action="store_true", help="continue the campaign already in DIR")
     camp.add_argument("--backend", choices=("local", "ray"), default="local",
                       help="a local process pool (default) or Ray tasks (pip install '.[ray]')")
@@ -243,6 +246,9 @@ def _trial_options(p: argparse.ArgumentParser, default_vision: str) -> None:
                         "10 %%; default 0: the still board); the robot is not told")
     p.add_argument("--line-stops", action="store_true",
                    help="the line stops and restarts at seeded times (needs --line-speed above 0)")
+    p.add_argument("--clutter", action="store_true",
+                   help="assembled parts on the board around the target hole and a pillar beside the park, placed "
+                        "from the seed; the robot knows their drawing and its QP keeps the arm off them (qp only)")
     p.add_argument("--show-tree", action="store_true", help="print the behaviour tree before the run")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
 
@@ -307,8 +313,10 @@ def _run(args: argparse.Namespace, strategy: str | None = None, start=None) -> i
     rec = run_trial(strategy or args.strategy, start if start is not None else args.start, seed=args.seed,
                     vision=args.vision, controller=args.controller, say=lambda text: print(text, flush=True),
                     on_tree=print if args.show_tree else None, faults=getattr(args, "faults", "none"),
-                    world=world, line_speed=args.line_speed, line_stops=args.line_stops)
+                    world=world, line_speed=args.line_speed, line_stops=args.line_stops, clutter=args.clutter)
     print_trial(rec)
+    if rec["clutter"] is not None:
+        print(f"arm-obstacle contacts: {rec['arm_obstacle_contacts']} control periods (ground truth)")
     if args.json:
         keep = {k: v for k, v in rec.items() if k not in ("phases", "events")}
         print(json.dumps(keep, allow_nan=False))
@@ -379,6 +387,8 @@ def _campaign(args: argparse.Namespace) -> int:
     if args.address is not None and args.backend != "ray":
         raise ConfigError(f"--address {args.address} joins a Ray cluster: it needs --backend ray (the local backend "
                           "runs on this machine)")
+    if args.clutter and args.kind in ("ablation", "line"):
+        raise ConfigError(f"--clutter is an option of the compare and grid campaigns; not of {args.kind}")
     if args.kind == "ablation":
         return _ablation(args)
     if args.kind == "line":
@@ -390,7 +400,7 @@ def _campaign(args: argparse.Namespace) -> int:
     summary = run_strategy_campaign(args.kind, args.out, trials=args.trials, max_trials=args.max_trials,
                                     workers=args.workers, vision=args.vision, controller=args.controller,
                                     seed=args.seed, faults=fault_rates(args), resume=args.resume, world=args.world,
-                                    backend=args.backend, address=args.address)
+                                    backend=args.backend, address=args.address, clutter=args.clutter)
     print(f"{summary['done']} of {summary['planned']} trials done; report: {pathlib.Path(args.out) / 'report.md'}")
     for name, m in summary["groups"].items():
         print(f"  {name}: {m['successes']} / {m['trials']} successes, {m['failed_attempts']} failed attempts, "

@@ -31,7 +31,7 @@ KEEP = ("success", "attempts", "sim_time_s", "attempt_times_s", "hole", "reason"
         "plug_held_by_gripper", "truth", "attempt_results", "faults", "robot_hole", "robot_claimed_success",
         "hole_judgement", "contacts_after_retention", "arm_board_contacts", "plug_contacts_max", "retained_drift_m",
         "world",
-        "force_model")
+        "force_model", "clutter", "arm_obstacle_contacts")
 
 
 def run_id(controller: str, trial_id: int) -> int:
@@ -42,14 +42,15 @@ class StrategyTrial:
     """Picklable ``run_id -> record`` over a :class:`CampaignPlan` (the worker processes rebuild their models)."""
 
     def __init__(self, plan_: CampaignPlan, vision: str, controller: str, faults: dict | None = None,
-                 world: str = "varied") -> None:
+                 world: str = "varied", clutter: bool = False) -> None:
         self.trials = plan_.by_id()
         self.vision, self.controller, self.faults, self.world = vision, controller, faults, world
+        self.clutter = bool(clutter)
 
     def __call__(self, rid: int) -> dict:
         t = self.trials[rid % RUN_ID_STRIDE]
         rec = run_trial(t.strategy, t.start, seed=t.seed, vision=self.vision, controller=self.controller,
-                        faults=self.faults, world=self.world)
+                        faults=self.faults, world=self.world, clutter=self.clutter)
         out = {"trial_id": t.trial_id, "seed": t.seed, "strategy": t.strategy, "controller": self.controller,
                "vision": self.vision, "start": {"x_m": t.start[0], "y_m": t.start[1], "heading_deg": t.start[2]}}
         out.update({k: rec[k] for k in KEEP if k in rec})
@@ -81,7 +82,7 @@ def run_strategy_campaign(kind: str, out_dir, *, trials: int = 30, max_trials: i
                           vision: str = "project", controller: str = "qp", seed: int = 0, faults: dict | None = None,
                           world: str = "varied",
                           resume: bool = False, backend: str = "local", address: str | None = None,
-                          progress: bool = True) -> dict:
+                          progress: bool = True, clutter: bool = False) -> dict:
     """Run (or continue) the ``kind`` campaign ("compare" or "grid") into ``out_dir`` and write its report;
     returns the report's summary (see the module docstring and :mod:`wbc.campaign.plan`). ``faults``: the fault
     rates (:class:`wbc.campaign.faults.FaultRates` as a dict; None: no faults). ``world``: "varied" (each trial's
@@ -99,17 +100,23 @@ def run_strategy_campaign(kind: str, out_dir, *, trials: int = 30, max_trials: i
         raise ConfigError(f"seed must be a non-negative integer; got {seed!r}")
     if not isinstance(world, str):
         raise ConfigError(f"a campaign's world is a name ({', '.join(WORLDS)} or variation groups); got {world!r}")
+    if not isinstance(clutter, bool):
+        raise ConfigError(f"clutter must be True or False; got {clutter!r}")
+    if clutter and controller != "qp":
+        raise ConfigError(f"a cluttered campaign needs the QP controller (its collision rows); got {controller!r}")
     trial_world(world, 0)          # a clear error for a name that is neither, before anything is written
     check_backend(backend, address)
     out = prepare_out_dir(out_dir)
     config = {"kind": kind, "trials": int(trials) if kind == "compare" else None, "vision": vision, "seed": seed,
               "faults": faults or None, "world": world}
+    if clutter:
+        config["clutter"] = True
     check_campaign_dir(out, config, resume, controller)
     p = plan(kind, trials=trials, seed=seed)
     (out / CONFIG).write_text(json.dumps(config, indent=1) + "\n")
     (out / "plan.json").write_text(json.dumps({"trials": [t.to_dict() for t in p.trials],
                                                "excluded": list(p.excluded)}, indent=1) + "\n")
-    fn = StrategyTrial(p, vision, controller, faults, world)
+    fn = StrategyTrial(p, vision, controller, faults, world, clutter)
     ids = [run_id(controller, t.trial_id) for t in p.trials]
     run_campaign(fn, ids, out / RESULTS, config=config, workers=workers, progress=progress, key="run_id",
                  max_trials=max_trials, backend=backend, address=address, desc=f"{kind} ({controller})")

@@ -38,6 +38,8 @@ from wbc.executive import (
     build_tree,
 )
 from wbc.executive.drive_up import floor_normal
+from wbc.executive.known_obstacles import KnownObstacles
+from wbc.model.obstacle import Obstacle
 from wbc.model.robot_model import RobotModel
 from wbc.perception import Fiducial, StereoCalibration, StereoTagPipeline
 from wbc.trials.insertion_trial import CONTROLLERS, default_model, default_scene, force_sensing
@@ -119,11 +121,49 @@ def head_model() -> RobotModel:
     return _HEAD["head"]
 
 
+def collision_model() -> RobotModel:
+    """The controller's model of the mobile WAM with its collision geometry (geom group 1), built once per process:
+    the robot side's model in a cluttered scene."""
+    if "collision" not in _HEAD:
+        from wbc.sim import mobile_wam
+
+        _HEAD["collision"] = mobile_wam(collision_groups=(1,))
+    return _HEAD["collision"]
+
+
+def known_clutter(T_tag_hole: np.ndarray) -> KnownObstacles:
+    """What the robot knows of the clutter: the board's drawing of its parts (:func:`wbc.sim.clutter.nominal_layout`,
+    in the target hole's frame) and the pillar at its nominal place in the world, as :class:`wbc.Obstacle` values;
+    never the trial's drawn layout."""
+    from wbc.sim.clutter import nominal_layout
+
+    def obstacle(p):
+        if p.kind == "box":
+            return Obstacle.box(p.size, p.T, name=p.name)
+        return Obstacle.capsule(p.size[0], 2.0 * p.size[1], p.T, name=p.name)
+
+    layout = nominal_layout()
+    return KnownObstacles([obstacle(p) for p in layout.parts], [obstacle(layout.pillar)], T_tag_hole)
+
+
+def trial_clutter(clutter, seed: int):
+    """The trial's :class:`wbc.sim.clutter.ClutterLayout`: drawn from ``seed`` when ``clutter`` is True, None when
+    False, or the given layout."""
+    from wbc.sim.clutter import ClutterLayout
+
+    if isinstance(clutter, ClutterLayout) or clutter is None:
+        return clutter
+    if isinstance(clutter, bool):
+        return ClutterLayout.draw(seed) if clutter else None
+    raise ConfigError(f"clutter must be True, False or a wbc.sim.clutter.ClutterLayout; got {clutter!r}")
+
+
 def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None,
                message_loss: float = 0.0, robot=None, params=None) -> RobotContext:
     """The robot side of a trial over ``plant`` (module docstring); ``robot``: the interface the skills use (default
     the plant itself; e.g. :func:`wbc.trials.insertion_trial.force_sensing` over it); ``params``: the strategy's
-    :class:`wbc.executive.StrategyParams` (None: the defaults)."""
+    :class:`wbc.executive.StrategyParams` (None: the defaults). In a cluttered scene (``scene.config.clutter``) the
+    robot knows the clutter's drawing (:func:`known_clutter`) and its QP controllers avoid it."""
     from wbc.sim import BOARD_TAG, WRIST_TAG, nominal_mounts
 
     mounts = nominal_mounts(scene)
@@ -135,9 +175,12 @@ def robot_side(plant, scene, seed: int, vision: str, controller: str, say=None,
     fids = [Fiducial("board", BOARD_TAG.tag_id, BOARD_TAG.black_size),
             Fiducial("wrist", WRIST_TAG.tag_id, WRIST_TAG.black_size)]
     tracker = VisionTracker(plant, StereoTagPipeline(cal, fids, board="board", wrist="wrist"), geometry, mode=vision)
-    return RobotContext(plant if robot is None else robot, default_model(), controller=controller, tracker=tracker,
-                        geometry=geometry, board=board, say=say, message_loss=message_loss,
-                        rng=np.random.default_rng([seed, 4]), params=params)
+    cluttered = scene.config.clutter is not None
+    obstacles = known_clutter(board.T_tag_hole) if cluttered else None
+    return RobotContext(plant if robot is None else robot, collision_model() if cluttered else default_model(),
+                        controller=controller, tracker=tracker, geometry=geometry, board=board, say=say,
+                        message_loss=message_loss, rng=np.random.default_rng([seed, 4]), params=params,
+                        obstacles=obstacles)
 
 
 WORLDS = ("nominal", "varied")
@@ -163,14 +206,15 @@ def trial_world(world, seed: int):
                       f"({', '.join(VARIATIONS)}, or several joined by '+') or a wbc.sim.world.World")
 
 
-def trial_scene(world, line: bool = False):
+def trial_scene(world, line: bool = False, clutter=None):
     """The scene realising ``world``: the default scene (built once) for the nominal world, else built for it;
-    ``line``: with the board on the line's carrier (:class:`wbc.sim.scene.SceneConfig`'s ``line``)."""
-    if world.is_nominal and not line:
+    ``line``: with the board on the line's carrier (:class:`wbc.sim.scene.SceneConfig`'s ``line``); ``clutter``: a
+    :class:`wbc.sim.clutter.ClutterLayout` placed in it (None: none)."""
+    if world.is_nominal and not line and clutter is None:
         return default_scene()
     from wbc.sim import build_scene
 
-    return build_scene(world=None if world.is_nominal else world, line=line)
+    return build_scene(world=None if world.is_nominal else world, line=line, clutter=clutter)
 
 
 def trial_line(line_speed: float, line_stops: bool, seed: int):
@@ -226,7 +270,7 @@ TRACK_EVERY = 10
 def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, vision: str = "project",
               controller: str = "qp", say=None, on_tree=None, max_sim_time: float = 150.0,
               max_wall_time: float = 900.0, faults=None, on_step=None, force_model=None, world="varied",
-              params=None, line_speed: float = 0.0, line_stops: bool = False) -> dict:
+              params=None, line_speed: float = 0.0, line_stops: bool = False, clutter=False) -> dict:
     """Run one trial; returns its JSON-ready record: ``success``, ``attempts``, ``sim_time_s``, ``attempt_times_s``,
     ``seed``, ``strategy``, ``start``, ``hole`` (ground truth: the hole the plug is in, or None), ``reason`` (why it
     failed; None on success), ``controller``, ``vision``, ``wall_time_s``, ``plug_held_by_gripper`` (ground truth at
@@ -253,7 +297,11 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
     default 0, the still board) puts the board on a moving line (:func:`trial_line`, with seeded stops when
     ``line_stops``); the robot is told neither; the record's ``line`` is the line's
     :meth:`~wbc.sim.line.LineMotion.to_dict` (None for a still board) and ``contact_tracking`` the plug's offset
-    from the hole across its axis while at the surface (:class:`ContactTracking`; None when it never got there)."""
+    from the hole across its axis while at the surface (:class:`ContactTracking`; None when it never got there).
+    ``clutter``: True places parts on the board around the target hole and a pillar beside the park, drawn from the
+    seed (:func:`trial_clutter`, :mod:`wbc.sim.clutter`), the robot told their drawing (:func:`known_clutter`); the
+    record's ``clutter`` is the layout's :meth:`~wbc.sim.clutter.ClutterLayout.to_dict` (None without) and
+    ``arm_obstacle_contacts`` the control periods ending with an arm or gripper geom touching a clutter geom."""
     from wbc.sim import GroundTruth, Plant, arm_posture
 
     if strategy not in STRATEGIES:
@@ -273,7 +321,10 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
 
         force_model = ForceModel.draw(np.random.default_rng([seed, 7]))
     line = trial_line(line_speed, line_stops, seed)
-    scene = trial_scene(world, line=line.moving)
+    layout = trial_clutter(clutter, seed)
+    if layout is not None and controller != "qp":
+        raise ConfigError(f"a cluttered trial needs the QP controller (its collision rows); got {controller!r}")
+    scene = trial_scene(world, line=line.moving, clutter=layout)
     rates = as_rates(faults)
     plant_faults, message_loss = (rates.draw(seed, horizon=max_sim_time) if isinstance(rates, FaultRates)
                                   else (None, 0.0))
@@ -335,6 +386,8 @@ def run_trial(strategy: str = "vs-fi", start=(2.0, 0.0, 0.0), *, seed: int = 0, 
                 "robot_claimed_success": bool(res.success),
                 "hole_judgement": ctx.log.hole_judgement, "contacts_after_retention": gt.contacts_after_retention,
                 "arm_board_contacts": gt.arm_board_contacts,
+                "clutter": layout.to_dict() if layout is not None else None,
+                "arm_obstacle_contacts": gt.arm_obstacle_contacts,
                 "plug_contacts_max": gt.plug_contacts_max, "retained_drift_m": gt.retained_drift,
                 "faults": (fault_summary(plant, ctx.log, plant.time(), bool(success), claimed=bool(res.success),
                                          placed=targeted.placed if targeted is not None else None)
