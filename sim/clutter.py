@@ -11,8 +11,8 @@ normal; the pillar within :data:`PILLAR_SHIFT` [m]), from ``numpy.random.default
 Nominal layout (board frame, [m]; the gripper's box at the target spans x +-0.02, y +-0.025, its wrist tag plate
 reaches out on the -x side, the board tag's white border starts 5 cm below the hole):
 
-* ``block_top``: a box 24 x 12 mm, 25 mm tall, centred at (0, 0.050): above the target hole.
-* ``block_right``: a box 10 x 10 mm, 20 mm tall, centred at (0.037, 0.036): up and right, between the target and the
+* ``block_top``: a box 24 x 12 mm, 25 mm tall, centred at (0, 0.049): above the target hole.
+* ``block_right``: a box 8 x 8 mm, 20 mm tall, centred at (0.0365, 0.035): up and right, between the target and the
   right neighbour.
 * ``clip``: a capsule of radius 4 mm standing 26 mm out of the surface (its axis along the board's normal), at
   (0.036, -0.036): down and right.
@@ -203,8 +203,8 @@ NOMINAL_PILLAR_PLACE = (0.65, -0.60, 0.0)
 
 def nominal_layout() -> ClutterLayout:
     """The board's drawing of the clutter and the pillar's nominal place (module docstring)."""
-    parts = (ClutterPart("block_top", "box", (0.012, 0.006, 0.0125), (0.0, 0.050, 0.0)),
-             ClutterPart("block_right", "box", (0.005, 0.005, 0.010), (0.037, 0.036, 0.0)),
+    parts = (ClutterPart("block_top", "box", (0.012, 0.006, 0.0125), (0.0, 0.049, 0.0)),
+             ClutterPart("block_right", "box", (0.004, 0.004, 0.010), (0.0365, 0.035, 0.0)),
              ClutterPart("clip", "capsule", (0.004, 0.009), (0.036, -0.036, 0.0)))
     pillar = ClutterPart("pillar", "capsule", (0.06, 0.94), NOMINAL_PILLAR_PLACE)
     return ClutterLayout(parts, pillar)

@@ -65,6 +65,11 @@ def test_a_layout_that_blocks_the_hole_or_strays_is_refused():
         build_scene(clutter="yes")
 
 
+def test_every_draw_keeps_the_layout_valid():
+    for seed in range(300):
+        ClutterLayout.draw(seed).check()
+
+
 def test_the_draw_is_seeded_and_within_its_perturbation():
     a, b, c = ClutterLayout.draw(5), ClutterLayout.draw(5), ClutterLayout.draw(6)
     assert a == b and a != c and a.seed == 5
