@@ -30,6 +30,7 @@ _LAZY = {
     "nominal_mounts": "rig_description",
     "TagProjector": "tag_projection", "ProjectionNoise": "tag_projection",
     "SceneMeshes": "scene_meshes", "BodyMeshes": "scene_meshes", "MeshPart": "scene_meshes",
+    "ClutterLayout": "clutter", "ClutterPart": "clutter", "nominal_layout": "clutter",
 }
 
 __all__ = ["ASSETS_DIR", "MOBILE_WAM_XML", *_LAZY]

@@ -18,7 +18,9 @@ plug has with the board at once (``plug_contacts_max``), and how far the plug mo
 at (``retained_drift``: the largest distance of its tip from the retained place in board coordinates [m]): a retained
 plug that jitters or is pulled out shows there. Over the whole run, ``arm_board_contacts`` counts the control periods
 ending with a contact between an arm geom (a link of :data:`wbc.sim.scene.ARM_BODIES`, the gripper, its tag or
-bracket) and the board (the arm's geoms collide with nothing else, :mod:`wbc.sim.scene`).
+bracket) and the board (the arm's geoms collide with nothing else, :mod:`wbc.sim.scene`); in a cluttered scene
+(:mod:`wbc.sim.clutter`) the periods ending with an arm geom touching a clutter geom (a part on the board or the
+pillar) count in ``arm_obstacle_contacts`` instead, and ``arm_board_contacts`` keeps the arm's other contacts.
 
 Grasp. The plug sits in the gripper where the gripper weld's relative pose puts it: its tip on the ee site and its
 axis the ee's z in the nominal world, off by the world's grasp error otherwise (:mod:`wbc.sim.world`).

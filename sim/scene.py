@@ -50,6 +50,10 @@
 * **Wrist tag**: AprilTag 36h11 id 1, black square 5 cm, on a plate beside the gripper (gripper +y side, 5 cm out
   from the flange) whose normal points back and to the side, (0, 1, -1)/sqrt(2) in ee axes, towards the stereo pair
   behind and left of the arm.
+* **Clutter** (``clutter``, a :class:`wbc.sim.clutter.ClutterLayout`; None: none): two boxes and a clip standing
+  out of the board within 6 cm of the target hole (geoms of the board's body, so they ride a moving line) and a
+  pillar on the floor beside the park; they collide with the arm's geoms (the pillar also with the chassis), the
+  plug meets them through pairs with the board's contact setting (:func:`wbc.sim.clutter.add_clutter`).
 * **Sites** for ground truth: ``hole_left``, ``hole_target``, ``hole_right`` (board; left/right as seen from the
   front, i.e. from the robot), ``board_tag`` and ``wrist_tag`` (tag frames: x right, y up, z out of the printed face;
   corners in :func:`wbc.sim.tags.tag_corners`), ``plug_tip``, ``ft``.

@@ -83,6 +83,8 @@ def summarize(records: list[dict]) -> dict:
             "faults_injected": injected, "faults_recovered": recovered, "verdict": verdict_counts(records),
             "faults": {f: {k: counts[k][f] for k in FAULT_COUNTS} for f in FAULTS},
             "arm_board_contact_trials": sum(1 for r in records if (r.get("arm_board_contacts") or 0) > 0),
+            "arm_obstacle_contact_trials": sum(1 for r in records if (r.get("arm_obstacle_contacts") or 0) > 0),
+            "arm_obstacle_contacts": sum(int(r.get("arm_obstacle_contacts") or 0) for r in records),
             "contact_after_retention_trials": sum(1 for r in records
                                                   if (r.get("contacts_after_retention") or 0) > 0),
             "failures": [{"trial_id": r["trial_id"], "start": r["start"], "reason": r.get("reason")}
@@ -228,6 +230,10 @@ def write_report(out: pathlib.Path, plan, config: dict, run: dict | None = None)
     lines += [f"- {n.split('/')[0].upper()} ({n.split('/')[1]}): {m['arm_board_contact_trials']} of {m['trials']} "
               f"trials with the arm or gripper touching the board; {m['contact_after_retention_trials']} with the "
               "robot touching the board after the plug was retained" for n, m in summary["groups"].items()]
+    if config.get("clutter"):
+        lines += [f"- {n.split('/')[0].upper()} ({n.split('/')[1]}): {m['arm_obstacle_contact_trials']} of "
+                  f"{m['trials']} trials with the arm or gripper touching an obstacle (the board's parts or the "
+                  f"pillar; {m['arm_obstacle_contacts']} control periods in all)" for n, m in summary["groups"].items()]
     lines += ["", "The verdict is taken with the board's contacts on throughout (the retained plug stays in contact "
               "with its hole; the arm's later moves could still knock it).", ""]
     lines += ["## Failures", ""]
