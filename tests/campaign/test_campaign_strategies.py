@@ -174,7 +174,10 @@ def test_each_fault_is_injected_and_recovered(fault, rates):
     # start's six occlusions all land where no skill is exposed (missed), so those two run in the varied world (every
     # fault in the varied world, each inside its phase: tests/campaign/test_fault_outcome.py)
     world = "varied" if fault in ("force_spike", "occlusion") else "nominal"
-    r = run_trial("vs-fi", (2.0, 0.5, 20.0), seed=2, faults=rates, world=world)
+    # since issue 20's changes and the saturation default shifted its path, seed 2's six occlusions all land where
+    # no skill is exposed (missed) in the varied world too; seed 4's four meet one exposed skill
+    seed = 4 if fault == "occlusion" else 2
+    r = run_trial("vs-fi", (2.0, 0.5, 20.0), seed=seed, faults=rates, world=world)
     f = r["faults"]
     inj, rec = f["injected"], f["recovered"]
     # counted from what happened: each fault either hit an exposed skill, which recovered, or missed (met none)
