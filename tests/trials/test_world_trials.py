@@ -156,18 +156,24 @@ def test_the_deploy_posture_falls_back_to_the_keyframe_out_of_reach():
 @pytest.mark.slow
 def test_the_nominal_world_with_the_keyframe_deploy_reproduces_todays_trial():
     # this trial before the world and the deploy IK existed (seed 0, the CLI's default start): every event up to the
-    # force moves at the same time (the touch, the insert and the check changed on purpose: their confirmations and
-    # the check's slow start; the whole trial then took 26.954 s)
+    # force moves as then (the touch, the insert and the check changed on purpose: their confirmations and the
+    # check's slow start), the far averaging's and later ones by the watch for a line later (issue 20: the averaging
+    # now always watches 1.5 s, where five readings took 0.3 s); the head's glimpses and lost-tag recoveries between
+    # them are not compared
     before = [(0.96, "visual search: board tag found"), (2.78, "face the board"), (3.10, "board tag averaged"),
-              (8.10, "lost the board tag"), (8.18, "board tag back"), (10.25, "drive up"),
-              (10.46, "board tag averaged"), (10.46, "refine the park"), (14.40, "deploy arm: done"),
-              (15.20, "move in: moved in"), (15.56, "VS far waypoint"), (15.56, "attempt 1 of 3"),
-              (16.24, "VS near waypoint")]
+              (10.25, "drive up"), (10.46, "board tag averaged"), (10.46, "refine the park"),
+              (14.40, "deploy arm: done"), (15.20, "move in: moved in"), (15.56, "VS far waypoint"),
+              (15.56, "attempt 1 of 3"), (16.24, "VS near waypoint")]
     params = StrategyParams(deploy_arm=tuple(default_model().posture("deploy")))
     rec = run_trial("vs-fi", (2.0, 0.5, 20.0), seed=0, world="nominal", params=params)
     assert rec["success"] and rec["attempts"] == 1
-    got = rec["events"][:len(before)]
-    assert all(round(t, 2) == tb and e.startswith(eb) for (t, e), (tb, eb) in zip(got, before, strict=True)), got
+    skip = ("visual search: board tag glimpsed", "lost the", "board tag back", "search for the board tag",
+            "approach the far board")
+    got = [(t, e) for t, e in rec["events"] if not e.startswith(skip)][:len(before)]
+    assert all(e.startswith(eb) for (_, e), (_, eb) in zip(got, before, strict=True)), got
+    assert [round(t, 2) for t, _ in got[:2]] == [0.96, 2.78], got
+    later = [t - tb for (t, _), (tb, _) in zip(got[2:], before[2:], strict=True)]
+    assert all(1.0 <= d <= 1.5 for d in later), (later, got)
     assert rec["world"] == World().to_dict()
 
 
