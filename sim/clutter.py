@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from wbc.sim.contact_pairs import add_pair
 
 from wbc.errors import ConfigError
 
@@ -235,14 +236,7 @@ def add_clutter(spec, board, layout: ClutterLayout, contact, arm_bit: int, plug_
         names.append(g.name)
     for pg in plug_geoms:
         for name in names:
-            p = spec.add_pair()
-            p.geomname1, p.geomname2 = pg, name
-            p.condim = contact.condim
-            p.friction = [contact.friction, contact.friction, 0.005, 0.0001, 0.0001]
-            p.solref = list(contact.solref)
-            p.solimp = list(contact.solimp)
-            p.solreffriction = list(contact.solreffriction)
-            p.margin = 0.0
+            add_pair(spec, pg, name, contact)
     return tuple(names)
 
 

@@ -72,6 +72,7 @@ import numpy as np
 os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 from wbc.sim.clutter import ClutterLayout, add_clutter  # noqa: E402
+from wbc.sim.contact_pairs import add_pair  # noqa: E402
 from wbc.sim.frames import mj_quat_from_matrix  # noqa: E402
 from wbc.sim.paths import ASSETS_DIR  # noqa: E402
 from wbc.sim.plane_drawing import coarse_planes  # noqa: E402
@@ -297,17 +298,6 @@ def _board_geoms(board, cfg: SceneConfig) -> list[str]:
     return names
 
 
-def _add_pair(spec, g1: str, g2: str, c: ContactParams) -> None:
-    p = spec.add_pair()
-    p.geomname1, p.geomname2 = g1, g2
-    p.condim = c.condim
-    p.friction = [c.friction, c.friction, 0.005, 0.0001, 0.0001]
-    p.solref = list(c.solref)
-    p.solimp = list(c.solimp)
-    p.solreffriction = list(c.solreffriction)
-    p.margin = 0.0
-
-
 def _arm_against_board(spec, board_geoms: list[str], c: ContactParams) -> None:
     """Make every geom of the arm's bodies (:data:`ARM_BODIES`: links, gripper box, wrist tag and its bracket) collide
     with the board's geoms and nothing else, through the collision bits (so the broad phase skips far pairs; explicit
@@ -424,8 +414,8 @@ def build_spec(config: SceneConfig | None = None) -> mujoco.MjSpec:
     # ---- contact pairs: the plug's nose, shank and head with every board geom
     for g in PLUG_COLLISION_GEOMS:
         for b in board_geoms:
-            _add_pair(spec, g, b, cfg.contact)
-        _add_pair(spec, g, "floor", cfg.floor_contact)
+            add_pair(spec, g, b, cfg.contact)
+        add_pair(spec, g, "floor", cfg.floor_contact)
     _arm_against_board(spec, board_geoms, cfg.contact)
     if cfg.clutter is not None:
         add_clutter(spec, board, cfg.clutter, cfg.contact, ARM_CONTACT_BIT, PLUG_COLLISION_GEOMS)

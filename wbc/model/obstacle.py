@@ -16,6 +16,7 @@ import coal
 import numpy as np
 
 from wbc.errors import ConfigError
+from wbc.geometry.pose_error import pose_problem
 
 #: the frame names an obstacle may be attached to besides any frame of the robot's model
 WORLD, BASE = "world", "base"
@@ -43,9 +44,7 @@ def _pose(what: str, value) -> tuple[tuple[float, ...], ...]:
         raise ConfigError(f"{what} must be a (4, 4) homogeneous transform; got shape {T.shape}")
     if not np.all(np.isfinite(T)):
         raise ConfigError(f"{what} must be finite; got\n{T}")
-    R = T[:3, :3]
-    if (not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], atol=1e-9) or not np.allclose(R.T @ R, np.eye(3), atol=1e-6)
-            or np.linalg.det(R) < 0.0):
+    if pose_problem(T):
         raise ConfigError(f"{what} must be a rigid transform (a rotation block with R^T R = I and det R = +1, last "
                           f"row 0 0 0 1); got\n{T}")
     return tuple(tuple(float(x) for x in row) for row in T)
