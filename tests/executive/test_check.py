@@ -38,8 +38,9 @@ def _robot(seed: int):
     return plant, robot, model
 
 
-def _run(seed: int, tree_of, spike: float | None = None, delay: float = 0.0):
-    """Run ``tree_of(ctx)`` on a deployed, tared robot; a spike of ``spike`` [N] along the ee's z for 10 ms starts
+def _run(seed: int, tree_of, spike: float | None = None, delay: float = 0.0, spike_length: float = 0.01):
+    """Run ``tree_of(ctx)`` on a deployed, tared robot; a spike of ``spike`` [N] along the ee's z for ``spike_length``
+    [s] (default 10 ms) starts
     ``delay`` [s] after the check starts. Returns (check phases, whether the gripper held the plug throughout every
     check phase, the largest true pull during the checks [N], the ground truth at the end)."""
     plant, robot, model = _robot(seed)
@@ -55,7 +56,8 @@ def _run(seed: int, tree_of, spike: float | None = None, delay: float = 0.0):
             seen["t0"] = t
             if spike is not None:
                 t1 = t + delay
-                plant.faults = dataclasses.replace(plant.faults, force_spikes=((t1, t1 + 0.01, 0.0, 0.0, spike),))
+                spikes = ((t1, t1 + spike_length, 0.0, 0.0, spike),)
+                plant.faults = dataclasses.replace(plant.faults, force_spikes=spikes)
         seen["held"] &= bool(truth.plug_state().held)
         seen["pull"] = max(seen["pull"], float(truth.wrench()[2]))
 
@@ -164,3 +166,19 @@ def test_the_pull_shape_ignores_spikes_and_a_pull_that_never_rose_far():
     assert not _shape(spike)["fell"]
     low = [(0.002 * k, min(0.1 * k, 13.0) if k < 200 else 0.0) for k in range(300)]  # up to 13 N, then let go
     assert not _shape(low)["fell"]
+
+
+@pytest.mark.slow
+def test_a_check_that_ends_its_slow_part_still_pressed_pulls_on_slowly(monkeypatch):
+    # the check alone in free air (its slow part 1.33 s), the estimate reading a push of 25 N over the slow part's
+    # end (as beside a line whose board crept towards the tool during the check): the slow pull goes on for another
+    # check_slow_distance instead of the fast one, then the plug, not retained, is judged come back
+    events = []
+    monkeypatch.setattr(RobotContext, "event", lambda self, text: events.append(text))
+    checks, held, pull, st = _run(2, lambda ctx: check(ctx), spike=-25.0, delay=1.15, spike_length=0.3)
+    assert any(e.startswith("check: still pressing (F_z") for e in events), events
+    assert not st.inserted and st.held
+    assert checks[-1].label == "plug came back" and not checks[-1].ok
+    c = InsertionConfig()
+    slow = c.check_slow_distance / c.check_slow_speed
+    assert sum(p.duration for p in checks) > 2 * slow, [(p.label, p.duration) for p in checks]

@@ -55,8 +55,9 @@ def test_a_start_from_which_the_tag_is_never_seen_ends_with_that_reason():
 @pytest.mark.slow
 def test_a_tag_glimpsed_by_one_camera_turns_the_base_and_is_found():
     """Facing away to the right, the right camera sees the board only behind the stowed arm: the first search
-    glimpses it with one camera and gives up search_glimpse_patience later, the base turns that way, and the
-    search ahead finds it."""
+    glimpses it with one camera, holds the head there and gives up search_glimpse_patience later; the glimpses'
+    one-camera poses put the board near and in front (2 m, a few degrees off its normal), so the base only turns
+    towards it, and the search ahead finds it."""
     # the geometry of the nominal world (a moved board changes what each camera sees from this start)
     r = run_trial("vs-fi", (2.0, 0.0, 90.0), seed=13, vision="project", world="nominal")
     ev = [(t, e) for t, e in r["events"]]
@@ -64,9 +65,25 @@ def test_a_tag_glimpsed_by_one_camera_turns_the_base_and_is_found():
     assert texts[0].startswith("visual search: board tag glimpsed by the")
     assert texts[1] == "visual search: board tag seen by one camera only"
     assert ev[1][0] - ev[0][0] == pytest.approx(StrategyParams().search_glimpse_patience, abs=0.05)
-    assert texts[2].startswith("turn to a glimpse of the tag: turned")
-    assert any(e.startswith("search ahead: board tag found") for e in texts[3:5])
+    assert texts[2].startswith("approach the glimpse: one-camera poses") and texts[2].endswith("turning towards it")
+    assert texts[3] == "approach the glimpse: facing the glimpsed board"
+    assert any(e.startswith("search ahead: board tag found") for e in texts[4:6])
     assert r["success"], r["reason"]
+
+
+@pytest.mark.slow
+def test_a_far_glimpse_of_a_board_moving_away_is_driven_to():
+    """A line at 0.1 m/s, the robot facing away: one camera glimpses the tag 2.2 m off and 58 deg from its normal,
+    and the board, moving away, turns edge-on (traced: 7 s later neither camera could detect it). The glimpses'
+    one-camera poses and speed send the base to 2 m in front of where the board will be, where the search ahead finds
+    it with both cameras (cut off there: the rest is the line trial's)."""
+    r = run_trial("vs-fi", (1.539, 1.109, 35.9), seed=7, vision="project", line_speed=0.1, max_sim_time=30.0)
+    texts = [e for _, e in r["events"]]
+    assert texts[0].startswith("visual search: board tag glimpsed by the left camera only")
+    drive = [e for e in texts if e.startswith("approach the glimpse: one-camera poses")]
+    assert len(drive) == 1 and "driving to 2 m in front of where it will be" in drive[0], texts
+    k = texts.index("approach the glimpse: facing the glimpsed board")
+    assert any(e.startswith("search ahead: board tag found") for e in texts[k + 1:k + 3]), texts
 
 
 @pytest.mark.parametrize("start,match", [((0.3, 0.0, 0.0), "inside or against the board"),

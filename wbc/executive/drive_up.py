@@ -57,6 +57,21 @@ def mean_pose(poses: list[np.ndarray]) -> np.ndarray:
     return T
 
 
+def line_fit(stamps, poses) -> tuple[np.ndarray, np.ndarray]:
+    """The board's motion from stamped pose readings, the line running along the board's x axis: (the pose at the
+    last stamp: the readings' :func:`mean_pose` rotation, the least-squares line's position there; the velocity
+    (3,) [m/s] along the mean pose's x axis, the least-squares slope of position against time projected on it)."""
+    t = np.asarray(stamps, dtype=float)
+    P = np.array([T[:3, 3] for T in poses])
+    T = mean_pose(poses)
+    dt = t - t.mean()
+    slope = (dt @ (P - P.mean(axis=0))) / max(float(dt @ dt), 1e-12)
+    x = T[:3, 0]
+    v = x * float(x @ slope)
+    T[:3, 3] = P.mean(axis=0) + v * (t[-1] - t.mean())
+    return T, v
+
+
 class AverageBoardPose(py_trees.behaviour.Behaviour):
     """Average ``ctx.params.readings`` board-tag readings (see the module docstring). The readings also say whether
     the board moves (a line): the averaging watches on until its readings span ``params.line_watch`` [s] and fits their
@@ -90,17 +105,8 @@ class AverageBoardPose(py_trees.behaviour.Behaviour):
         self.ctx.tracker.rate = MONITOR_RATE
 
     def _fit(self) -> tuple[np.ndarray, np.ndarray]:
-        """The readings' line fit in the base frame: (the pose at the last stamp, the velocity along the board's
-        x axis [m/s])."""
-        t = np.array([s for s, _ in self._local])
-        P = np.array([T[:3, 3] for _, T in self._local])
-        T = mean_pose([T for _, T in self._local])
-        dt = t - t.mean()
-        slope = (dt @ (P - P.mean(axis=0))) / max(float(dt @ dt), 1e-12)
-        x = T[:3, 0]
-        v = x * float(x @ slope)
-        T[:3, 3] = P.mean(axis=0) + v * (t[-1] - t.mean())
-        return T, v
+        """The readings' :func:`line_fit` in the base frame."""
+        return line_fit([s for s, _ in self._local], [T for _, T in self._local])
 
     def update(self) -> Status:
         ctx = self.ctx
@@ -263,21 +269,6 @@ def approach_far_board(ctx: RobotContext, name: str = "approach the far board") 
     return skill
 
 
-def turn_to_glimpse(ctx: RobotContext, name: str = "turn to a glimpse of the tag") -> MoveSkill:
-    """Turn the base on the spot towards the board tag's direction noted by a search that saw it with one camera only
-    (blackboard ``/wbc/board_glimpse``); fails when no camera saw it (nothing to turn to)."""
-    skill: MoveSkill
-
-    def request() -> MoveRequest | NoMove:
-        if not skill.bb.exists("/wbc/board_glimpse") or skill.bb.get("/wbc/board_glimpse") is None:
-            return NoMove(False, "board tag not seen anywhere in the search")
-        return _turn_by(ctx, _wrap(skill.bb.get("/wbc/board_glimpse") - ctx.robot.base_odometry()[2]))
-
-    skill = MoveSkill(name, ctx, request, completed("turned towards the glimpse", "turn failed"))
-    skill.bb.register_key("/wbc/board_glimpse", access=Access.READ)
-    return skill
-
-
 def drive_up(ctx: RobotContext, name: str = "drive up", within: tuple[float, float] | None = None) -> MoveSkill:
     """Drive to the park goal from the blackboard's board estimate; with ``within`` (distance [m], angle [rad]),
     nothing is done when the base is already that close to the goal (the refining drive after a near reading)."""
@@ -377,5 +368,5 @@ def move_in(ctx: RobotContext, name: str = "move in") -> MoveSkill:
 
 
 __all__ = ["AverageBoardPose", "approach_far_board", "approach_goal", "arm_pose", "back_away", "deploy_arm",
-           "deploy_posture", "drive_up", "face_board", "floor_normal", "mean_pose", "move_in",
-           "park_goal", "turn_to_glimpse"]
+           "deploy_posture", "drive_up", "face_board", "floor_normal", "line_fit", "mean_pose",
+           "move_in", "park_goal"]

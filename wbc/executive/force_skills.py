@@ -293,7 +293,8 @@ def pull_shape(state: dict, t: float, f: float, letgo_force: float) -> None:
 
 def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
     """Pull back and judge whether the board held the plug (see the module docstring): at ``c.check_slow_speed``
-    for ``c.check_slow_distance``, then at ``c.pull_speed`` for the rest of ``c.pull_distance``; each part stops on
+    for ``c.check_slow_distance`` (and again, as long as F_z still reads below -``c.letgo_force`` at its end: the
+    tool still pressing the plug in), then at ``c.pull_speed`` for the rest of ``c.pull_distance``; each part stops on
     F_z > ``c.check_force`` held for ``c.check_hold`` ("plug_held") or on the tool springing back along -z faster
     than ``c.letgo_speed`` ("let_go"). A spring-back counts as the gripper letting go of a held plug when F_z read
     more than ``c.letgo_force`` earlier in the check; otherwise it is logged and the pull goes on (at most
@@ -304,21 +305,21 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
     sideways beside a moving line): there the pull's force can pass the gripper's 30 N before the estimate has held
     above ``c.check_force`` for ``c.check_hold``, and the tool springs back too little to read as a spring-back."""
     c = ctx.insertion
-    state = {"stage": "slow", "left": c.pull_distance, "peak": -math.inf, "retries": 0, "above": None,
-             "fell": False}
+    state = {"stage": "slow", "left": c.pull_distance, "slow_end": c.pull_distance - c.check_slow_distance,
+             "peak": -math.inf, "retries": 0, "above": None, "fell": False}
 
     def log(s: MoveSample) -> None:
         pull_shape(state, float(s.t), float(s.wrench_ee[2]), c.letgo_force)
 
     def request() -> MoveRequest:
         if skill.status != Status.RUNNING:          # a new check (not a restart after a halt, nor the next stage)
-            state.update(stage="slow", left=c.pull_distance, peak=-math.inf, retries=0, above=None, fell=False)
+            state.update(stage="slow", left=c.pull_distance, slow_end=c.pull_distance - c.check_slow_distance,
+                         peak=-math.inf, retries=0, above=None, fell=False)
         slow = state["stage"] == "slow"
         speed = c.check_slow_speed if slow else c.pull_speed
         if slow and ctx.follower is not None:         # beside a line the arm reaches sideways, stiffer along the
             speed *= ctx.params.line_check_slowdown     # tool's axis: the pull's force rises twice as fast
-        first = c.check_slow_distance - (c.pull_distance - state["left"])
-        distance = max(min(first, state["left"]) if slow else state["left"], 1e-3)
+        distance = max(state["left"] - state["slow_end"] if slow else state["left"], 1e-3)
         held = HeldStop.until_held("force", "z", ">", c.check_force, c.check_hold, name="plug_held")
         let_go = HardStop.until("velocity", "z", "<", -c.letgo_speed, name="let_go")
         return MoveRequest(Velocity([0, 0, -speed, 0, 0, 0], distance=distance), [held, let_go],
@@ -353,6 +354,13 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
                       f"pulling on ({1e3 * state['left']:.0f} mm left)")
             return request()
         if state["stage"] == "slow" and ok and state["left"] > 1e-3:
+            pressed = 0.0 if res.end_wrench is None else float(res.end_wrench[2])
+            if pressed < -c.letgo_force and state["left"] > c.check_slow_distance:
+                # the tool still presses the plug in (the board beside a line crept towards it): the slow pull has
+                # only unloaded it, and a fast one from here would open the gripper before the estimate saw the pull
+                state["slow_end"] = max(0.0, state["left"] - c.check_slow_distance)
+                ctx.event(f"{name}: still pressing (F_z {pressed:+.1f} N): pulling on slowly")
+                return request()
             state["stage"] = "fast"
             return request()
         return None

@@ -10,9 +10,11 @@ visits the offsets ``recovery_pans`` x ``recovery_tilts`` around the direction w
 needs every tag the monitor watches; ``max_pan`` [rad] keeps the default pattern's pans within it (a search ahead).
 It fails when the pattern is exhausted ("board tag not seen"); a board tag seen meanwhile by one camera only is
 noted on the blackboard (``/wbc/board_glimpse``, its direction as an odometry-frame yaw from the tag's pixel centre
-through that camera's intrinsics and the head's kinematics), for :func:`wbc.executive.drive_up.turn_to_glimpse`, and
-the default pattern gives up ``search_glimpse_patience`` [s] after the first glimpse unless a stereo view came
-meanwhile ("board tag seen by one camera only": turning the base costs less than the rest of the sweep).
+through that camera's intrinsics and the head's kinematics) and its one-camera poses (``/wbc/board_glimpses``), for
+:func:`wbc.executive.glimpse.approach_glimpse`, and
+the default pattern holds the head at the angles of the first glimpse (more glimpses, for the approach's speed fit) and
+gives up ``search_glimpse_patience`` [s] after it unless a stereo view came meanwhile ("board tag seen by one camera
+only": moving the base costs less than the rest of the sweep).
 
 :class:`TagsInView` is the monitor's condition: SUCCESS while the tags it watches had poses within ``lost_after`` [s]
 (then it keeps the head on them, moving it as little as keeps each tag's expected direction within ``view_zone``
@@ -39,7 +41,9 @@ import py_trees
 from py_trees.common import Access, Status
 
 from wbc.executive.context import RobotContext
+from wbc.executive.glimpse import Glimpse
 from wbc.executive.vision_tracker import MONITOR_RATE, SERVO_RATE
+from wbc.perception.monocular_pose import monocular_tag_poses
 
 ROLES = ("board", "wrist")
 
@@ -93,6 +97,9 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key("/wbc/T_odom_board", access=Access.WRITE)
         self.bb.register_key("/wbc/board_glimpse", access=Access.WRITE)
+        self.bb.register_key("/wbc/board_glimpses", access=Access.WRITE)
+        self._glimpses: list[Glimpse] = []
+        self._hold: tuple[float, float] | None = None
 
     def _pattern(self) -> list[tuple[float, float]]:
         ctx, p = self.ctx, self.ctx.params
@@ -121,6 +128,10 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         self._t0 = self.ctx.now()
         self._last_glimpse = -math.inf
         self._first_glimpse = None
+        self._hold: tuple[float, float] | None = None
+        if not self.around:                            # this search's glimpses (a recovery's are not noted)
+            self._glimpses = []
+            self.bb.set("/wbc/board_glimpses", (), overwrite=True)
         self._k = -1
         self._arrived = None
         self.ctx.tracker.rate = SERVO_RATE
@@ -149,6 +160,16 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         d = T[:3, :3] @ d_cam
         yaw = self.ctx.robot.base_odometry()[2] + math.atan2(d[1], d[0])
         self.bb.set("/wbc/board_glimpse", yaw, overwrite=True)
+        if not self.around:                            # the glimpses of the search for the board, for its approach
+            pipe = self.ctx.tracker.pipeline
+            fid = next(f for f in pipe.fiducials if f.name == pipe.board)
+            T_odom_left = self.ctx.T_odom_base() @ self.ctx.geometry.T_base_left(*view.pan_tilt)
+            cands = monocular_tag_poses(cal, fid, corners, "left" if obs.seen_left else "right")
+            self._glimpses.append(Glimpse(view.stamp, tuple(T_odom_left @ c.T_left_tag for c in cands)))
+            self.bb.set("/wbc/board_glimpses", tuple(self._glimpses), overwrite=True)
+            if self._hold is None:                     # hold the head where it saw the tag: more glimpses, over
+                self._hold = tuple(view.pan_tilt)      # a longer span (centring it can put it behind the arm)
+                self.ctx.robot.command_pan_tilt(*self._hold)
         if self._first_glimpse is None:
             self._first_glimpse = self.ctx.now()
             self.ctx.event(f"{self.name}: board tag glimpsed by the {'left' if obs.seen_left else 'right'} camera "
@@ -186,6 +207,9 @@ class VisualSearch(py_trees.behaviour.Behaviour):
             self.feedback_message = "board tag seen by one camera only"
             ctx.event(f"{self.name}: {self.feedback_message}")
             return Status.FAILURE
+        if self._hold is not None:
+            self.feedback_message = "holding the head on a one-camera glimpse"
+            return Status.RUNNING
         target = self._stops[self._k]
         pt = ctx.robot.pan_tilt()
         now = ctx.now()

@@ -92,9 +92,11 @@ class StrategyParams:
 
     Head: the visual search's ``search_pans`` and ``search_tilts`` [rad], ``search_dwell`` [s] per stop once the head
     is within ``search_arrival`` [rad] of it, each search bounded by ``search_timeout`` [s] and given up
-    ``search_glimpse_patience`` [s] after one camera alone first saw the board's tag with no stereo view since (the
-    base then turns towards the glimpse: a full sweep takes about 25 s, a turn 2-5 s, and a board on a line moves
-    on meanwhile), and the search after that turn keeps its pans within ``search_ahead_pan`` [rad]; a recovery search
+    ``search_glimpse_patience`` [s] after one camera alone first saw the board's tag with no stereo view since, the
+    head held where it saw it meanwhile (the base then drives in front of where the glimpses' one-camera poses say
+    the board will be, or turns towards it, :func:`wbc.executive.glimpse.approach_glimpse`: a full sweep takes about
+    25 s, and a board on a line moves on meanwhile), and the search after that keeps its pans within
+    ``search_ahead_pan`` [rad]; a recovery search
     visits ``recovery_pans`` x ``recovery_tilts`` [rad] about the expected direction; ``lost_after`` [s] without a
     pose before a watched tag counts as lost; ``view_zone`` (pan, tilt) [rad] half-widths about the optical axis
     within which a tag is left where it is in the image (the cameras' half fields of view are about 33 and 26 deg);

@@ -4,7 +4,8 @@ insertion alone from a given rough alignment (:func:`force_insertion_tree`, whic
     trial (sequence, memory)
       find the board (selector, memory)
         visual search                         pan and tilt until the board tag is seen by both cameras
-        turn to a glimpse -> search ahead     if one camera only saw it: turn the base that way, search ahead
+        approach the glimpse -> search ahead  if one camera only saw it: drive in front of where its one-camera poses
+                                              say it will be (or turn to it), search ahead
       approach (parallel: succeeds with the sequence)
         keep in view: board                   monitor (never ends while the tag can be found)
         sequence: face the board (if far to a side) -> approach it (if far) -> average readings (which also tell
@@ -63,9 +64,9 @@ from wbc.executive.drive_up import (
     drive_up,
     face_board,
     move_in,
-    turn_to_glimpse,
 )
 from wbc.executive.force_skills import approach, check, find_hole, insert, plan_offset, push_through, release, touch
+from wbc.executive.glimpse import approach_glimpse
 from wbc.executive.head import VisualSearch, keep_in_view
 from wbc.executive.hole_judgement import ClaimSuccess, JudgeHole
 from wbc.executive.line_follower import LineWatch
@@ -163,11 +164,11 @@ def build_tree(strategy: str, ctx: RobotContext) -> py_trees.behaviour.Behaviour
     if strategy not in STRATEGIES:
         raise ConfigError(f"unknown strategy {strategy!r}; valid: {', '.join(STRATEGIES)}")
     p, c = ctx.params, ctx.insertion
-    # a search that only glimpsed the tag with one camera turns the base towards it and searches ahead
+    # a search that only glimpsed the tag with one camera drives in front of it (or turns to it) and searches ahead
     search = py_trees.composites.Selector(name="find the board", memory=True, children=[
         _timed(VisualSearch("visual search", ctx, ("board",)), p.search_timeout, ctx),
-        py_trees.composites.Sequence(name="turn and search ahead", memory=True, children=[
-            turn_to_glimpse(ctx), _timed(VisualSearch("search ahead", ctx, ("board",), max_pan=p.search_ahead_pan),
+        py_trees.composites.Sequence(name="approach the glimpse and search ahead", memory=True, children=[
+            approach_glimpse(ctx), _timed(VisualSearch("search ahead", ctx, ("board",), max_pan=p.search_ahead_pan),
                                          p.search_timeout, ctx)])])
     # a still board: drive up in front of it and refine the park from near readings; a moving one (the far
     # averaging's fit): park beside it, heading along the line, and follow it
