@@ -92,7 +92,7 @@ class Executive:
             return False
         ctx = self.ctx
         if self._due or self._k % self.every == 0:
-            self.tree.tick()
+            self._tick_tree()
             self._ticks += 1
             self._status = self.root.status
             if self._status != Status.RUNNING:
@@ -112,6 +112,18 @@ class Executive:
         self._k += 1
         self._due = moving and mv.done               # a move ended: the tree reacts in the same control period
         return True
+
+    def _tick_tree(self) -> None:
+        """One tick of the tree. Without visitors or tick handlers this is py_trees' ``BehaviourTree.tick`` less
+        its walk over every node for the (absent) full visitors, which cost more than the tick itself: the root's
+        tick generator run out, and the tree's count advanced."""
+        tree = self.tree
+        if tree.visitors or tree.pre_tick_handlers or tree.post_tick_handlers:
+            tree.tick()
+            return
+        for _ in self.root.tick():
+            pass
+        tree.count += 1
 
     def stop(self, reason: str) -> None:
         """End the run early with ``reason`` (e.g. a user's stop); :meth:`finish` then reports it as the failure."""
