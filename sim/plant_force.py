@@ -52,6 +52,8 @@ def apply_force_model(m: mujoco.MjModel, fm: ForceModel, arm_dofs: list[int], ar
     m.body_inertia[gripper_body] *= m_new / m_g
 
 
+#: control periods of the bias walk's draws taken at once
+WALK_BLOCK = 256
 _FRICTION_DOF = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
 
 
@@ -84,11 +86,16 @@ class PlantForce:
         self.g_applied = np.zeros(7)
         self.bias = np.asarray(fm.bias0, dtype=float).copy()
         self._rng: np.random.Generator | None = None
+        # the walk's standard normal draws, a block of periods drawn ahead (the same numbers, in the same order, as
+        # one draw of 7 per period: the stream is the walk's alone)
+        self._walk_block = np.zeros((WALK_BLOCK, 7))
+        self._walk_row = WALK_BLOCK
         self._fric = np.zeros(7)
 
     def reset(self, rng: np.random.Generator) -> None:
         """A fresh run: bias back to ``bias0``, its walk from ``rng``; no compensation applied yet."""
         self._rng = rng
+        self._walk_row = WALK_BLOCK
         self.bias[:] = self.fm.bias0
         self.g_applied[:] = 0.0
         self._d.qfrc_applied[self._arm_v] = 0.0
@@ -107,12 +114,18 @@ class PlantForce:
 
     def compensate(self, q_meas: np.ndarray) -> None:
         """Set this period's gravity compensation at the measured joints ``q_meas``."""
-        self.g_applied[:] = self.nominal_gravity(q_meas)
+        self.nominal_gravity(q_meas)
+        self.g_applied[:] = self._rne[self._arm_v]
         self._d.qfrc_applied[self._arm_v] = self.g_applied
 
     def advance_bias(self) -> None:
         """One control period of the bias's random walk."""
-        self.bias += self._walk * self._rng.standard_normal(7)
+        k = self._walk_row
+        if k == WALK_BLOCK:
+            self._rng.standard_normal(out=self._walk_block)
+            k = 0
+        self._walk_row = k + 1
+        self.bias += self._walk * self._walk_block[k]
 
     def friction_torque(self, m: mujoco.MjModel) -> np.ndarray:
         """(7,) [Nm] the joint friction constraints' torques on the arm dofs now."""
