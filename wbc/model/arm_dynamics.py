@@ -78,7 +78,7 @@ class ArmDynamics:
 
     def _arm_q(self, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float)
-        if q.shape != (self.n,) or not math.isfinite(float(q.sum())):
+        if q.shape != (self.n,) or not math.isfinite(float(np.add.reduce(q))):      # q.sum(), without its wrapper
             raise ModelError(f"q must be {self.n} finite joint angles [rad]; got {q!r}")
         return q
 

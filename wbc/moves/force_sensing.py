@@ -110,7 +110,7 @@ class ModelForceSensing(RobotInterface):
         self.held = True
         n_hist = max(1, int(round(history / robot.control_period)))
         self._hist: deque[np.ndarray] = deque(maxlen=n_hist)
-        self._qd_hist: deque[float] = deque(maxlen=n_hist)
+        self._qd_hist: deque[np.ndarray] = deque(maxlen=n_hist)       # the velocities, for tare's still check
         self._tau = np.zeros(dynamics.n)
         self._cache: tuple[float, str, np.ndarray] | None = None
         self._update()
@@ -121,7 +121,7 @@ class ModelForceSensing(RobotInterface):
         qd = r.arm_velocities()
         res = self.observer.update(r.arm_positions(), qd, r.arm_torques())
         self._hist.append(res.copy())
-        self._qd_hist.append(float(np.max(np.abs(qd))))
+        self._qd_hist.append(qd)
         self._tau = res - self.offset
         self._cache = None
 
@@ -133,7 +133,7 @@ class ModelForceSensing(RobotInterface):
         if not (1 <= k <= len(self._hist)):
             raise ConfigError(f"tare window {window} s needs {k} samples; {len(self._hist)} are kept "
                               f"(window in (0, {len(self._hist) * self.control_period:g}] s)")
-        speed = max(list(self._qd_hist)[-k:])
+        speed = max(float(np.max(np.abs(qd))) for qd in list(self._qd_hist)[-k:])
         if speed > still:
             raise ConfigError(f"the arm moved at {speed:.3f} rad/s during the tare window (still: {still} rad/s)")
         # at rest the residual should be the held tool's weight alone, J^T w_tool: the rest is the offset
