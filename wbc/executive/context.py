@@ -279,7 +279,8 @@ class RobotContext:
             mv.command()
         if self.follower is not None:
             self.robot.command_base(*self.follower.command())
-        self.robot.heartbeat()
+        if not running or mv.done:          # a move still running after its command has sent this period's heartbeat
+            self.robot.heartbeat()
         self.robot.step()
         if running:
             mv.observe()
