@@ -53,6 +53,10 @@ class TaskBoard:
         return tool_pose_at(self.T_tag_hole, standoff, offset)
 
 
+#: aims a RigGeometry remembers (the board's and the wrist tag's points, a few recent ones each)
+_AIMS_KEPT = 8
+
+
 @dataclass
 class RigGeometry:
     """The robot's own geometry for vision: ``head`` (a :class:`wbc.RobotModel` of the pan-tilt chain, its two
@@ -63,6 +67,9 @@ class RigGeometry:
     T_tilt_left: np.ndarray
     T_ee_wrist: np.ndarray
     _work: np.ndarray = field(default_factory=lambda: np.zeros(2), repr=False)
+    #: the latest aims {(point, iterations): (pan, tilt)}: a tag's point in the base frame often stays put between
+    #: readings, and an aim is a pure function of it
+    _aims: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.head, RobotModel) or self.head.nq != 2:
@@ -86,6 +93,10 @@ class RigGeometry:
         """(pan, tilt) [rad] that put the point ``p_base`` (base frame [m]) on the left camera's optical axis
         (clipped into the ranges; see the module docstring)."""
         p = np.append(np.asarray(p_base, dtype=float), 1.0)
+        key = (p.tobytes(), iterations)
+        hit = self._aims.get(key)
+        if hit is not None:
+            return hit
         pan, tilt = 0.0, 0.0
         for _ in range(iterations):
             d = np.linalg.inv(self.T_base_left(pan, tilt)) @ p     # OpenCV axes: z forward, x right, y down
@@ -94,6 +105,9 @@ class RigGeometry:
             pan, tilt = self.clip(pan + dpan, tilt + dtilt)
             if abs(dpan) + abs(dtilt) < 1e-6:
                 break
+        if len(self._aims) >= _AIMS_KEPT:
+            self._aims.clear()
+        self._aims[key] = (pan, tilt)
         return pan, tilt
 
 
