@@ -25,9 +25,22 @@ push to -40 N, pull back 30 mm) with RMRC, reporting insertions against offset, 
 fastest plug speed, the pull force read on inserted and loose plugs, and the force estimate's error against the
 wrist sensor while in contact.
 
+Whole trials (``--trials N``, issue 22 item 1): N seeded trials of one strategy (``--strategy``, default vs-fi) from
+``--start`` (default the CLI's, as ``wbc run`` runs them: :func:`wbc.run_trial`, projection vision, the varied
+world drawn from the seed), warm (a first trial, seed ``--seed`` + N, is run and discarded); each trial's cost is its
+record's ``wall_time_s`` over ``sim_time_s``, set beside bare ``mujoco.mj_step`` on ``wbc.sim.build_scene().model``
+stepped for the same robot time right after it (the plant's two 1 ms steps per control period, one call each), so
+that the machine's load at that moment divides out of the ratio. Reported: median and p99 over the trials of the
+trial's and the bare stepping's wall time per robot second and of their ratio, and the share of each part of one
+more trial (seed ``--seed``) run under exclusive wall-clock timers (:class:`PartTimers`: each part's time less the
+timed parts it calls): physics (``mj_step``), the plant's own step, the sensors and the force estimate, the moves,
+the controller, the py_trees ticks, vision, the trial's set-up, and the rest (the executive's loop, the trial's
+hooks). ``--quick``: one short trial (a test's variant).
+
 Usage: python examples/benchmark_plant.py [--quick] [--controller qp|rmrc] [--seconds 20] [--repeat 3]
                                          [--insertions 5] [--out PATH]
        python examples/benchmark_plant.py --campaign 100 [--out PATH]
+       python examples/benchmark_plant.py --trials 10 [--strategy vs-fi] [--start X Y HEADING_DEG] [--out PATH]
 """
 
 from __future__ import annotations
@@ -263,6 +276,185 @@ def campaign(args) -> dict:
     }
 
 
+# ---------------------------------------------------------------------------------------------------- whole trials
+class PartTimers:
+    """Exclusive wall-clock timers on named parts of a trial: each wrapped callable's time, less the time of the
+    wrapped callables it calls, is added to its part. :meth:`install` patches the callables (class or module
+    attributes), :meth:`remove` restores them."""
+
+    def __init__(self) -> None:
+        self.excl: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+        self._stack: list[list[float]] = []
+        self._patched: list[tuple[object, str, object]] = []
+
+    def _wrap(self, part: str, fn):
+        clock, stack, excl, calls = time.perf_counter, self._stack, self.excl, self.calls
+        excl.setdefault(part, 0.0)
+        calls.setdefault(part, 0)
+
+        def timed(*a, **k):
+            frame = [0.0]
+            stack.append(frame)
+            t0 = clock()
+            try:
+                return fn(*a, **k)
+            finally:
+                dt = clock() - t0
+                stack.pop()
+                excl[part] += dt - frame[0]
+                calls[part] += 1
+                if stack:
+                    stack[-1][0] += dt
+        return timed
+
+    def install(self, parts: dict[str, list[tuple[object, str]]]) -> None:
+        for part, targets in parts.items():
+            for owner, name in targets:
+                fn = owner.__dict__[name] if isinstance(owner, type) else getattr(owner, name)
+                self._patched.append((owner, name, fn))
+                setattr(owner, name, self._wrap(part, fn))
+
+    def remove(self) -> None:
+        for owner, name, fn in reversed(self._patched):
+            setattr(owner, name, fn)
+        self._patched.clear()
+
+
+def trial_parts() -> dict[str, list[tuple[object, str]]]:
+    """The parts of a whole trial and the callables that make them up (module docstring)."""
+    import mujoco
+    import py_trees
+    from wbc.sim.plant_sensors import PlantSensors
+
+    from wbc.control.qp_controller import QPController
+    from wbc.control.rmrc import RMRC
+    from wbc.executive.vision_tracker import VisionTracker
+    from wbc.moves import MoveExecution
+    from wbc.moves.force_sensing import ModelForceSensing
+    return {
+        "physics (mj_step)": [(mujoco, "mj_step")],
+        "plant step (the rest)": [(Plant, "step")],
+        "sensors and force estimate": [(PlantSensors, "sample"), (Plant, "ee_wrench"),
+                                       (ModelForceSensing, "_update"), (ModelForceSensing, "ee_wrench")],
+        "moves": [(MoveExecution, "command"), (MoveExecution, "observe"), (MoveExecution, "__init__")],
+        "controller": [(QPController, "velocity"), (RMRC, "velocity")],
+        "py_trees ticks": [(py_trees.trees.BehaviourTree, "tick")],
+        "vision": [(VisionTracker, "poll")],
+    }
+
+
+def bare_stepping(sim_time: float) -> float:
+    """Wall time [s] of bare ``mujoco.mj_step`` on ``build_scene().model`` for ``sim_time`` [s] of robot time, two
+    1 ms steps per 2 ms control period (one call each), as the plant steps."""
+    import mujoco
+
+    m = _BARE.setdefault("model", build_scene().model)
+    d = mujoco.MjData(m)
+    n_sub = max(1, int(round(0.002 / m.opt.timestep)))
+    periods = int(round(sim_time / (n_sub * m.opt.timestep)))
+    step = mujoco.mj_step
+    t0 = time.perf_counter()
+    for _ in range(periods):
+        step(m, d, n_sub)
+    return time.perf_counter() - t0
+
+
+_BARE: dict = {}
+
+
+def _stats(x) -> dict:
+    x = np.asarray(x, dtype=float)
+    return {"median": float(np.median(x)), "p99": float(np.percentile(x, 99)), "min": float(x.min()),
+            "max": float(x.max())}
+
+
+def _one_trial(args, seed: int) -> dict:
+    from wbc.trials.strategy_trial import run_trial
+
+    r = run_trial(args.strategy, tuple(args.start), seed=seed, vision="project", controller=args.controller)
+    return {"seed": seed, "success": r["success"], "attempts": r["attempts"], "sim_time_s": r["sim_time_s"],
+            "wall_time_s": r["wall_time_s"], "hole": r["hole"], "reason": r["reason"]}
+
+
+def part_shares(args, seed: int) -> dict:
+    """One trial under :class:`PartTimers`: {part: share of the trial's wall time}, with the set-up (everything
+    before the executive's first tick) and the rest."""
+    from wbc.executive.executive import Executive
+
+    timers = PartTimers()
+    marks: dict[str, float] = {}
+    begin = Executive.begin
+
+    def marked_begin(self, *a, **k):
+        marks["begin"] = time.perf_counter()
+        marks["timed_before"] = sum(timers.excl.values())
+        return begin(self, *a, **k)
+
+    timers.install(trial_parts())
+    Executive.begin = marked_begin
+    try:
+        t0 = time.perf_counter()
+        rec = _one_trial(args, seed)
+        wall = time.perf_counter() - t0
+    finally:
+        Executive.begin = begin
+        timers.remove()
+    setup = marks["begin"] - t0 - marks["timed_before"]
+    parts = dict(timers.excl)
+    parts["trial set-up"] = setup
+    parts["rest (executive loop, hooks)"] = wall - sum(parts.values())
+    return {"seed": seed, "wall_s": wall, "sim_time_s": rec["sim_time_s"], "record": rec,
+            "share": {k: v / wall for k, v in parts.items()}, "seconds": parts, "calls": timers.calls,
+            "note": "exclusive wall-clock timers (each part less the timed parts it calls); the timers' own cost "
+                    "is in the parts"}
+
+
+def trial_benchmark(args) -> dict:
+    """Seeded whole trials beside bare stepping (module docstring)."""
+    n = 1 if args.quick else args.trials
+    seeds = [args.seed + k for k in range(n)]
+    if not args.quick:
+        _one_trial(args, args.seed + n)                      # warm-up: compiled kernels, caches, imports
+        bare_stepping(1.0)
+    trials, shares = [], None
+    for s in seeds:
+        if args.quick:                                     # one trial, timed and shared out at once
+            shares = part_shares(args, s)
+            r = shares["record"]
+        else:
+            r = _one_trial(args, s)
+        r["bare_wall_s"] = bare_stepping(r["sim_time_s"])
+        r["trial_s_per_s"] = r["wall_time_s"] / r["sim_time_s"]
+        r["bare_s_per_s"] = r["bare_wall_s"] / r["sim_time_s"]
+        r["ratio"] = r["wall_time_s"] / r["bare_wall_s"]
+        trials.append(r)
+        verdict = "success" if r["success"] else "failure"
+        print(f"seed {s}: {args.strategy} {verdict}, {r['attempts']} attempts, {r['sim_time_s']:.2f} s robot time "
+              f"in {r['wall_time_s']:.2f} s "
+              f"(bare mj_step {r['bare_wall_s']:.2f} s): ratio {r['ratio']:.2f}", flush=True)
+    if shares is None:
+        shares = part_shares(args, args.seed)
+    return {"kind": "trials", "strategy": args.strategy, "start": list(args.start), "vision": "project",
+            "controller": args.controller, "quick": args.quick, "warm": not args.quick, "trials": trials,
+            "trial_wall_per_robot_s": _stats([t["trial_s_per_s"] for t in trials]),
+            "bare_wall_per_robot_s": _stats([t["bare_s_per_s"] for t in trials]),
+            "ratio": _stats([t["ratio"] for t in trials]), "parts": shares, "load_average_1min": _load(),
+            "machine": {"python": platform.python_version(),
+                        "processor": platform.processor() or platform.machine(), "cpus": _cpus()}}
+
+
+def print_trials(res: dict) -> None:
+    r, tw, bw = res["ratio"], res["trial_wall_per_robot_s"], res["bare_wall_per_robot_s"]
+    print(f"{len(res['trials'])} {res['strategy']} trials: {tw['median']:.3f} s per robot second (p99 "
+          f"{tw['p99']:.3f}); bare mj_step {bw['median']:.4f} (p99 {bw['p99']:.4f}); ratio median {r['median']:.2f}, "
+          f"p99 {r['p99']:.2f} (load average {res['load_average_1min']})")
+    p = res["parts"]
+    print(f"parts of seed {p['seed']}'s trial ({p['wall_s']:.2f} s for {p['sim_time_s']:.2f} s of robot time):")
+    for k, v in sorted(p["share"].items(), key=lambda kv: -kv[1]):
+        print(f"  {k:32s} {100 * v:5.1f} %  {p['seconds'][k]:6.2f} s")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="one short cycle (about 4 s simulated)")
@@ -274,12 +466,22 @@ def main(argv=None) -> int:
     ap.add_argument("--insertions", type=int, default=5, metavar="N",
                     help="seeded force insertions timed as well (default 5; 0: none)")
     ap.add_argument("--out", type=pathlib.Path, default=None, help="JSON output (default: examples/results/...)")
+    ap.add_argument("--trials", type=int, default=0, metavar="N",
+                    help="time N seeded whole trials beside bare mj_step instead (issue 22 item 1)")
+    ap.add_argument("--strategy", default="vs-fi", choices=("vs", "fi", "vs-fi", "vf"),
+                    help="the whole trials' strategy (default vs-fi)")
+    ap.add_argument("--start", type=float, nargs=3, default=(2.0, 0.5, 20.0), metavar=("X", "Y", "HEADING_DEG"),
+                    help="the whole trials' start (default: the CLI's)")
     args = ap.parse_args(argv)
     if args.quick:
         args.seconds = min(args.seconds, 1.0)
         args.repeat = 1
         args.insertions = min(args.insertions, 1)
-    if args.campaign:
+    if args.trials:
+        res = trial_benchmark(args)
+        out = args.out or RESULTS / "benchmark_plant_trial.json"
+        print_trials(res)
+    elif args.campaign:
         res = campaign(args)
         out = args.out or RESULTS / "plant_campaign.json"
         print(f"\n{res['n']} runs: {res['inserted']} inserted (largest offset inserted "
