@@ -30,12 +30,14 @@ Whole trials (``--trials N``, issue 22 item 1): N seeded trials of one strategy 
 world drawn from the seed), warm (a first trial, seed ``--seed`` + N, is run and discarded); each trial's cost is its
 record's ``wall_time_s`` over ``sim_time_s``, set beside bare ``mujoco.mj_step`` on ``wbc.sim.build_scene().model``
 stepped for the same robot time right after it (the plant's two 1 ms steps per control period, one call each), so
-that the machine's load at that moment divides out of the ratio. Reported: median and p99 over the trials of the
+that the machine's load at that moment divides out of the ratio; the same ratio in CPU time (``time.process_time``)
+is given beside it, less moved by other processes on a shared machine. Reported: median and p99 over the trials of the
 trial's and the bare stepping's wall time per robot second and of their ratio, and the share of each part of one
 more trial (seed ``--seed``) run under exclusive wall-clock timers (:class:`PartTimers`: each part's time less the
 timed parts it calls): physics (``mj_step``), the plant's own step, the sensors and the force estimate, the moves,
-the controller, the py_trees ticks, vision, the trial's set-up, and the rest (the executive's loop, the trial's
-hooks). ``--quick``: one short trial (a test's variant).
+the controller, the py_trees ticks (``BehaviourTree.tick``, or the executive's own tick of the root where it has one),
+vision, the trial's set-up, and the rest (the executive's loop, the trial's hooks). ``--quick``: one trial, not
+warmed, timed under the timers (a test's variant). ``--label``: a name for the code measured, kept in the JSON.
 
 Usage: python examples/benchmark_plant.py [--quick] [--controller qp|rmrc] [--seconds 20] [--repeat 3]
                                          [--insertions 5] [--out PATH]
@@ -329,6 +331,7 @@ def trial_parts() -> dict[str, list[tuple[object, str]]]:
 
     from wbc.control.qp_controller import QPController
     from wbc.control.rmrc import RMRC
+    from wbc.executive.executive import Executive
     from wbc.executive.vision_tracker import VisionTracker
     from wbc.moves import MoveExecution
     from wbc.moves.force_sensing import ModelForceSensing
@@ -339,7 +342,8 @@ def trial_parts() -> dict[str, list[tuple[object, str]]]:
                                        (ModelForceSensing, "_update"), (ModelForceSensing, "ee_wrench")],
         "moves": [(MoveExecution, "command"), (MoveExecution, "observe"), (MoveExecution, "__init__")],
         "controller": [(QPController, "velocity"), (RMRC, "velocity")],
-        "py_trees ticks": [(py_trees.trees.BehaviourTree, "tick")],
+        "py_trees ticks": [(py_trees.trees.BehaviourTree, "tick")]
+        + ([(Executive, "_tick_tree")] if "_tick_tree" in Executive.__dict__ else []),
         "vision": [(VisionTracker, "poll")],
     }
 
@@ -354,10 +358,10 @@ def bare_stepping(sim_time: float) -> float:
     n_sub = max(1, int(round(0.002 / m.opt.timestep)))
     periods = int(round(sim_time / (n_sub * m.opt.timestep)))
     step = mujoco.mj_step
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(periods):
         step(m, d, n_sub)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 _BARE: dict = {}
@@ -372,8 +376,10 @@ def _stats(x) -> dict:
 def _one_trial(args, seed: int) -> dict:
     from wbc.trials.strategy_trial import run_trial
 
+    c0 = time.process_time()
     r = run_trial(args.strategy, tuple(args.start), seed=seed, vision="project", controller=args.controller)
-    return {"seed": seed, "success": r["success"], "attempts": r["attempts"], "sim_time_s": r["sim_time_s"],
+    return {"seed": seed, "cpu_s": time.process_time() - c0, "success": r["success"], "attempts": r["attempts"],
+            "sim_time_s": r["sim_time_s"],
             "wall_time_s": r["wall_time_s"], "hole": r["hole"], "reason": r["reason"]}
 
 
@@ -424,22 +430,26 @@ def trial_benchmark(args) -> dict:
             r = shares["record"]
         else:
             r = _one_trial(args, s)
-        r["bare_wall_s"] = bare_stepping(r["sim_time_s"])
+        r["bare_wall_s"], r["bare_cpu_s"] = bare_stepping(r["sim_time_s"])
         r["trial_s_per_s"] = r["wall_time_s"] / r["sim_time_s"]
         r["bare_s_per_s"] = r["bare_wall_s"] / r["sim_time_s"]
         r["ratio"] = r["wall_time_s"] / r["bare_wall_s"]
+        r["cpu_ratio"] = r["cpu_s"] / r["bare_cpu_s"]
         trials.append(r)
         verdict = "success" if r["success"] else "failure"
         print(f"seed {s}: {args.strategy} {verdict}, {r['attempts']} attempts, {r['sim_time_s']:.2f} s robot time "
               f"in {r['wall_time_s']:.2f} s "
-              f"(bare mj_step {r['bare_wall_s']:.2f} s): ratio {r['ratio']:.2f}", flush=True)
+              f"(bare mj_step {r['bare_wall_s']:.2f} s): ratio {r['ratio']:.2f} (CPU time {r['cpu_ratio']:.2f})",
+              flush=True)
     if shares is None:
         shares = part_shares(args, args.seed)
-    return {"kind": "trials", "strategy": args.strategy, "start": list(args.start), "vision": "project",
+    return {"kind": "trials", "label": args.label, "strategy": args.strategy, "start": list(args.start),
+            "vision": "project",
             "controller": args.controller, "quick": args.quick, "warm": not args.quick, "trials": trials,
             "trial_wall_per_robot_s": _stats([t["trial_s_per_s"] for t in trials]),
             "bare_wall_per_robot_s": _stats([t["bare_s_per_s"] for t in trials]),
-            "ratio": _stats([t["ratio"] for t in trials]), "parts": shares, "load_average_1min": _load(),
+            "ratio": _stats([t["ratio"] for t in trials]), "cpu_ratio": _stats([t["cpu_ratio"] for t in trials]),
+            "parts": shares, "load_average_1min": _load(),
             "machine": {"python": platform.python_version(),
                         "processor": platform.processor() or platform.machine(), "cpus": _cpus()}}
 
@@ -448,7 +458,8 @@ def print_trials(res: dict) -> None:
     r, tw, bw = res["ratio"], res["trial_wall_per_robot_s"], res["bare_wall_per_robot_s"]
     print(f"{len(res['trials'])} {res['strategy']} trials: {tw['median']:.3f} s per robot second (p99 "
           f"{tw['p99']:.3f}); bare mj_step {bw['median']:.4f} (p99 {bw['p99']:.4f}); ratio median {r['median']:.2f}, "
-          f"p99 {r['p99']:.2f} (load average {res['load_average_1min']})")
+          f"p99 {r['p99']:.2f}; in CPU time median {res['cpu_ratio']['median']:.2f}, p99 {res['cpu_ratio']['p99']:.2f} "
+          f"(load average {res['load_average_1min']})")
     p = res["parts"]
     print(f"parts of seed {p['seed']}'s trial ({p['wall_s']:.2f} s for {p['sim_time_s']:.2f} s of robot time):")
     for k, v in sorted(p["share"].items(), key=lambda kv: -kv[1]):
@@ -470,6 +481,7 @@ def main(argv=None) -> int:
                     help="time N seeded whole trials beside bare mj_step instead (issue 22 item 1)")
     ap.add_argument("--strategy", default="vs-fi", choices=("vs", "fi", "vs-fi", "vf"),
                     help="the whole trials' strategy (default vs-fi)")
+    ap.add_argument("--label", default=None, help="the whole trials' name for the code measured (kept in the JSON)")
     ap.add_argument("--start", type=float, nargs=3, default=(2.0, 0.5, 20.0), metavar=("X", "Y", "HEADING_DEG"),
                     help="the whole trials' start (default: the CLI's)")
     args = ap.parse_args(argv)
