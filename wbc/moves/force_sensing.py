@@ -121,7 +121,7 @@ class ModelForceSensing(RobotInterface):
         qd = r.arm_velocities()
         res = self.observer.update(r.arm_positions(), qd, r.arm_torques())
         self._hist.append(res.copy())
-        self._qd_hist.append(qd)
+        self._qd_hist.append(qd.copy())                # (a robot may hand back its own buffer)
         self._tau = res - self.offset
         self._cache = None
 
