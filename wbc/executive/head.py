@@ -11,10 +11,10 @@ needs every tag the monitor watches; ``max_pan`` [rad] keeps the default pattern
 It fails when the pattern is exhausted ("board tag not seen"); a board tag seen meanwhile by one camera only is
 noted on the blackboard (``/wbc/board_glimpse``, its direction as an odometry-frame yaw from the tag's pixel centre
 through that camera's intrinsics and the head's kinematics) and its one-camera poses (``/wbc/board_glimpses``), for
-:func:`wbc.executive.glimpse.approach_glimpse`, and
-the default pattern holds the head at the angles of the first glimpse (more glimpses, for the approach's speed fit) and
-gives up ``search_glimpse_patience`` [s] after it unless a stereo view came meanwhile ("board tag seen by one camera
-only": moving the base costs less than the rest of the sweep).
+:func:`wbc.executive.glimpse.approach_glimpse`; the default pattern holds the head at the angles of the first glimpse
+of a board far or oblique enough to be driven to (more glimpses, for the approach's speed fit; a near one is left to
+the sweep) and gives up ``search_glimpse_patience`` [s] after it unless a stereo view came meanwhile ("board tag seen
+by one camera only": moving the base costs less than the rest of the sweep).
 
 :class:`TagsInView` is the monitor's condition: SUCCESS while the tags it watches had poses within ``lost_after`` [s]
 (then it keeps the head on them, moving it as little as keeps each tag's expected direction within ``view_zone``
@@ -41,6 +41,7 @@ import py_trees
 from py_trees.common import Access, Status
 
 from wbc.executive.context import RobotContext
+from wbc.executive.drive_up import approach_goal
 from wbc.executive.glimpse import Glimpse
 from wbc.executive.vision_tracker import MONITOR_RATE, SERVO_RATE
 from wbc.perception.monocular_pose import monocular_tag_poses
@@ -167,13 +168,25 @@ class VisualSearch(py_trees.behaviour.Behaviour):
             cands = monocular_tag_poses(cal, fid, corners, "left" if obs.seen_left else "right")
             self._glimpses.append(Glimpse(view.stamp, tuple(T_odom_left @ c.T_left_tag for c in cands)))
             self.bb.set("/wbc/board_glimpses", tuple(self._glimpses), overwrite=True)
-            if self._hold is None:                     # hold the head where it saw the tag: more glimpses, over
-                self._hold = tuple(view.pan_tilt)      # a longer span (centring it can put it behind the arm)
+            if self._hold is None and cands and self._far(T_odom_left @ cands[0].T_left_tag):
+                # a board the base will drive to: hold the head where it saw the tag, for more glimpses over a
+                # longer span (the speed the drive leads by; centring it can put it behind the arm); a near one
+                # is left to the sweep, whose next stops often give both cameras a view
+                self._hold = tuple(view.pan_tilt)
                 self.ctx.robot.command_pan_tilt(*self._hold)
         if self._first_glimpse is None:
             self._first_glimpse = self.ctx.now()
             self.ctx.event(f"{self.name}: board tag glimpsed by the {'left' if obs.seen_left else 'right'} camera "
                            f"only, {math.degrees(math.atan2(d[1], d[0])):+.0f} deg from the base's heading")
+
+    def _far(self, T_odom_tag: np.ndarray) -> bool:
+        """Whether a tag there is one :func:`wbc.executive.glimpse.approach_glimpse` would drive to (further than
+        ``approach_far`` or more than ``approach_oblique`` off its normal, :func:`approach_goal`)."""
+        p = self.ctx.params
+        x, y, _, _ = self.ctx.robot.base_odometry()
+        goal, _, _ = approach_goal(T_odom_tag @ self.ctx.board.T_tag_hole, (x, y), p.approach_range, p.approach_far,
+                                   p.approach_oblique)
+        return goal is not None
 
     def _seen(self, view) -> bool:
         if view is None or view.stamp < self._t0:
