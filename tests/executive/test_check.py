@@ -16,7 +16,7 @@ from wbc.sim import ForceModel, GroundTruth, Plant, PlantConfig
 from wbc.executive import InsertionConfig
 from wbc.executive.context import RobotContext
 from wbc.executive.executive import Executive
-from wbc.executive.force_skills import HeldStop, check, pull_shape
+from wbc.executive.force_skills import RELEASE_PEAK, HeldStop, check, pull_shape, release
 from wbc.executive.search_plan import SearchPlan
 from wbc.executive.strategies import force_insertion_tree
 from wbc.moves import MoveSample, make_controller
@@ -38,7 +38,8 @@ def _robot(seed: int):
     return plant, robot, model
 
 
-def _run(seed: int, tree_of, spike: float | None = None, delay: float = 0.0, spike_length: float = 0.01):
+def _run(seed: int, tree_of, spike: float | None = None, delay: float = 0.0, spike_length: float = 0.01,
+         phase: str = "check"):
     """Run ``tree_of(ctx)`` on a deployed, tared robot; a spike of ``spike`` [N] along the ee's z for ``spike_length``
     [s] (default 10 ms) starts
     ``delay`` [s] after the check starts. Returns (check phases, whether the gripper held the plug throughout every
@@ -49,7 +50,7 @@ def _run(seed: int, tree_of, spike: float | None = None, delay: float = 0.0, spi
     seen = {"t0": None, "held": True, "pull": -np.inf}
 
     def hook(_s) -> None:
-        if ctx.phase != "check":
+        if ctx.phase != phase:
             return
         t = plant.time()
         if seen["t0"] is None:
@@ -64,8 +65,8 @@ def _run(seed: int, tree_of, spike: float | None = None, delay: float = 0.0, spi
     ctx.tick_hooks.append(hook)
     ex = Executive(ctx, tree_of(ctx), max_sim_time=30.0)
     ex.run({"/wbc/alignment": (rough_alignment(plant, model), "base"), "/wbc/search_plan": SearchPlan()})
-    checks = [p for p in ctx.log.phases if p.name == "check"]
-    assert seen["t0"] is not None, "the check never ran"
+    checks = [p for p in ctx.log.phases if p.name == phase]
+    assert seen["t0"] is not None, f"the {phase} never ran"
     return checks, seen["held"], seen["pull"], truth.plug_state()
 
 
@@ -182,3 +183,14 @@ def test_a_check_that_ends_its_slow_part_still_pressed_pulls_on_slowly(monkeypat
     c = InsertionConfig()
     slow = c.check_slow_distance / c.check_slow_speed
     assert sum(p.duration for p in checks) > 2 * slow, [(p.label, p.duration) for p in checks]
+
+
+@pytest.mark.slow
+def test_a_release_that_felt_no_pull_has_let_go_whatever_its_last_reading():
+    # the release alone in free air (nothing held), the estimate reading +9 N over the pull's second half (the
+    # offset measured beside a line while the arm moves back): no pull reached RELEASE_PEAK over the whole travel,
+    # so nothing held on, although the last reading is above RELEASE_FORCE
+    releases, held, pull, st = _run(2, lambda ctx: release(ctx), spike=9.0, delay=0.5, spike_length=0.8,
+                                    phase="release")
+    assert 9.0 < RELEASE_PEAK and releases[-1].ok, [(p.label, p.ok) for p in releases]
+    assert releases[-1].label.startswith("gripper let go (no pull felt: F_z at most +"), releases[-1].label

@@ -28,7 +28,8 @@ A move of known length times out :data:`wbc.executive.params.MOVE_TIMEOUT_MARGIN
   stop is held still for ``c.confirm_window`` and confirmed, or found spurious and the move resumed; the hole search
   first holds still under the contact hold until the contact is made (:class:`ContactHeld`), then spirals;
 * release: go on pulling back by ``c.release_distance``; the spring gripper lets go of the held plug (it succeeds
-  when the move completes with |F_z| < :data:`wbc.executive.params.RELEASE_FORCE`).
+  when the move completes with |F_z| < :data:`wbc.executive.params.RELEASE_FORCE`, or with no pull felt over it, or
+  after a felt pull that fell).
 """
 
 from __future__ import annotations
@@ -371,7 +372,8 @@ def check(ctx: RobotContext, name: str = "check") -> MoveSkill:
 
 def release(ctx: RobotContext, name: str = "release") -> MoveSkill:
     """Pull on after a passed check until the gripper has let go (see the module docstring): judged let go when the
-    pull completes with |F_z| < :data:`RELEASE_FORCE`, or when the pull was felt (F_z rose to
+    pull completes with |F_z| < :data:`RELEASE_FORCE` or without F_z ever reaching :data:`RELEASE_PEAK` (nothing held
+    on over the whole travel), or when the pull was felt (F_z rose to
     :data:`RELEASE_PEAK` or more during it) and has since fallen by :data:`RELEASE_DROP` or more (the gripper's
     spring opened; the estimate at the end can still carry a few newtons of the arm's own friction)."""
     c = ctx.insertion
@@ -390,6 +392,11 @@ def release(ctx: RobotContext, name: str = "release") -> MoveSkill:
         end, peak = float(res.end_wrench[2]), state["peak"]
         if res.completed and abs(end) < RELEASE_FORCE:
             return True, "gripper let go", None
+        if res.completed and peak < RELEASE_PEAK:
+            # a plug the board holds, still in the gripper, pulls past the gripper's 30 N within a millimetre of
+            # this travel: a whole pull under RELEASE_PEAK held nothing (the end reading is the estimate's offset
+            # while the arm moves, 8-12 N measured beside a line)
+            return True, f"gripper let go (no pull felt: F_z at most {peak:+.1f} N over the pull)", None
         if res.completed and peak >= RELEASE_PEAK and peak - end >= RELEASE_DROP:
             return True, f"gripper let go (the pull fell from {peak:.1f} to {end:.1f} N)", None
         return False, "gripper still pulled", None
