@@ -12,6 +12,7 @@ from wbc.constraints.constraint import Constraint, ConstraintTerm, TickContext
 from wbc.errors import ConfigError, ModelError
 from wbc.geometry.validation import positive
 from wbc.model.obstacle import Obstacle
+from wbc.model.pair_kernels import damper_rows
 from wbc.model.robot_model import Kinematics, RobotModel
 
 
@@ -116,10 +117,8 @@ class CollisionAvoidance(ConstraintTerm):
         m = pd.near(self.d_influence)
         if m == 0:
             return self._inactive
-        G = pd.rate_rows(m) @ kin.B
-        np.negative(G, out=G)
-        h = pd.d[:m] - self.d_safe
-        h *= self.gain / span
+        G, h = np.empty((m, robot.nv)), np.empty(m)
+        damper_rows(m, pd.rate_rows(m), kin.B, pd.d, self.d_safe, self.gain / span, G, h)
         names = pd.pair_names
         labels = tuple([names[k] for k in pd.index[:m].tolist()])
         e = self._inactive      # its empty equality rows and bounds, shared (no term writes into them)

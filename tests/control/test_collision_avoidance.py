@@ -137,6 +137,37 @@ def test_a_reach_toward_a_target_behind_a_sphere_keeps_its_distance(fast_path):
     assert ctrl.status == "solved"
 
 
+@pytest.mark.parametrize("fast_path", [True, False])
+def test_rows_that_do_not_bind_leave_the_solvers_solution_and_skip_it(fast_path):
+    """With collision rows present, a tick whose unconstrained minimiser lies in the box and meets every row takes it
+    without the solver (the QP's solution: no constraint active); it equals the solver's command to 1e-9, and on
+    ticks where a row binds the solver runs."""
+    robot = wam(None)
+    q = robot.neutral()
+    q[robot.arm_idx] = HOME
+    p0 = robot.fk(q)[:3, 3].copy()
+    sphere = wbc.Obstacle.sphere(0.05, p0 + [0.0, 0.2, 0.0])
+    ctrls = [wbc.QPController(robot, constraints=default_constraints(robot)
+                              + [CollisionAvoidance(robot, [sphere], self_collision=False)],
+                              fast_path=fast_path, interior_shortcut=short) for short in (True, False)]
+    target = robot.fk(q)
+    target[:3, 3] = p0 + [0.0, 0.4, 0.0]
+    used, binding = [], []
+    for _ in range(700):
+        v_short, v_full = (c.velocity(q, target) for c in ctrls)
+        qp = ctrls[1].last_qp
+        assert not ctrls[1].last_shortcut
+        assert ctrls[0].status == ctrls[1].status == "solved"
+        assert np.allclose(v_short, v_full, atol=1e-9, rtol=1e-9)
+        if len(qp.h):
+            used.append(ctrls[0].last_shortcut)
+            binding.append(bool(np.any(qp.G @ v_full >= qp.h - 1e-9)))
+        q = robot.integrate(q, v_short, 0.002)
+    used, binding = np.array(used), np.array(binding)
+    assert used.sum() >= 10 and binding.sum() >= 10     # both kinds of tick with rows present
+    assert not np.any(used & binding)
+
+
 def test_the_fast_and_modular_builds_give_the_same_rows_and_labels():
     robot = wam("differential")
     q = robot.neutral()

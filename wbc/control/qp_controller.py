@@ -31,8 +31,8 @@ Three steps make the QP keep RMRC's virtues where the one-QP form would trade th
   only while no bound or row is active, so when one is (a joint-limit damper, say) and it moves the solution off the
   objective's unconstrained minimiser, the tick is solved again in two stages, the pose task and the metric alone
   (v1), then the whole objective under J v = J v1 (``last_stages`` is 3 then, 1 otherwise);
-* the interior shortcut: when that minimiser (scaled, with uniform scaling) lies in the box it is the QP's solution,
-  taken exactly rather than to a solver's tolerance (``interior_shortcut``).
+* the interior shortcut: when that minimiser (scaled, with uniform scaling) lies in the box and meets every
+  inequality row it is the QP's solution, taken exactly rather than to a solver's tolerance (``interior_shortcut``).
 
 Building (:meth:`QPController.build`, returns an inspectable :class:`wbc.control.qp.QP`) is separate from solving
 (:meth:`QPController.solve`). The solver objects are kept across ticks and warm-started: DAQP's workspace (the
@@ -57,7 +57,7 @@ from wbc.control.null_space_saturation import SATURATIONS, SnsWork, null_space_s
 from wbc.control.projected_hierarchy import add_projected, floor_metric
 from wbc.control.qp import QP
 from wbc.control.qp_solvers import make_backend
-from wbc.control.solve_checks import finalize, finalize_box, safe_command, verdict
+from wbc.control.solve_checks import finalize, finalize_box, rows_hold, safe_command, verdict
 from wbc.control.strict_hierarchy import StrictHierarchy, build_strict, level_buffers, solve_strict, strict_options
 from wbc.control.uniform_scale import scaled_minimiser
 from wbc.errors import ConfigError, SolverError
@@ -137,10 +137,11 @@ class QPController:
       ``"none"`` (giving both raises :class:`wbc.ConfigError` unless they agree); as a property it says whether
       any scaling is on (``saturation != "none"``);
     * ``interior_shortcut`` (default True; with "null_space" or "uniform"): the scaling solves the objective's
-      unconstrained minimiser anyway; when it lies in the box (and no row is present), it is the QP's solution (a
-      convex QP's minimum with no constraint active), so the solver is not called that tick (``last_shortcut`` says
-      whether it was used). The same solution as the solver's, exactly rather than to the solver's tolerance
-      (a test checks they agree to 1e-9); False calls the solver every tick.
+      unconstrained minimiser anyway; when it lies in the box and meets every inequality row exactly (and no
+      equality row is present), it is the QP's solution (a convex QP's minimum with no constraint active), so the
+      solver is not called that tick (``last_shortcut`` says whether it was used). The same solution as the
+      solver's, exactly rather than to the solver's tolerance (tests check they agree to 1e-9, with and without
+      collision rows); False calls the solver every tick.
 
     After each call, ``status`` is "solved" or "fallback: <reason>", ``last_qp`` the problem just solved and
     ``last_v`` the command returned; ``tracking_gain`` is the pose task's rate gain [1/s].
@@ -374,7 +375,8 @@ class QPController:
             m = self._minimiser
             self.last_ratio = scaled_minimiser(H, c, self._cp, lb, ub, v_max, self._scale_work, m, uniform)
             if self.last_ratio > 0.0:
-                self._interior = (Gs is None and As is None and bool(np.all(m >= lb)) and bool(np.all(m <= ub)))
+                self._interior = (As is None and bool(np.all(m >= lb)) and bool(np.all(m <= ub))
+                                  and (Gs is None or rows_hold(qp.G, qp.h, m)))
         self.last_qp = qp
         return qp
 
@@ -416,7 +418,10 @@ class QPController:
         if not cons:
             qp.G, qp.h, qp.labels = self._no_rows, self._no_vals, []
             return
-        qp.G, qp.h = np.vstack([k.G for k in cons]), np.concatenate([k.h for k in cons])
+        if len(cons) == 1:      # one term's rows as they are (nothing writes into a built QP's rows)
+            qp.G, qp.h = cons[0].G, cons[0].h
+        else:
+            qp.G, qp.h = np.vstack([k.G for k in cons]), np.concatenate([k.h for k in cons])
         qp.labels = [label for k in cons for label in
                      (k.labels if len(k.labels) == len(k.h) else [f"{k.name}[{i}]" for i in range(len(k.h))])]
 
@@ -444,9 +449,11 @@ class QPController:
         if qp.levels is not None:
             return self._settle(qp, *solve_strict(self, qp))
         fast = self._fast
-        if fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.interior and not len(qp.h):
-            # the unconstrained minimiser is in the box (finite, checked by the kernel): it is the solution, and
-            # nothing is left to check or clip
+        if (fast is not None and qp is self._qp_fast and self.interior_shortcut and fast.interior
+                and (not len(qp.h) or rows_hold(qp.G, qp.h, fast.sol))):
+            # the unconstrained minimiser is in the box (finite, checked by the kernel) and satisfies every row: it is
+            # the solution (a strictly convex QP's minimum with no constraint active), and nothing is left to check
+            # or clip
             v = fast.sol.copy()
             self.last_v[:] = v
             self.last_shortcut = True

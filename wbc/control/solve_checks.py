@@ -34,6 +34,18 @@ def violation(G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np
 
 
 @njit(cache=True)
+def rows_hold(G: np.ndarray, h: np.ndarray, v: np.ndarray) -> bool:
+    """Whether G v <= h holds row by row, exactly (no tolerance)."""
+    for r in range(h.shape[0]):
+        s = 0.0
+        for i in range(v.shape[0]):
+            s += G[r, i] * v[i]
+        if not s <= h[r]:
+            return False
+    return True
+
+
+@njit(cache=True)
 def any_active(G: np.ndarray, h: np.ndarray, lb: np.ndarray, ub: np.ndarray, v: np.ndarray, tol: float) -> bool:
     """Whether v lies on a bound of the box (one that leaves the input free, lb < ub) or on a row of G v <= h,
     within tol."""

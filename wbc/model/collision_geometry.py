@@ -46,6 +46,7 @@ import pinocchio as pin
 
 from wbc.errors import ConfigError, ModelError
 from wbc.model.obstacle import BASE, WORLD, Obstacle
+from wbc.model.pair_kernels import broad_phase, place_centres, witness_rows
 
 #: seeded configurations (besides the neutral one) at which a self pair must overlap to count as always touching
 ALWAYS_TOUCH_SAMPLES = 50
@@ -374,10 +375,13 @@ class PairDistances:
         self.queries = 0                        # narrow-phase (coal) distance queries so far
         self.index = np.zeros(n, dtype=int)     # the pairs near() found, their distances, witness points, normals
         self.d = np.zeros(n)
-        self._nc = np.zeros((n, 6))             # [normal, p x normal] of each pair near() found
-        self.normal = self._nc[:, :3]
+        self.normal = np.zeros((n, 3))
         self.p1, self.p2 = np.zeros((n, 3)), np.zeros((n, 3))
         self._rows = np.zeros((n, model.nv))
+        self._J = self.data.J       # a live view of Pinocchio's joint Jacobian (computeJointJacobians rewrites it)
+        self._pn = np.zeros((2 * n, 3))         # the narrow phase's [p1; normal] per pair, interleaved
+        self._candidates = np.zeros(n, dtype=np.int64)
+        self._m = 0
         self._q = None
 
     @property
@@ -405,7 +409,7 @@ class PairDistances:
             c = np.array(self._t_views)
             if len(self._off):
                 c[self._off] += np.einsum("kij,kj->ki", np.array(self._R_views), self._c_off)
-            self._centre[self._moving] = c
+            place_centres(self._centre, self._moving, c)
         self._q = q
 
     def lower_bounds(self) -> np.ndarray:
@@ -416,34 +420,35 @@ class PairDistances:
     def near(self, within: float = math.inf) -> int:
         """The pairs closer than ``within`` [m] at the last :meth:`update`: their count m; ``index[:m]``,
         ``d[:m]``, ``p1[:m]``, ``p2[:m]`` (p1 + d n), ``normal[:m]`` hold them. A pair whose bounding spheres are
-        farther apart than ``within`` gets no narrow-phase query (the test is on squared centre distances)."""
+        farther apart than ``within`` gets no narrow-phase query (the test is on squared centre distances, compiled
+        over all pairs at once: :func:`wbc.model.pair_kernels.broad_phase`)."""
         if math.isfinite(within):
             if within != self._within:
                 self._reach2 = np.square(np.maximum(within + self._rsum, 0.0))
                 self._reach2[within + self._rsum < 0.0] = -1.0
                 self._within = within
-            c = self._centre
-            diff = c[self.first] - c[self.second]
-            candidates = np.flatnonzero(np.einsum("ij,ij->i", diff, diff) < self._reach2).tolist()
+            nc = broad_phase(self._centre, self.first, self.second, self._reach2, self._candidates)
+            candidates = self._candidates[:nc].tolist()
         else:
             candidates = range(self.n_pairs)
         gm, gd, compute = self.geom_model, self.geom_data, pin.computeDistance
-        ks, ds, p1, nrm = [], [], [], []
+        ks, ds, pn = [], [], []
         for k in candidates:
             r = compute(gm, gd, k)
             d = r.min_distance
             if d < within:
                 ks.append(k)
                 ds.append(d)
-                p1.append(r.getNearestPoint1())
-                nrm.append(r.normal)
+                pn.append(r.getNearestPoint1())
+                pn.append(r.normal)
         self.queries += len(candidates)
         m = len(ks)
         if m:
-            self.index[:m], self.d[:m], self.p1[:m], self.normal[:m] = ks, ds, p1, nrm
-            p2 = self.p2[:m]
-            np.multiply(self.normal[:m], self.d[:m, None], out=p2)      # p2 = p1 + d n (coal's witness points)
-            p2 += self.p1[:m]
+            self.index[:m], self.d[:m] = ks, ds
+            self._pn[: 2 * m] = pn
+            witness_rows(m, self.index, self.d, self._pn, self._J, self._mask, self.p1, self.normal, self.p2,
+                         self._rows)
+        self._m = m
         return m
 
     def rate_rows(self, m: int) -> np.ndarray:
@@ -454,16 +459,10 @@ class PairDistances:
         of the body point at the world origin), a point p moves at v_o + w x p, so n . v_p = n . v_o + (p x n) . w.
         The witness points lie on one line along n (p2 = p1 + d n), so p x n is the same for both, and the row is
         (n . v_o + (p x n) . w) over the inputs that move shape 2's joint less those that move shape 1's; all m rows
-        at once."""
-        rows = self._rows[:m]
-        if m == 0:
-            return rows
-        nc, p, n = self._nc[:m], 0.5 * (self.p1[:m] + self.p2[:m]), self.normal[:m]
-        nc[:, 3] = p[:, 1] * n[:, 2] - p[:, 2] * n[:, 1]
-        nc[:, 4] = p[:, 2] * n[:, 0] - p[:, 0] * n[:, 2]
-        nc[:, 5] = p[:, 0] * n[:, 1] - p[:, 1] * n[:, 0]
-        np.multiply(self._mask[self.index[:m]], nc @ self.data.J, out=rows)
-        return rows
+        at once, written by :meth:`near` (:func:`wbc.model.pair_kernels.witness_rows`)."""
+        if not 0 <= m <= self._m:
+            raise ConfigError(f"rate_rows({m}): the last near() found {self._m} pairs")
+        return self._rows[:m]
 
     def min_distance(self, q: np.ndarray) -> float:
         """The least signed distance [m] over every pair at q (+inf without pairs)."""
