@@ -46,7 +46,7 @@ import pinocchio as pin
 
 from wbc.errors import ConfigError, ModelError
 from wbc.model.obstacle import BASE, WORLD, Obstacle
-from wbc.model.pair_kernels import broad_phase, place_centres, witness_rows
+from wbc.model.pair_kernels import broad_phase, changed_into, place_centres, witness_rows
 
 #: seeded configurations (besides the neutral one) at which a self pair must overlap to count as always touching
 ALWAYS_TOUCH_SAMPLES = 50
@@ -382,7 +382,10 @@ class PairDistances:
         self._pn = np.zeros((2 * n, 3))         # the narrow phase's [p1; normal] per pair, interleaved
         self._candidates = np.zeros(n, dtype=np.int64)
         self._m = 0
-        self._q = None
+        self._near_within = None
+        self._q = np.full(model.nq, np.nan)     # the configuration of the last update
+        self._placed = False
+        self.placements = 0     # how many times an obstacle was moved (place_obstacle)
 
     @property
     def n_pairs(self) -> int:
@@ -398,11 +401,16 @@ class PairDistances:
         placement = F * pin.SE3(T[:3, :3].copy(), T[:3, 3].copy())
         obj = self.geom_model.geometryObjects[g]
         obj.placement = placement
+        self._placed = False        # the next update places the shapes again
+        self.placements += 1
         if self._joint[g] == 0:         # a world shape: its bounding centre is set here, not per update
             self._centre[g] = placement.act(_bounding(obj.geometry)[0])
 
     def update(self, q: np.ndarray) -> None:
-        """Kinematics, joint Jacobians and every shape's world placement at q (once per tick)."""
+        """Kinematics, joint Jacobians and every shape's world placement at q (once per tick; nothing is redone
+        when q equals the last update's, so that several readers of one tick share one pass and one narrow phase)."""
+        if not changed_into(q, self._q) and self._placed:
+            return
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateGeometryPlacements(self.model, self.data, self.geom_model, self.geom_data)
         if len(self._moving):
@@ -410,7 +418,8 @@ class PairDistances:
             if len(self._off):
                 c[self._off] += np.einsum("kij,kj->ki", np.array(self._R_views), self._c_off)
             place_centres(self._centre, self._moving, c)
-        self._q = q
+        self._placed = True
+        self._near_within = None
 
     def lower_bounds(self) -> np.ndarray:
         """(n_pairs,) a lower bound on each pair's distance [m] from the bounding spheres (the broad phase)."""
@@ -421,7 +430,10 @@ class PairDistances:
         """The pairs closer than ``within`` [m] at the last :meth:`update`: their count m; ``index[:m]``,
         ``d[:m]``, ``p1[:m]``, ``p2[:m]`` (p1 + d n), ``normal[:m]`` hold them. A pair whose bounding spheres are
         farther apart than ``within`` gets no narrow-phase query (the test is on squared centre distances, compiled
-        over all pairs at once: :func:`wbc.model.pair_kernels.broad_phase`)."""
+        over all pairs at once: :func:`wbc.model.pair_kernels.broad_phase`); asked again with the same ``within``
+        before the next update, it returns the same pairs without querying again."""
+        if within == self._near_within:
+            return self._m
         if math.isfinite(within):
             if within != self._within:
                 self._reach2 = np.square(np.maximum(within + self._rsum, 0.0))
@@ -449,6 +461,7 @@ class PairDistances:
             witness_rows(m, self.index, self.d, self._pn, self._J, self._mask, self.p1, self.normal, self.p2,
                          self._rows)
         self._m = m
+        self._near_within = within
         return m
 
     def rate_rows(self, m: int) -> np.ndarray:

@@ -9,6 +9,16 @@ from numba import njit
 
 
 @njit(cache=True)
+def changed_into(q: np.ndarray, last: np.ndarray) -> bool:
+    """Whether q differs from ``last`` (same length) in any entry; if so ``last`` takes q's values."""
+    for i in range(q.shape[0]):
+        if q[i] != last[i]:
+            last[:] = q
+            return True
+    return False
+
+
+@njit(cache=True)
 def place_centres(centre: np.ndarray, moving: np.ndarray, moving_t: np.ndarray) -> None:
     """centre[moving[i]] = moving_t[i]: the moving shapes' bounding centres of this tick into the centre table."""
     for i in range(moving.shape[0]):
