@@ -39,7 +39,9 @@ class CollisionAvoidance(ConstraintTerm):
     ``self_collision``: also the robot's self pairs (:attr:`wbc.RobotModel.collision_pairs`). A broad phase of
     bounding spheres skips the distance query of every pair whose spheres are farther apart than d_influence.
     Each row is labelled "<shape>|<shape>" in the QP (:attr:`labels` of the Constraint, ``QP.labels``); obstacle
-    shapes are named "obstacle:<name>". Beside the default rows:
+    shapes are named "obstacle:<name>". ``modulate``: a QPController holding the term also bends its pose task's
+    linear rate around the obstacles near the hand (wbc.control.hand_modulation: the rows alone stop a hand whose
+    target is straight behind an obstacle). Beside the default rows:
     ``QPController(robot, dt, constraints=default_constraints(robot) + [CollisionAvoidance(robot, obstacles)])``
     (wbc.control.qp_controller.default_constraints), which keeps the compiled default build. Raises
     :class:`ConfigError` for parameters out of range and :class:`ModelError` for a robot description without
@@ -50,7 +52,8 @@ class CollisionAvoidance(ConstraintTerm):
     rows_only = True        # inequality rows alone (no bounds, no equalities): the compiled default build takes it
 
     def __init__(self, robot: RobotModel, obstacles: Sequence[Obstacle] = (), d_safe: float = 0.02,
-                 d_influence: float = 0.15, gain: float = 1.0, self_collision: bool = True) -> None:
+                 d_influence: float = 0.15, gain: float = 1.0, self_collision: bool = True,
+                 modulate: bool = False) -> None:
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a wbc.RobotModel; got {type(robot).__name__}")
         self.d_safe = positive("d_safe [m]", d_safe, allow_zero=True)
@@ -74,6 +77,7 @@ class CollisionAvoidance(ConstraintTerm):
         self.robot = robot
         self.obstacles = obstacles
         self.self_collision = bool(self_collision)
+        self.modulate = bool(modulate)
         self.distances = robot.pair_distances(obstacles, self.self_collision)
         self._own_distances = False
         self._name = "collision_avoidance"
@@ -126,4 +130,4 @@ class CollisionAvoidance(ConstraintTerm):
 
     def __repr__(self) -> str:
         return (f"CollisionAvoidance({len(self.obstacles)} obstacles, self_collision={self.self_collision}, "
-                f"d_safe={self.d_safe}, d_influence={self.d_influence}, gain={self.gain})")
+                f"d_safe={self.d_safe}, d_influence={self.d_influence}, gain={self.gain}, modulate={self.modulate})")

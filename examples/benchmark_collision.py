@@ -228,13 +228,14 @@ class WbcRun:
 
     family = "wbc"
 
-    def __init__(self, case: Case, obstacles, q0: np.ndarray, collision: bool, interior_shortcut: bool = True):
+    def __init__(self, case: Case, obstacles, q0: np.ndarray, collision: bool, interior_shortcut: bool = True,
+                 modulate: bool = True):
         self.robot = case.robot
         cons = None
         self.term = None
         if collision:
             self.term = CollisionAvoidance(self.robot, obstacles, d_safe=D_SAFE, d_influence=D_INFLUENCE, gain=XI,
-                                           self_collision=False)
+                                           self_collision=False, modulate=modulate)
             cons = default_constraints(self.robot) + [self.term]
         self.ctrl = wbc.QPController(self.robot, dt=DT, constraints=cons, interior_shortcut=interior_shortcut)
         self.q = np.array(q0, dtype=float)

@@ -53,6 +53,7 @@ import numpy as np
 from wbc.constraints import Constraint, ConstraintTerm, JointLimitDamper, TickContext, VelocityLimit
 from wbc.constraints.constraint import merge_bounds
 from wbc.control.fast_path import DefaultFastPath, default_terms
+from wbc.control.hand_modulation import HandModulation
 from wbc.control.null_space_saturation import SATURATIONS, SnsWork, null_space_step, saturation_option, scale_uniformly
 from wbc.control.projected_hierarchy import add_projected, floor_metric
 from wbc.control.qp import QP
@@ -190,10 +191,8 @@ class QPController:
         self.solver = solver
         self.strict_solver = StrictHierarchy(self.backend) if self.levels is not None else None
         nv = robot.nv
-        self._H = np.zeros((nv, nv))
-        self._c = np.zeros(nv)
-        self._H2 = np.zeros((nv, nv))
-        self._c2 = np.zeros(nv)
+        self._H, self._c = np.zeros((nv, nv)), np.zeros(nv)
+        self._H2, self._c2 = np.zeros((nv, nv)), np.zeros(nv)
         self._W = np.zeros((nv, nv))
         self._Hp = np.zeros((nv, nv))       # primary-only objective (pose task and metric), for the two-stage solve
         self._zero_c, self._zero_c2 = np.zeros(nv), np.zeros(nv)
@@ -204,9 +203,7 @@ class QPController:
         self._scale_work = (np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv, dtype=np.int64))
         vlim = next((c for c in self.constraints if isinstance(c, VelocityLimit)), None)
         self._vlim = vlim
-        self.last_ratio = 0.0
-        self.last_scale = 1.0
-        self.last_stages = 1
+        self.last_ratio, self.last_scale, self.last_stages = 0.0, 1.0, 1
         self._sns = SnsWork(nv, 6)
         self.saturate_base = saturate_base
         self._A2, self._b2 = np.zeros((6, nv)), np.zeros(6)     # the null-space step's equality rows, no others
@@ -218,8 +215,7 @@ class QPController:
         self._base_task = next((t for t in self.tasks if isinstance(t, BaseTask)), None)
         self._metric_diag: np.ndarray | None = None
         self.last_base_held = False
-        self._lb = np.zeros(nv)
-        self._ub = np.zeros(nv)
+        self._lb, self._ub = np.zeros(nv), np.zeros(nv)
         self.last_v = np.zeros(nv)
         self._ctx = TickContext(dt, self.last_v)    # the previous command is last_v itself (one buffer)
         self._loose = np.where(np.isfinite(robot.v_max), 10.0 * robot.v_max, 1e3)
@@ -242,6 +238,7 @@ class QPController:
         self._kin = None
         self.status = "not run"
         self.last_qp: QP | None = None
+        self._modulations = [HandModulation(robot, c) for c in self.constraints if getattr(c, "modulate", False)]
 
     @property
     def fast_path(self) -> DefaultFastPath | None:
@@ -591,6 +588,8 @@ class QPController:
         """
         if self.frame_task is None:
             raise ConfigError("this controller has no FrameTask to take a target; add one to tasks")
+        for mod in self._modulations:       # CollisionAvoidance(modulate=True): the rate bent near the hand
+            twist = mod.twist(q, target, twist, self.frame_task)
         self.frame_task.set_target(target, twist)
         return self.solve(self.build(q))
 
