@@ -107,15 +107,15 @@ def modulated_twist(x: np.ndarray, target: np.ndarray, gain: float, max_lin: flo
     for a in range(3):
         out[a] += v[a] - v0[a]
 
+
 class HandModulation:
-    """The modulation of one CollisionAvoidance term for one controller: :meth:`twist` gives the feed-forward twist
-    that turns the pose task's proportional rate into its modulated form (the controller adds it to the target's
-    own twist). Reads the term's distances at q (one update, which the term's rows then reuse)."""
+    """The modulation of one CollisionAvoidance term for one controller: :meth:`bend` adds to the pose task's
+    feed-forward twist what turns its proportional rate into the modulated form. Reads the term's distances at q (one
+    update and narrow phase, which the term's rows then reuse)."""
 
     def __init__(self, robot, term) -> None:
         self.robot, self.term = robot, term
         self._fid = robot.ee_frame_id
-        self._zero = np.zeros(6)
         self._shoulder = robot.model.getJointId(robot.arm_joints[0])    # the arm's first joint
         self._bind(term.distances)
 
@@ -145,25 +145,23 @@ class HandModulation:
             self._refs[k, 3:6] = R[:, 2]
             self._refs[k, 6] = self._half[k]
 
-    def twist(self, q: np.ndarray, target: np.ndarray, twist: np.ndarray | None, frame_task) -> np.ndarray | None:
-        """The feed-forward twist [v; w] (6,) for this tick: ``twist`` (the target's own, or None for zero) plus
-        (v' - v) on the linear part, v the proportional rate and v' its modulated form; ``twist`` itself when no
-        obstacle is within d_influence of the hand."""
+    def bend(self, q: np.ndarray, frame_task) -> None:
+        """Add (v' - v) to the linear part of ``frame_task.twist`` (the target's feed-forward twist, set and checked
+        by its set_target), v the pose task's proportional rate at the checked configuration q toward its target
+        and v' its modulated form; nothing when no obstacle is within d_influence of the hand."""
         term, pd = self.term, self.term.distances
         if pd is not self._pd:
             self._bind(pd)
         pd.update(q)
         m = pd.near(term.d_influence)
         if not hand_distances(m, pd.index, pd.d, self._pair_obstacle, term.d_influence, self._dmin):
-            return twist
+            return
         x = pin.updateFramePlacement(pd.model, pd.data, self._fid).translation
         if pd.placements != self._placements:      # an obstacle moved (place_obstacle): every reference again
             self._placements = pd.placements
             self._place(range(len(self._refs)))
         elif self._riding:
             self._place(self._riding)               # obstacles on a moving frame follow it every tick
-        out = np.empty(6)
-        modulated_twist(x, target, frame_task.gain, frame_task.max_lin_speed, self._refs, self._dmin, term.d_safe,
-                        term.d_influence, pd.data.oMi[self._shoulder].translation,
-                        self._zero if twist is None else twist, out)
-        return out
+        tw = frame_task.twist
+        modulated_twist(x, frame_task.target, frame_task.gain, frame_task.max_lin_speed, self._refs, self._dmin,
+                        term.d_safe, term.d_influence, pd.data.oMi[self._shoulder].translation, tw, tw)

@@ -588,9 +588,9 @@ class QPController:
         """
         if self.frame_task is None:
             raise ConfigError("this controller has no FrameTask to take a target; add one to tasks")
-        for mod in self._modulations:       # CollisionAvoidance(modulate=True): the rate bent near the hand
-            twist = mod.twist(q, target, twist, self.frame_task)
         self.frame_task.set_target(target, twist)
+        for mod in self._modulations:       # CollisionAvoidance(modulate=True): the rate bent near the hand
+            mod.bend(self.robot.check_q(q), self.frame_task)
         return self.solve(self.build(q))
 
     def __repr__(self) -> str:
