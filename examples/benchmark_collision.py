@@ -5,7 +5,8 @@ Controllers, all with the same distance law (the velocity damper d_dot >= -xi (d
 d_safe 0.02 m, d_i 0.15 m, xi 1 m/s):
 
 * **wbc**: ``wbc.QPController`` with its default terms plus ``wbc.constraints.CollisionAvoidance`` (obstacle pairs
-  only), rows from coal's distances over the Pinocchio model;
+  only, ``modulate=True``: the pose task's rate bent around obstacles near the hand, wbc.control.hand_modulation),
+  rows from coal's distances over the Pinocchio model; **wbc, rows only** the same without the modulation;
 * **mink**: ``mink.CollisionAvoidanceLimit`` on the MuJoCo model with the obstacles added as mocap geoms, its gain set
   to xi dt / (d_i - d_safe) so that its per-step bound is the same damper, its minimum distance d_safe and its
   detection distance d_i; plus the ``FrameTask``/``PostureTask``/limits of examples/peers.py;
@@ -21,8 +22,10 @@ the peers see the planar base as three joints as in examples/benchmark_controlle
 coarse cylinder and sphere collision shapes by this script; MuJoCo compiles the same URDF for mink).
 
 Ticks: each case holds the robot at one configuration with exactly k pairs inside d_i (counted by the constraint's
-own broad and narrow phase) while the target circles 2 cm around a point 5 cm off the hand, so every tick builds and
-solves a fresh problem with the same rows; a tick is kinematics + distances + build + solve + integrate.
+own broad and narrow phase) while the target circles 2 cm around a point 5 cm off the hand, so every tick builds a
+fresh problem with the same rows; a tick is kinematics + distances + build + solve + integrate, where the solve is the
+solver's, or wbc's interior shortcut when the objective's minimiser meets the box and every row (then it is the QP's
+solution; the tables say how often, and the "solver every tick" rows time wbc with the shortcut off).
 
 Reaches: seeded reaches from a perturbed home posture to a target 0.3-0.4 m away with a sphere or a pillar (a
 vertical capsule) across the straight path; every controller runs closed loop for a fixed time, and the distance is
@@ -31,7 +34,7 @@ taken to exist when a witness exists: the QP without collision rows, steered thr
 (either side, or above a sphere), reaches the target (< 1 mm) keeping every distance >= d_safe. The figure is the
 first pillar reach of the mobile WAM that the QP completes.
 
-    python examples/benchmark_collision.py            # 2 rounds of 1000 timed ticks per case, 20 reaches per robot
+    python examples/benchmark_collision.py            # 10 rounds of 200 timed ticks per case, 20 reaches per robot
     python examples/benchmark_collision.py --quick    # a short variant, for tests
 Writes examples/results/benchmark_collision.{json,md} and collision_reach.png (or under --out).
 """
@@ -250,7 +253,7 @@ class WbcRun:
     def rows(self, q: np.ndarray) -> int:
         if self.term is None:
             return 0
-        self.term.distances.update(q)
+        self.term.distances.update(np.array(q, dtype=float))
         return self.term.distances.near(D_INFLUENCE)
 
 
@@ -427,12 +430,13 @@ def place_obstacles(robot: wbc.RobotModel, q: np.ndarray, k: int, rng: np.random
 
 
 def time_ticks(run, q: np.ndarray, targets: list[np.ndarray], jitter: np.ndarray, warmup: int
-               ) -> tuple[np.ndarray, int]:
+               ) -> tuple[np.ndarray, int, int]:
     """Per-tick times [us] of run.tick_at at q (plus the tick's jitter) toward each target, after warm-up, and for
-    wbc how many timed ticks solved the hierarchy in two more stages (a constraint moved the solution: 3 solves)."""
+    wbc how many timed ticks solved the hierarchy in two more stages (a constraint moved the solution: 3 solves) and
+    how many took the interior shortcut (no solver call: the objective's minimiser met the box and every row)."""
     out = np.zeros(len(targets) - warmup)
     ctrl = getattr(run, "ctrl", None)
-    staged = 0
+    staged = shortcut = 0
     gc.collect()
     gc.disable()
     try:
@@ -444,9 +448,10 @@ def time_ticks(run, q: np.ndarray, targets: list[np.ndarray], jitter: np.ndarray
             if i >= warmup:
                 out[i - warmup] = (t1 - t0) / 1e3
                 staged += ctrl is not None and ctrl.last_stages > 1
+                shortcut += ctrl is not None and ctrl.last_shortcut
     finally:
         gc.enable()
-    return out, staged
+    return out, staged, shortcut
 
 
 def tick_benchmark(case: Case, ticks: int, warmup: int, repeats: int, rng: np.random.Generator) -> dict:
@@ -478,6 +483,12 @@ def tick_benchmark(case: Case, ticks: int, warmup: int, repeats: int, rng: np.ra
               lambda: WbcRun(case, [], q, False, interior_shortcut=False))]
     for k in PAIR_COUNTS:
         specs.append(("wbc", "CollisionAvoidance", k, lambda k=k: WbcRun(case, scenes[k], q, True)))
+    for k in PAIR_COUNTS:
+        specs.append(("wbc", "CollisionAvoidance, rows only", k,
+                      lambda k=k: WbcRun(case, scenes[k], q, True, modulate=False)))
+    for k in PAIR_COUNTS:
+        specs.append(("wbc", "CollisionAvoidance, solver every tick", k,
+                      lambda k=k: WbcRun(case, scenes[k], q, True, interior_shortcut=False)))
     specs.append(("mink", "no collision limit", None, lambda: MinkRun(case, [], q, False)))
     for k in PAIR_COUNTS:
         specs.append(("mink", "CollisionAvoidanceLimit", k, lambda k=k: MinkRun(case, scenes[k], q, True)))
@@ -487,22 +498,24 @@ def tick_benchmark(case: Case, ticks: int, warmup: int, repeats: int, rng: np.ra
                       lambda k=k: PinkRun(case, scenes[k], q, True, n_pairs=k)))
     runs = [f() for *_, f in specs]
     times: list[list[np.ndarray]] = [[] for _ in specs]
-    staged = [0] * len(specs)
+    staged, shortcut = [0] * len(specs), [0] * len(specs)
     for rep in range(repeats):
         order = range(len(specs)) if rep % 2 == 0 else reversed(range(len(specs)))
         for i in order:
-            t, n = time_ticks(runs[i], q, targets, jitter, warmup)
+            t, n, m = time_ticks(runs[i], q, targets, jitter, warmup)
             times[i].append(t)
             staged[i] += n
+            shortcut[i] += m
     rows = []
-    for (family, terms, k, _), run, ts, n3 in zip(specs, runs, times, staged, strict=True):
+    for (family, terms, k, _), run, ts, n3, ns in zip(specs, runs, times, staged, shortcut, strict=True):
         us = np.concatenate(ts)
         rows.append({"controller": family, "terms": terms, "pairs_inside": k,
                      "obstacles": len(scenes[k]) if k is not None else 0, "rows_seen": run.rows(q),
                      "median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
                      "mean_us": float(us.mean()), "repeat_medians_us": [float(np.median(t)) for t in ts],
                      "ticks_timed": int(len(us)),
-                     "three_stage_share": (n3 / len(us)) if family == "wbc" else None})
+                     "three_stage_share": (n3 / len(us)) if family == "wbc" else None,
+                     "shortcut_share": (ns / len(us)) if family == "wbc" else None})
     return {"rows": rows, "q": q.tolist(),
             "scenes": {str(k): [{"center": o.T[:3, 3].tolist(), "radius": o.size[0]} for o in v]
                        for k, v in scenes.items()}}
@@ -619,6 +632,7 @@ def reach_benchmark(case: Case, n_reach: int, n_ticks: int, seed: int, trace_fir
                "start": robot_point(case, q0), "target": target[:3, 3].tolist(),
                "obstacle_center": ob.T[:3, 3].tolist(), "witness": witness(case, reach, n_ticks), "controllers": {}}
         runs = {"wbc, no collision rows": WbcRun(case, [], q0, False), "wbc": WbcRun(case, [ob], q0, True),
+                "wbc, rows only": WbcRun(case, [ob], q0, True, modulate=False),
                 "mink": MinkRun(case, [ob], q0, True), "pink": PinkRun(case, [ob], q0, True, n_pairs=4)}
         for name, run in runs.items():
             if not hasattr(run, "q"):
@@ -646,18 +660,25 @@ def robot_point(case: Case, q: np.ndarray) -> list[float]:
 # ---------------------------------------------------------------- summaries, report, figure
 
 
-def _row(rows: list[dict], controller: str, k) -> dict | None:
+def _row(rows: list[dict], controller: str, k, terms: str | None = None) -> dict | None:
+    """The row of ``controller`` with k pairs inside (None: the row without collision terms), its first such row
+    unless ``terms`` names one."""
     for r in rows:
-        if r["controller"] == controller and r["pairs_inside"] == k and (k is not None or "solver" not in r["terms"]):
+        if r["controller"] == controller and r["pairs_inside"] == k and (k is not None or "solver" not in r["terms"]) \
+                and (terms is None or r["terms"] == terms):
             return r
     return None
 
 
 def tick_summary(rows: list[dict]) -> dict:
-    qp10, qp0 = _row(rows, "wbc", 10), _row(rows, "wbc", None)
-    qp_solver = next(r for r in rows if r["controller"] == "wbc" and "solver every tick" in r["terms"])
+    qp10, qp0 = _row(rows, "wbc", 10, "CollisionAvoidance"), _row(rows, "wbc", None)
+    qp_solver = next(r for r in rows if r["controller"] == "wbc"
+                     and r["terms"] == "no collision rows, solver every tick")
+    rows_only10 = _row(rows, "wbc", 10, "CollisionAvoidance, rows only")
     mink10 = _row(rows, "mink", 10)
     return {"qp_10_pairs_median_us": qp10["median_us"], "qp_no_rows_median_us": qp0["median_us"],
+            "qp_rows_only_10_pairs_median_us": rows_only10["median_us"],
+            "qp_rows_only_overhead_10_pairs": rows_only10["median_us"] / qp0["median_us"],
             "qp_overhead_10_pairs": qp10["median_us"] / qp0["median_us"],
             "qp_overhead_10_pairs_vs_solver_every_tick": qp10["median_us"] / qp_solver["median_us"],
             "mink_10_pairs_median_us": mink10["median_us"],
@@ -689,6 +710,7 @@ def verdict(cases: dict) -> tuple[str, dict]:
     parts, flags = [], {}
     for name, res in cases.items():
         t, c = res["tick_summary"], res["clearance_summary"]["wbc"]
+        plain = res["clearance_summary"].get("wbc, rows only")
         kept_all = c["kept_clearance"] == c["reaches"]
         rate = c["rate_with_free_path"]
         f = {"clearance_held": kept_all, "reach_rate": rate,
@@ -701,9 +723,13 @@ def verdict(cases: dict) -> tuple[str, dict]:
             f"({'met' if kept_all else 'NOT met'}); reached the target keeping it in "
             f"{c['kept_and_reached_with_free_path']}/{c['with_free_path']} reaches with a free path "
             f"({'-' if rate is None else f'{100 * rate:.0f} %'}; target >= 95 %: "
-            f"{'met' if f['reach_rate_met'] else 'NOT met'}); tick with 10 pairs {t['qp_10_pairs_median_us']:.0f} us "
+            f"{'met' if f['reach_rate_met'] else 'NOT met'}"
+            + ("" if plain is None else f"; the rows alone, without the hand's modulation: "
+               f"{plain['kept_and_reached_with_free_path']}/{plain['with_free_path']}")
+            + f"); tick with 10 pairs {t['qp_10_pairs_median_us']:.0f} us "
             f"= {t['qp_overhead_10_pairs']:.1f}x the tick without obstacle rows ({t['qp_no_rows_median_us']:.0f} us; "
-            f"target <= 3x: {'met' if f['overhead_met'] else 'NOT met'}; "
+            f"target <= 3x: {'met' if f['overhead_met'] else 'NOT met'}; rows alone "
+            f"{t['qp_rows_only_10_pairs_median_us']:.0f} us = {t['qp_rows_only_overhead_10_pairs']:.1f}x; "
             f"{t['qp_overhead_10_pairs_vs_solver_every_tick']:.1f}x the same controller calling its solver every "
             f"tick) and {t['qp_speedup_vs_mink_10_pairs']:.1f}x faster than mink's "
             f"({t['mink_10_pairs_median_us']:.0f} us; target >= 3x: {'met' if f['speedup_met'] else 'NOT met'})")
@@ -719,14 +745,16 @@ def markdown(cases: dict, meta: dict) -> str:
                   f"({meta['ticks']} timed ticks x {meta['repeats']} rounds per row, order reversed every other "
                   "round):", "",
                   "| controller | terms | pairs inside d_i | obstacles | rows | median [us] | p99 [us] | "
-                  "ticks solving 3 QPs |",
-                  "|---|---|---:|---:|---:|---:|---:|---:|"]
+                  "ticks solving 3 QPs | ticks without a solver call |",
+                  "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
         for r in res["ticks"]["rows"]:
             k = "-" if r["pairs_inside"] is None else r["pairs_inside"]
             share = r.get("three_stage_share")
             share = "-" if share is None else f"{100 * share:.0f} %"
+            short = r.get("shortcut_share")
+            short = "-" if short is None else f"{100 * short:.0f} %"
             lines.append(f"| {r['controller']} | {r['terms']} | {k} | {r['obstacles']} | {r['rows_seen']} | "
-                         f"{r['median_us']:.0f} | {r['p99_us']:.0f} | {share} |")
+                         f"{r['median_us']:.0f} | {r['p99_us']:.0f} | {share} | {short} |")
         lines += ["", f"Reaches past an obstacle ({len(res['reaches'])} seeded; a reach counts as having a free path "
                   "when the via-point witness holds d >= d_safe and reaches the target):", "",
                   "| controller | least distance [mm] | kept d >= d_safe - 1 mm | reached (< 1 mm) | "
@@ -756,7 +784,8 @@ def figure(trace: dict, robot_name: str, path: pathlib.Path) -> None:
     ax.add_patch(plt.Circle(c[:2], trace["radius_m"], color="0.5", alpha=0.6, label="pillar"))
     ax.add_patch(plt.Circle(c[:2], trace["radius_m"] + D_SAFE, fill=False, ls=":", color="0.3",
                             label="pillar + d_safe"))
-    styles = {"wbc": ("C0", "-"), "mink": ("C1", "-"), "pink": ("C2", "-"), "wbc, no collision rows": ("0.4", "--")}
+    styles = {"wbc": ("C0", "-"), "wbc, rows only": ("C0", ":"), "mink": ("C1", "-"), "pink": ("C2", "-"),
+              "wbc, no collision rows": ("0.4", "--")}
     for name, tr in trace["traces"].items():
         col, ls = styles.get(name, ("k", "-"))
         xy = np.array(tr["xy"])
@@ -799,7 +828,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="directory for benchmark_collision.json/.md and collision_reach.png")
     parser.add_argument("--reaches", type=int, default=None, help="reaches per robot (default 20; quick 3)")
     args = parser.parse_args(argv)
-    ticks, warmup, repeats = (100, 20, 1) if args.quick else (1000, 100, 2)
+    # many short rounds, every case in each, the order reversed every other round: a shared host's load drifts over
+    # seconds, and each case then sees the same drift
+    ticks, warmup, repeats = (100, 20, 1) if args.quick else (200, 50, 10)
     n_reach = args.reaches or (3 if args.quick else 20)
     n_ticks = 1500 if args.quick else 2000          # reach length: 3 s (quick) or 4 s
     out = pathlib.Path(args.out)

@@ -36,7 +36,8 @@ def test_benchmark_collision_quick(tmp_path):
         rows = case["ticks"]["rows"]
         for family in ("wbc", "mink", "pink"):
             got = sorted(r["pairs_inside"] for r in rows if r["controller"] == family and r["pairs_inside"] is not None)
-            assert got == [0, 5, 10, 20], (name, family)
+            want = sorted([0, 5, 10, 20] * (3 if family == "wbc" else 1))     # wbc: modulated, rows only, solver
+            assert got == want, (name, family)                                 # every tick
         for r in rows:
             assert 0.0 < r["median_us"] <= r["p99_us"], (name, r)
             if r["controller"] in ("wbc", "mink") and r["pairs_inside"] is not None:
@@ -51,6 +52,6 @@ def test_benchmark_collision_quick(tmp_path):
         for r in reaches:
             qp = r["controllers"]["wbc"]
             assert "error" not in qp and qp["min_distance_m"] >= floor, (name, r["reach"])
-            assert set(r["controllers"]) == {"wbc, no collision rows", "wbc", "mink", "pink"}
+            assert set(r["controllers"]) == {"wbc, no collision rows", "wbc", "wbc, rows only", "mink", "pink"}
             assert isinstance(r["witness"]["exists"], bool)
         assert case["clearance_summary"]["wbc"]["kept_clearance"] == 2
