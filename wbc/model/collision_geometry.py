@@ -409,6 +409,9 @@ class PairDistances:
     def update(self, q: np.ndarray) -> None:
         """Kinematics, joint Jacobians and every shape's world placement at q (once per tick; nothing is redone
         when q equals the last update's, so that several readers of one tick share one pass and one narrow phase)."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != self._q.shape:
+            raise ConfigError(f"q must have shape {self._q.shape}; got {q.shape}")
         if not changed_into(q, self._q) and self._placed:
             return
         pin.computeJointJacobians(self.model, self.data, q)
