@@ -401,7 +401,8 @@ class PairDistances:
         placement = F * pin.SE3(T[:3, :3].copy(), T[:3, 3].copy())
         obj = self.geom_model.geometryObjects[g]
         obj.placement = placement
-        self._placed = False        # the next update places the shapes again
+        self._placed = False        # the next update places the shapes again, and near() queries again
+        self._near_within = None
         self.placements += 1
         if self._joint[g] == 0:         # a world shape: its bounding centre is set here, not per update
             self._centre[g] = placement.act(_bounding(obj.geometry)[0])
