@@ -122,6 +122,26 @@ def test_the_broad_phase_skips_far_pairs(arm):
     assert pd.queries - before == 8
 
 
+def test_one_configuration_is_queried_once_until_it_or_an_obstacle_changes(arm):
+    near, far = wbc.Obstacle.sphere(0.1, [0.5, 0.0, 0.55]), wbc.Obstacle.sphere(0.1, [5.0, 5.0, 5.0])
+    pd = arm.pair_distances([near, far], cached=False)
+    q = np.zeros(4)
+    pd.update(q)
+    m, before = pd.near(0.15), pd.queries
+    d = pd.d[:m].copy()
+    pd.update(q.copy())              # the same configuration: nothing redone
+    assert pd.near(0.15) == m and pd.queries == before and np.array_equal(pd.d[:m], d)
+    T = np.eye(4)
+    T[:3, 3] = [0.5, 0.0, 0.55]
+    pd.place_obstacle(1, T)          # the far sphere moved onto the near one: the same q is placed again
+    pd.update(q)
+    assert pd.near(0.15) == 2 * m and pd.queries > before
+    q[3] = 0.01                      # the same array, changed in place: a new configuration, queried again
+    pd.update(q)
+    before = pd.queries
+    assert pd.near(0.15) >= 1 and pd.queries > before
+
+
 def test_the_broad_phase_bounds_hold_as_the_robot_moves():
     # the bounding centres are gathered from live views of the placements: after each update they must be the
     # shapes' own, and each bound must stay below the pair's true distance
