@@ -14,13 +14,14 @@ from wbc.executive import StrategyParams
 from wbc.executive.drive_up import approach_goal, park_goal
 
 
-def _hole(x: float, y: float, facing: float) -> np.ndarray:
-    """A hole at (x, y, 0.9) whose normal (z axis) points along the floor at yaw ``facing`` [rad]."""
+def _hole(x: float, y: float, facing: float, z: float = 0.9) -> np.ndarray:
+    """A hole at (x, y, z) whose normal (z axis) points along the floor at yaw ``facing`` [rad], its x axis
+    horizontal."""
     n = np.array([math.cos(facing), math.sin(facing), 0.0])
     up = np.array([0.0, 0.0, 1.0])
     T = np.eye(4)
     T[:3, :3] = np.column_stack([np.cross(up, n), up, n])
-    T[:3, 3] = (x, y, 0.9)
+    T[:3, 3] = (x, y, z)
     return T
 
 

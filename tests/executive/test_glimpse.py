@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_approach import _hole
 
 from wbc.executive.drive_up import floor_normal, line_fit
 from wbc.executive.glimpse import MIN_GLIMPSES, MIN_SPAN, Glimpse, glimpse_estimate
@@ -16,12 +17,7 @@ from wbc.executive.glimpse import MIN_GLIMPSES, MIN_SPAN, Glimpse, glimpse_estim
 
 def _tag(x: float, y: float, facing: float) -> np.ndarray:
     """A tag at (x, y, 1.0) whose normal (z) points along the floor at yaw ``facing`` [rad], its x axis horizontal."""
-    n = np.array([math.cos(facing), math.sin(facing), 0.0])
-    up = np.array([0.0, 0.0, 1.0])
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([np.cross(up, n), up, n])
-    T[:3, 3] = (x, y, 1.0)
-    return T
+    return _hole(x, y, facing, 1.0)
 
 
 def _flip(T: np.ndarray, angle: float) -> np.ndarray:

@@ -129,7 +129,7 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         self._t0 = self.ctx.now()
         self._last_glimpse = -math.inf
         self._first_glimpse = None
-        self._hold: tuple[float, float] | None = None
+        self._hold = None
         if not self.around:                            # this search's glimpses (a recovery's are not noted)
             self._glimpses = []
             self.bb.set("/wbc/board_glimpses", (), overwrite=True)
@@ -155,20 +155,20 @@ class VisualSearch(py_trees.behaviour.Behaviour):
         K = cal.K_left if obs.seen_left else cal.K_right
         u, v = np.asarray(corners, dtype=float).mean(axis=0)
         d_cam = np.linalg.solve(K, np.array([u, v, 1.0]))
-        T = self.ctx.geometry.T_base_left(*view.pan_tilt)
-        if not obs.seen_left:
-            T = T @ cal.T_left_right
+        T_base_left = self.ctx.geometry.T_base_left(*view.pan_tilt)
+        T = T_base_left if obs.seen_left else T_base_left @ cal.T_left_right
         d = T[:3, :3] @ d_cam
         yaw = self.ctx.robot.base_odometry()[2] + math.atan2(d[1], d[0])
         self.bb.set("/wbc/board_glimpse", yaw, overwrite=True)
         if not self.around:                            # the glimpses of the search for the board, for its approach
             pipe = self.ctx.tracker.pipeline
             fid = next(f for f in pipe.fiducials if f.name == pipe.board)
-            T_odom_left = self.ctx.T_odom_base() @ self.ctx.geometry.T_base_left(*view.pan_tilt)
+            T_odom_left = self.ctx.T_odom_base() @ T_base_left
             cands = monocular_tag_poses(cal, fid, corners, "left" if obs.seen_left else "right")
-            self._glimpses.append(Glimpse(view.stamp, tuple(T_odom_left @ c.T_left_tag for c in cands)))
+            glimpse = Glimpse(view.stamp, tuple(T_odom_left @ c.T_left_tag for c in cands))
+            self._glimpses.append(glimpse)
             self.bb.set("/wbc/board_glimpses", tuple(self._glimpses), overwrite=True)
-            if self._hold is None and cands and self._far(T_odom_left @ cands[0].T_left_tag):
+            if self._hold is None and cands and self._far(glimpse.candidates[0]):
                 # a board the base will drive to: hold the head where it saw the tag, for more glimpses over a
                 # longer span (the speed the drive leads by; centring it can put it behind the arm); a near one
                 # is left to the sweep, whose next stops often give both cameras a view
